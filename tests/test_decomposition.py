@@ -307,3 +307,23 @@ def test_triangle_is_accurate_near_the_folded_arm():
         assert state.r_s == pytest.approx(exact, rel=1e-12)
         assert arm.shoulder_wrist_distance(q4) == pytest.approx(exact, rel=1e-12)
         assert np.allclose(dec.wrist_frame(state).T @ dec.wrist_frame(state), np.eye(3))
+
+
+def test_two_dimensional_wrist_kernel_is_chosen_independently_of_the_svd_basis():
+    """S6 = 0 with S2 = 0: J-bar_omega has a 2-D kernel; the SVD's basis of it is arbitrary, the
+    chosen null vector must not be (any rotated basis gives the same, swivel-maximal vector)."""
+    arm = srsik.SRSArm.paper()
+    state = arm_state(arm, np.array([0.0, 0.0, 0.0, 1.0, 0.3, 0.0, 0.0]))
+    matrix = dec.wrist_jacobian_with_self_motion(state, normalized=True)
+    _, sigma, vt = np.linalg.svd(matrix)
+    assert sigma[-1] < 1e-14  # the kernel is a plane
+    chosen = dec.wrist_kernel(vt, float(sigma[-1]))
+    assert np.linalg.norm(matrix @ chosen) < 1e-14 and abs(np.linalg.norm(chosen) - 1) < 1e-14
+    for angle in np.linspace(0.1, 3.0, 5):
+        rotated = vt.copy()
+        c, s = math.cos(angle), math.sin(angle)
+        rotated[-2], rotated[-1] = c * vt[-2] + s * vt[-1], -s * vt[-2] + c * vt[-1]
+        assert np.allclose(dec.wrist_kernel(rotated, float(sigma[-1])), chosen, atol=1e-14)
+    # Swivel-maximal: no unit vector of the plane has a larger q_sm component.
+    plane = vt[-2:]
+    assert abs(chosen[3]) == pytest.approx(np.linalg.norm(plane[:, 3]), abs=1e-14)

@@ -4,6 +4,10 @@
 version without joint conventions, frames and limits, for 200 seeded random configurations
 (a quarter near S4 = 0, a fifth with S6 = 0) and twists. The current code must reproduce them
 exactly: the new mapping is skipped for the default arm.
+
+This holds for the numpy reference implementation (``backend="numpy"``); the compiled kernel
+(issue 5) evaluates the same formulas in another order and agrees to round-off: checked here
+against the same data, and in ``tests/test_compiled.py`` against the reference.
 """
 
 from __future__ import annotations
@@ -18,12 +22,20 @@ DATA = np.load(Path(__file__).parent / "data" / "paper_arm_before_issue4.npz")
 
 
 def test_singularity_consistent_solver_is_unchanged():
-    solver = srsik.SingularityConsistentSolver(srsik.SRSArm.paper())
+    solver = srsik.SingularityConsistentSolver(srsik.SRSArm.paper(), backend="numpy")
     for q, twist, qdot, scale in zip(
         DATA["q"], DATA["twist"], DATA["sc_qdot"], DATA["sc_scale"], strict=True
     ):
         solution = solver.solve(q, twist)
         assert np.array_equal(solution.qdot, qdot) and solution.scale == scale
+
+
+def test_the_compiled_solver_agrees_with_the_stored_rates():
+    solver = srsik.SingularityConsistentSolver(srsik.SRSArm.paper(), backend="compiled")
+    qdot, scale = solver.solve_batch(DATA["q"], DATA["twist"])
+    size = np.maximum(1.0, np.abs(DATA["sc_qdot"]).max(axis=1, keepdims=True))
+    assert (np.abs(qdot - DATA["sc_qdot"]) / size).max() < 1e-12
+    assert np.abs(scale - DATA["sc_scale"]).max() < 1e-13
 
 
 def test_positioning_and_baseline_solvers_are_unchanged():

@@ -41,6 +41,53 @@ def as_vector(value: ArrayLike, argument: str, lengths: tuple[int, ...]) -> np.n
     return array
 
 
+def as_rows(
+    value: ArrayLike, argument: str, width: int, count: int | None = None, *, finite: bool = True
+) -> np.ndarray:
+    """Return ``value`` as a float64 (N, width) array (a view when it already is one).
+
+    A single row of shape (width,) is repeated ``count`` times when ``count`` is given.
+
+    Args:
+        finite: check that every entry is finite (a compiled kernel that checks rows itself
+            passes False).
+
+    Raises:
+        DtypeError, ShapeError: as :func:`as_vector`.
+        NonFiniteError: NaN or inf entries, named by their first row (``argument[row]``).
+    """
+    array = np.asarray(value)
+    if array.dtype.kind not in "iuf":
+        raise DtypeError(argument, array.dtype)
+    if count is not None and array.shape == (width,):
+        array = np.broadcast_to(array, (count, width))
+    expected = f"(N, {width})" if count is None else f"({count}, {width}) or ({width},)"
+    if array.ndim != 2 or array.shape[1] != width or (count is not None and len(array) != count):
+        raise ShapeError(argument, expected, array.shape)
+    array = array.astype(np.float64, copy=False)
+    if finite:
+        check_finite_rows(array, argument)
+    return array
+
+
+def check_finite_rows(array: np.ndarray, argument: str) -> None:
+    """Raise NonFiniteError naming the first row of ``array`` (N, width) with NaN or inf."""
+    bad = ~np.isfinite(array)
+    if bad.any():
+        row = int(np.flatnonzero(bad.any(axis=1))[0])
+        raise NonFiniteError(f"{argument}[{row}]", tuple(int(i) for i in np.flatnonzero(bad[row])))
+
+
+def as_values(value: ArrayLike, argument: str, count: int) -> np.ndarray:
+    """A finite float64 (count,) array from a scalar (used for every row) or a (count,) array."""
+    array = np.asarray(value)
+    if array.ndim == 0:
+        return np.full(count, as_scalar(value, argument))
+    if array.shape != (count,):
+        raise ShapeError(argument, f"() or ({count},)", array.shape)
+    return np.ascontiguousarray(as_rows(array[:, None], argument, 1)[:, 0])
+
+
 def as_scalar(value: object, argument: str) -> float:
     """Return ``value`` as a finite float, or raise the matching input error."""
     array = np.asarray(value)

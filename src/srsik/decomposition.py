@@ -415,6 +415,51 @@ def complete_solution(
     return _complete_rates(state, twist, scale, scale_over_s4, self_motion_rate, regularization)
 
 
+#: Below this |q_sm component| the unit null vector of J-bar_omega has no swivel to orient it
+#: (S6 = 0: it turns the wrist axes 5 and 7 against each other).
+SWIVEL_ROUND_OFF = 1e-12
+
+
+#: At or below this smallest singular value of the (column-normalised) J-bar_omega its kernel is
+#: two-dimensional (S6 = 0 with S2 = 0, C5 = 0 or S4 = 0) and the SVD's last row is arbitrary.
+WRIST_KERNEL_ROUND_OFF = 1e-12
+
+
+def wrist_kernel(right_singular_vectors: np.ndarray, sigma_min: float) -> np.ndarray:
+    """Unit null vector of J-bar_omega (4,) from its SVD, before the sign rule.
+
+    Where the kernel is one-dimensional it is the last right-singular vector. Where it is two-
+    dimensional (sigma_min at round-off) the SVD picks an arbitrary vector of the plane; this
+    takes the one that swivels most, the unit projection of e_3 (q_sm) onto the plane, or of
+    e_0 (joint 5) if the plane has no swivel, so that the self-motion does not depend on the
+    LAPACK build or the backend.
+    """
+    if sigma_min > WRIST_KERNEL_ROUND_OFF:
+        return right_singular_vectors[-1]
+    plane = right_singular_vectors[-2:]
+    for axis in (3, 0):
+        projection = plane[:, axis] @ plane
+        norm = float(np.sqrt(projection @ projection))
+        if norm > 1e-6:
+            return projection / norm
+    return right_singular_vectors[-1]
+
+
+def null_vector_flipped(kernel: np.ndarray, s2: float) -> bool:
+    """Whether the unit null vector ``kernel`` of J-bar_omega (4,) must change sign.
+
+    The sign is fixed so that the elbow swivels positively about e_z (lambda = r_s S2 per unit
+    q_sm); without a swivel (|kernel[3]| at round-off, S6 = 0) the kernel turns the aligned axes
+    5 and 7 against each other, (1, 0, -+1, 0)/sqrt(2), and joint 5's component is made positive
+    (not the largest one: |kernel[0]| = |kernel[2]| there, a tie rounding would break), so that
+    the result depends neither on the SVD's arbitrary sign nor on the backend.
+    """
+    if abs(kernel[3]) <= SWIVEL_ROUND_OFF:
+        return bool(kernel[0] < 0.0)
+    swivel = kernel[3] * s2
+    return bool(swivel < 0.0 or (swivel == 0.0 and kernel[3] < 0.0))
+
+
 def _complete_rates(
     state: ArmState,
     twist: np.ndarray,
@@ -453,11 +498,9 @@ def _complete_rates(
         wrist_jacobian_with_self_motion(state, normalized=True), regularization.wrist
     )
     wrist_and_self_motion = wrist.pinv @ relative
-    # Unit null vector of J-bar_omega (last right-singular vector), sign fixed so that the
-    # elbow swivels positively about e_z (lambda = r_s S2 per unit q_sm).
-    kernel = wrist.right_singular_vectors[-1]
-    swivel = kernel[3] * state.sin[1]
-    if swivel < 0.0 or (swivel == 0.0 and kernel[3] < 0.0):
+    # Unit null vector of J-bar_omega, with a fixed sign.
+    kernel = wrist_kernel(wrist.right_singular_vectors, wrist.sigma_min)
+    if null_vector_flipped(kernel, state.sin[1]):
         kernel = -kernel
     if self_motion_rate != 0.0:
         wrist_and_self_motion = wrist_and_self_motion + self_motion_rate * kernel

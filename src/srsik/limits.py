@@ -152,7 +152,17 @@ def apply_limits(
     rate = min(max(desired, mu_low), mu_high) if np.isfinite(mu_low) else desired
     if kappa == 1.0 and rate == 0.0:
         return task_rates, LimitStatus()
-    return kappa * task_rates + rate * null_vector, LimitStatus(kappa, binding, rate)
+    # Joints treated as not moved by the self-motion (|null| <= NULL_COMPONENT_MOVES) can be off
+    # by |mu| * 1e-9, and a vertex's rounding by as much: clip that, never more (tested).
+    rates = np.clip(kappa * task_rates + rate * null_vector, lower, upper)
+    return rates, LimitStatus(kappa, binding, rate)
+
+
+# A joint whose unit-null-vector component is at most this is treated as not moved by the
+# self-motion. Below it the pair crossings that set kappa divide by ~|null| and the mu they
+# imply is rounded by eps / |null| (1e-5 rad/s at 1e-11, seen on the iiwa at degenerate
+# vertices); ignoring the component costs at most |mu| * 1e-9 before the final clip.
+NULL_COMPONENT_MOVES = 1e-9
 
 
 def _best_scale(
@@ -167,7 +177,7 @@ def _best_scale(
     crossing over the pairs of ends (closed form, no search). Joints the self-motion does not
     move bound kappa directly. (kappa, mu) = (0, 0) is always feasible since lower <= 0 <= upper.
     """
-    moves = np.abs(null) > 1e-12
+    moves = np.abs(null) > NULL_COMPONENT_MOVES
     kappa, binding = 1.0, []
     # Joints the self-motion cannot help: kappa * task within the bounds.
     for i in np.flatnonzero(~moves):
@@ -195,8 +205,12 @@ def _best_scale(
         i, j = np.unravel_index(int(np.argmin(crossing)), crossing.shape)
         binding = sorted({int(index[i]), int(index[j])})
     if index.size:
-        mu_low = float(np.max(first + kappa * slope))
-        mu_high = float(np.min(second + kappa * slope))
+        # (bound - kappa task) / null rather than c + kappa d: no cancellation of large ends
+        # for joints the self-motion barely moves.
+        low_bound = np.where(nm > 0, lower[index], upper[index])
+        high_bound = np.where(nm > 0, upper[index], lower[index])
+        mu_low = float(np.max((low_bound - kappa * tm) / nm))
+        mu_high = float(np.min((high_bound - kappa * tm) / nm))
     else:
         mu_low, mu_high = -math.inf, math.inf
     return kappa, mu_low, max(mu_low, mu_high), tuple(binding)

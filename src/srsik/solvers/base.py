@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from functools import cached_property
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from srsik.arm import SRSArm
+from srsik.compiled import layout
+from srsik.compiled import results as compiled_results
 from srsik.limits import LimitStatus
 from srsik.singularity import SingularityMeasures
+
+_NO_LIMIT = LimitStatus()
 
 #: A velocity below this fraction of the command's norm counts as no motion.
 NEGLIGIBLE_FRACTION = 1e-9
@@ -43,9 +45,8 @@ def angle_between(achieved: np.ndarray, reference: np.ndarray, negligible: float
     return float(angles_between(achieved[None], reference[None], np.array([negligible]))[0])
 
 
-@dataclass(frozen=True, eq=False)
 class Solution:
-    """Joint rates for one command and what a user needs to know about the step.
+    """Joint rates for one command and what a user needs to know about the step (read-only).
 
     Attributes:
         qdot: Joint rates, rad/s, same length as the configuration passed in.
@@ -62,33 +63,117 @@ class Solution:
         limits: What the joint-limit handling did (``limits.velocity_scale`` is already part
             of ``scale``; ``limits.active`` says whether a limit reduced the motion).
         arm, q: The model and configuration, kept to evaluate :attr:`achieved` on demand.
+
+    A compiled solve returns a :class:`CompiledSolution`, which reads these from the kernel's
+    result array when they are first accessed.
     """
 
-    qdot: np.ndarray
-    scale: float
-    command: np.ndarray
-    measures: SingularityMeasures
-    method: str
-    arm: SRSArm = field(repr=False)
-    q: np.ndarray = field(repr=False)
-    regularized: tuple[str, ...] = ()
-    wrist_sigma_min: float | None = None
-    limits: LimitStatus = field(default_factory=LimitStatus)
+    __slots__ = (
+        "_qdot",
+        "_scale",
+        "_command",
+        "_measures",
+        "_method",
+        "_arm",
+        "_q",
+        "_regularized",
+        "_wrist_sigma_min",
+        "_limits",
+        "_achieved",
+    )
+    _achieved: np.ndarray
+
+    def __init__(
+        self,
+        qdot: np.ndarray,
+        scale: float,
+        command: np.ndarray,
+        measures: SingularityMeasures,
+        method: str,
+        arm: SRSArm,
+        q: np.ndarray,
+        regularized: tuple[str, ...] = (),
+        wrist_sigma_min: float | None = None,
+        limits: LimitStatus | None = None,
+    ) -> None:
+        self._qdot = qdot
+        self._scale = scale
+        self._command = command
+        self._measures = measures
+        self._method = method
+        self._arm = arm
+        self._q = q
+        self._regularized = regularized
+        self._wrist_sigma_min = wrist_sigma_min
+        self._limits = limits if limits is not None else _NO_LIMIT
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(qdot={self.qdot!r}, scale={self.scale!r}, "
+            f"command={self.command!r}, method={self.method!r}, "
+            f"regularized={self.regularized!r})"
+        )
+
+    @property
+    def qdot(self) -> np.ndarray:
+        return self._qdot
+
+    @property
+    def scale(self) -> float:
+        return self._scale
+
+    @property
+    def command(self) -> np.ndarray:
+        return self._command
+
+    @property
+    def measures(self) -> SingularityMeasures:
+        return self._measures
+
+    @property
+    def method(self) -> str:
+        return self._method
+
+    @property
+    def arm(self) -> SRSArm:
+        return self._arm
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._q
+
+    @property
+    def regularized(self) -> tuple[str, ...]:
+        return self._regularized
+
+    @property
+    def wrist_sigma_min(self) -> float | None:
+        return self._wrist_sigma_min
+
+    @property
+    def limits(self) -> LimitStatus:
+        return self._limits
 
     @property
     def exact(self) -> bool:
         """True when no bounded inverse acted, so ``achieved == scale * command`` exactly."""
         return not self.regularized
 
-    @cached_property
+    @property
     def achieved(self) -> np.ndarray:
         """What the joint rates produce: J(q) qdot (flange twist) or J_v qdot (wrist velocity).
 
         Computed from the arm's Jacobian on first access, independently of the solver.
         """
+        try:
+            return self._achieved
+        except AttributeError:
+            pass
         if self.command.shape[0] == 6:
-            return self.arm.jacobian(self.q) @ self.qdot
-        return self.arm.position_jacobian(self.q) @ self.qdot[:4]
+            self._achieved = self.arm.jacobian(self.q) @ self.qdot
+        else:
+            self._achieved = self.arm.position_jacobian(self.q) @ self.qdot[:4]
+        return self._achieved
 
     @property
     def residual(self) -> np.ndarray:
@@ -116,6 +201,93 @@ class Solution:
         if self.command.shape[0] != 6:
             return 0.0
         return angle_between(self.achieved[3:], self.scale * self.command[3:], self._negligible)
+
+
+class CompiledSolution(Solution):
+    """A :class:`Solution` backed by a compiled step's result array (``srsik.compiled``).
+
+    Built with two assignments; every attribute is read from the array on first access.
+    """
+
+    __slots__ = ("_results", "_solver")
+
+    def __init__(self, results: np.ndarray, solver: _NamedSolver) -> None:
+        self._results = results
+        self._solver = solver
+
+    def _cached(self, slot: str, value: object) -> object:
+        setattr(self, slot, value)
+        return value
+
+    @property
+    def qdot(self) -> np.ndarray:
+        try:
+            return self._qdot
+        except AttributeError:
+            return self._cached("_qdot", self._results[layout.QDOT : layout.QDOT + 7])  # type: ignore[return-value]
+
+    @property
+    def scale(self) -> float:
+        return float(self._results[layout.SCALE])
+
+    @property
+    def command(self) -> np.ndarray:
+        try:
+            return self._command
+        except AttributeError:
+            return self._cached("_command", _read_only(self._results, layout.COMMAND, 6))  # type: ignore[return-value]
+
+    @property
+    def measures(self) -> SingularityMeasures:
+        try:
+            return self._measures
+        except AttributeError:
+            return self._cached(  # type: ignore[return-value]
+                "_measures", compiled_results.measures(self._results, self._solver.arm)
+            )
+
+    @property
+    def method(self) -> str:
+        return self._solver.name
+
+    @property
+    def arm(self) -> SRSArm:
+        return self._solver.arm
+
+    @property
+    def q(self) -> np.ndarray:
+        try:
+            return self._q
+        except AttributeError:
+            return self._cached("_q", _read_only(self._results, layout.Q_COPY, 7))  # type: ignore[return-value]
+
+    @property
+    def regularized(self) -> tuple[str, ...]:
+        return compiled_results.regularized(self._results)
+
+    @property
+    def wrist_sigma_min(self) -> float:
+        return float(self._results[layout.WRIST_SIGMA_MIN])
+
+    @property
+    def limits(self) -> LimitStatus:
+        try:
+            return self._limits
+        except AttributeError:
+            return self._cached("_limits", compiled_results.limit_status(self._results))  # type: ignore[return-value]
+
+
+class _NamedSolver(Protocol):
+    arm: SRSArm
+
+    @property
+    def name(self) -> str: ...
+
+
+def _read_only(results: np.ndarray, start: int, length: int) -> np.ndarray:
+    view = results[start : start + length]
+    view.flags.writeable = False
+    return view
 
 
 @runtime_checkable

@@ -21,12 +21,21 @@ from __future__ import annotations
 
 import numbers
 from abc import ABC, abstractmethod
+from collections.abc import Callable, Iterable
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik._validation import as_scalar, as_vector, check_arm
+from srsik import compiled
+from srsik._validation import (
+    as_rows,
+    as_scalar,
+    as_values,
+    as_vector,
+    check_arm,
+)
 from srsik.arm import SRSArm
+from srsik.compiled import layout
 from srsik.decomposition import (
     DEFAULT_REGULARIZATION,
     Regularization,
@@ -34,11 +43,15 @@ from srsik.decomposition import (
     check_self_motion_defined,
     positioning_rates,
 )
-from srsik.exceptions import InvalidInputError, InvalidParameterError
+from srsik.exceptions import (
+    InvalidInputError,
+    InvalidParameterError,
+    UnsupportedConfigurationError,
+)
 from srsik.limits import DEFAULT_LIMIT_POLICY, LimitPolicy, LimitStatus, apply_limits
 from srsik.scaling import check_region_order, sc_factors
 from srsik.singularity import SingularityMeasures
-from srsik.solvers.base import Solution
+from srsik.solvers.base import CompiledSolution, Solution
 from srsik.state import ArmState, arm_state
 
 RULES = ("singularity_consistent", "path_factor")
@@ -168,6 +181,8 @@ class SingularityConsistentSolver(_PaperSolver):
         regularization: Thresholds of the bounded inverses near the ERRATA-5 sets.
         rule: ``"singularity_consistent"`` (default) or ``"path_factor"`` (see the module).
         limits: How to respect the arm's joint limits (default policy), or None to ignore them.
+        backend: ``"auto"`` (compiled with numba when it is installed), ``"compiled"`` or
+            ``"numpy"`` (the reference implementation). Both give the same results to ~1e-12.
     """
 
     def __init__(
@@ -178,12 +193,30 @@ class SingularityConsistentSolver(_PaperSolver):
         regularization: Regularization = DEFAULT_REGULARIZATION,
         rule: str = "singularity_consistent",
         limits: LimitPolicy | None = DEFAULT_LIMIT_POLICY,
+        backend: str = "auto",
     ) -> None:
         super().__init__(arm, rule, n, elbow_sign, regularization, limits)
+        self.backend = compiled.resolve_backend(backend)
+        self._name = f"srsik {self._suffix()}"
+        self._step: Callable[..., int] | None = None
+        self._parameters = compiled.step_parameters(
+            arm,
+            rule=rule,
+            n=self.n,
+            elbow_sign=self.elbow_sign,
+            regularization=regularization,
+            limits=limits,
+        )
+        self._batch_parameters = compiled.batch_parameters(self._parameters)
 
     @property
     def name(self) -> str:
-        return f"srsik {self._suffix()}"
+        return self._name
+
+    def _load_step(self) -> Callable[..., int]:
+        """The compiled step (imports numba on first use)."""
+        self._step = compiled.load().solve_step
+        return self._step
 
     def solve(
         self,
@@ -209,6 +242,106 @@ class SingularityConsistentSolver(_PaperSolver):
             UnsupportedConfigurationError: ``q`` is on the north pole or the internal
                 shoulder singularity, where n_sm = 0 and the decomposition is undefined.
         """
+        if self.backend == "compiled":
+            step = self._step or self._load_step()
+            if self.rule == "path_factor" or radial_velocity_over_s4 is not None:
+                ratio = self._path_ratio(radial_velocity_over_s4)
+            else:
+                ratio = 0.0
+            if type(self_motion_rate) is not float:
+                self_motion_rate = as_scalar(self_motion_rate, "self_motion_rate")
+            results = np.empty(layout.OUTPUT_SIZE)
+            try:
+                status = step(q, twist, self_motion_rate, ratio, self._parameters, results)
+            except TypeError:  # not float64 vectors: check and convert, then solve compiled
+                q, twist = as_vector(q, "q", (7,)), as_vector(twist, "twist", (6,))
+                status = step(q, twist, self_motion_rate, ratio, self._parameters, results)
+            if status == layout.OK:
+                return CompiledSolution(results, self)
+            # Bad input or an unsupported configuration: the reference raises the error.
+        return self._solve_reference(q, twist, self_motion_rate, radial_velocity_over_s4)
+
+    def solve_batch(
+        self,
+        q: ArrayLike,
+        twists: ArrayLike,
+        *,
+        self_motion_rates: ArrayLike = 0.0,
+        radial_velocities_over_s4: ArrayLike | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`solve` for many configurations at once (workspace studies, sampling).
+
+        Row i of the result is ``solve(q[i], twists[i], ...)``'s ``qdot`` and ``scale``; the
+        compiled backend runs the rows in parallel on all cores (numba threads).
+
+        Args:
+            q: Robot joint angles, (N, 7), radians.
+            twists: Flange twists [v; omega], (N, 6), world frame, or one (6,) for every row.
+            self_motion_rates: rad/s, a scalar or (N,).
+            radial_velocities_over_s4: Path-factor rule only (required there), m/s, a scalar
+                or (N,).
+
+        Returns:
+            (qdot, scale): (N, 7) joint rates in rad/s and the (N,) applied scales.
+
+        Raises:
+            InvalidInputError: bad shapes or non-finite entries (named by their first row).
+            UnsupportedConfigurationError: a row on the north pole or the internal shoulder
+                singularity (the message names the row).
+        """
+        compiled_backend = self.backend == "compiled"
+        q = as_rows(q, "q", 7, finite=not compiled_backend)  # the kernel checks its rows
+        count = q.shape[0]
+        twists = as_rows(twists, "twists", 6, count, finite=not compiled_backend)
+        rates = as_values(self_motion_rates, "self_motion_rates", count)
+        path_factor = self.rule == "path_factor"
+        if path_factor == (radial_velocities_over_s4 is None):
+            self._path_ratio(None if path_factor else 0.0)  # raises the matching error
+        ratios = as_values(
+            0.0 if radial_velocities_over_s4 is None else radial_velocities_over_s4,
+            "radial_velocities_over_s4",
+            count,
+        )
+        qdot, scale = np.empty((count, 7)), np.empty(count)
+        if compiled_backend:
+            status = np.empty(count, dtype=np.int64)
+            compiled.load().solve_batch(
+                q, twists, rates, ratios, self._batch_parameters, qdot, scale, status
+            )
+            failed = np.flatnonzero(status != layout.OK)
+            if failed.size == 0:
+                return qdot, scale
+            # The reference explains the first failing row (it raises).
+            row = int(failed[0])
+            as_vector(q[row], f"q[{row}]", (7,))  # raises for a non-finite row
+            as_vector(twists[row], f"twists[{row}]", (6,))
+            rows: Iterable[int] = (row,)
+        else:
+            rows = range(count)
+        for row in rows:
+            try:
+                solution = self._solve_reference(
+                    q[row],
+                    twists[row],
+                    float(rates[row]),
+                    float(ratios[row]) if path_factor else None,
+                )
+            except UnsupportedConfigurationError as error:
+                kind, configuration, detail = error._arguments
+                raise UnsupportedConfigurationError(
+                    kind, configuration, f"row {row}: {detail}"
+                ) from None
+            qdot[row], scale[row] = solution.qdot, solution.scale
+        return qdot, scale
+
+    def _solve_reference(
+        self,
+        q: ArrayLike,
+        twist: ArrayLike,
+        self_motion_rate: float,
+        radial_velocity_over_s4: float | None,
+    ) -> Solution:
+        """The numpy implementation of :meth:`solve` (the reference)."""
         state = self._state(q, (7,))
         twist = as_vector(twist, "twist", (6,))
         self_motion_rate = as_scalar(self_motion_rate, "self_motion_rate")

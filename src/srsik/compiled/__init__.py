@@ -1,0 +1,115 @@
+"""Compiled kernels (numba) of the singularity-consistent step, loaded on first use.
+
+``import srsik`` does not import numba: the kernels module is imported, and compiled or read from
+numba's on-disk cache, the first time a solver with the compiled backend solves. The numpy
+implementation stays the reference (``backend="numpy"``); ``tests/test_compiled.py`` compares
+the two.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from importlib.util import find_spec
+from types import ModuleType
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from srsik.compiled import layout
+from srsik.exceptions import InvalidParameterError
+from srsik.scaling import region_threshold
+
+if TYPE_CHECKING:
+    from srsik.arm import SRSArm
+    from srsik.decomposition import Regularization
+    from srsik.limits import LimitPolicy
+
+#: ``"auto"``: compiled when numba is installed, else numpy; ``"compiled"``: numba required.
+BACKENDS = ("auto", "compiled", "numpy")
+
+
+def available() -> bool:
+    """Whether numba is installed (checked without importing it)."""
+    return find_spec("numba") is not None
+
+
+@lru_cache(maxsize=1)
+def load() -> ModuleType:
+    """The kernels module (imports numba; compiles or loads the cached machine code lazily)."""
+    from srsik.compiled import kernels as module
+
+    return module
+
+
+def resolve_backend(backend: object) -> str:
+    """``"compiled"`` or ``"numpy"`` for a requested backend (one of :data:`BACKENDS`).
+
+    Raises:
+        InvalidParameterError: an unknown backend, or ``"compiled"`` without numba.
+    """
+    if backend not in BACKENDS:
+        raise InvalidParameterError("backend", backend, f"must be one of {BACKENDS}")
+    if backend == "numpy":
+        return "numpy"
+    if available():
+        return "compiled"
+    if backend == "compiled":
+        raise InvalidParameterError(
+            "backend", backend, "needs numba (pip install numba), or use backend='numpy'"
+        )
+    return "numpy"
+
+
+def step_parameters(
+    arm: SRSArm,
+    *,
+    rule: str,
+    n: int,
+    elbow_sign: int,
+    regularization: Regularization,
+    limits: LimitPolicy | None,
+) -> np.ndarray:
+    """The read-only parameter array of one solver for the compiled step."""
+    p = np.zeros(layout.PARAMETER_SIZE)
+    p[[layout.D_BS, layout.D_SE, layout.D_EW, layout.D_WF]] = arm.d_bs, arm.d_se, arm.d_ew, arm.d_wf
+    p[layout.REGION_ORDER] = n
+    p[layout.REGION_THRESHOLD] = region_threshold(n)
+    p[layout.DIAGNOSTICS] = 1.0
+    p[layout.ELBOW_SIGN] = elbow_sign
+    p[layout.RULE] = (
+        layout.RULE_PATH_FACTOR if rule == "path_factor" else layout.RULE_SINGULARITY_CONSISTENT
+    )
+    p[layout.SHOULDER_THRESHOLD] = regularization.shoulder
+    p[layout.PLANAR_THRESHOLD] = regularization.planar
+    p[layout.WRIST_THRESHOLD] = regularization.wrist
+    # SRSArm skips an identity joint map; so does the kernel (bit-for-bit the same inputs).
+    identity = arm.joint_signs == (1,) * 7 and arm.joint_offsets == (0.0,) * 7
+    p[layout.HAS_JOINT_MAP] = 0.0 if identity else 1.0
+    p[layout.JOINT_SIGNS : layout.JOINT_SIGNS + 7] = arm.joint_signs
+    p[layout.JOINT_OFFSETS : layout.JOINT_OFFSETS + 7] = arm.joint_offsets
+    if arm.base_pose is not None:
+        p[layout.HAS_BASE] = 1.0
+        p[layout.BASE_ROTATION : layout.BASE_ROTATION + 9] = np.array(arm.base_pose)[:3, :3].ravel()
+    if arm.position_limits is not None:
+        p[layout.HAS_POSITION_LIMITS] = 1.0
+        table = np.array(arm.position_limits)
+        p[layout.LOWER_LIMITS : layout.LOWER_LIMITS + 7] = table[:, 0]
+        p[layout.UPPER_LIMITS : layout.UPPER_LIMITS + 7] = table[:, 1]
+    if arm.velocity_limits is not None:
+        p[layout.HAS_VELOCITY_LIMITS] = 1.0
+        p[layout.MAX_RATES : layout.MAX_RATES + 7] = arm.velocity_limits
+    if limits is not None:
+        p[layout.LIMITS_ON] = 1.0
+        p[layout.POSITION_GAIN] = limits.position_gain
+        p[layout.SELF_MOTION_GAIN] = limits.self_motion_gain
+        p[layout.SELF_MOTION_SPEED] = limits.self_motion_speed
+    p.flags.writeable = False
+    return p
+
+
+def batch_parameters(step: np.ndarray) -> np.ndarray:
+    """The parameters of a batch: those of the step without the per-step diagnostics."""
+    p = step.copy()
+    p[layout.DIAGNOSTICS] = 0.0
+    p.flags.writeable = False
+    return p

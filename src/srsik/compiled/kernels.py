@@ -1,0 +1,621 @@
+"""Compiled (numba) kernels of the singularity-consistent step (eqs. 6-23) and its batch form.
+
+The numpy implementation (:mod:`srsik.state`, :mod:`srsik.decomposition`, :mod:`srsik.limits`,
+:mod:`srsik.solvers.singularity_consistent`) is the reference; every function here names the one
+it mirrors, and ``tests/test_compiled.py`` compares the two to 1e-12. The step works on scalars
+(no heap allocation) except near the ERRATA-5 sets, where a bounded inverse may act: there it
+calls the same SVD-based filter as the reference (:func:`srsik.linalg.filtered_pinv`).
+
+Importing this module imports numba; ``srsik.compiled.load`` does so on first use only.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange, types
+
+from srsik.compiled.layout import (
+    AVOIDANCE_RATE,
+    BASE_ROTATION,
+    C3,
+    C5,
+    COMMAND,
+    D_EW,
+    D_SE,
+    D_WF,
+    DIAGNOSTICS,
+    ELBOW_SIGN,
+    HAS_BASE,
+    HAS_JOINT_MAP,
+    HAS_POSITION_LIMITS,
+    HAS_VELOCITY_LIMITS,
+    JOINT_OFFSETS,
+    JOINT_SIGNS,
+    LIMITING_JOINTS,
+    LIMITS_ON,
+    LOWER_LIMITS,
+    MAX_RATES,
+    NON_FINITE_INPUT,
+    OK,
+    OUTPUT_SIZE,
+    PLANAR_ACTIVE,
+    PLANAR_THRESHOLD,
+    POSITION_GAIN,
+    Q_COPY,
+    QDOT,
+    R_S,
+    REGION_ORDER,
+    REGION_THRESHOLD,
+    RULE,
+    RULE_PATH_FACTOR,
+    S2,
+    S4,
+    S6,
+    SCALE,
+    SELF_MOTION_GAIN,
+    SELF_MOTION_SPEED,
+    SELF_MOTION_UNDEFINED,
+    SHOULDER_ACTIVE,
+    SHOULDER_INDEX,
+    SHOULDER_THRESHOLD,
+    UPPER_LIMITS,
+    VELOCITY_SCALE,
+    WRIST_ACTIVE,
+    WRIST_AT_SHOULDER,
+    WRIST_SIGMA_MIN,
+    WRIST_THRESHOLD,
+    WRONG_SHAPE,
+)
+
+# Mirrors of the reference's constants (imported, so the two cannot drift apart).
+from srsik.decomposition import SELF_MOTION_DEGENERACY_TOLERANCE
+from srsik.decomposition import SWIVEL_ROUND_OFF as _SWIVEL_ROUND_OFF
+from srsik.decomposition import WRIST_KERNEL_ROUND_OFF as _WRIST_KERNEL_ROUND_OFF
+from srsik.state import WRIST_AT_SHOULDER_TOLERANCE
+
+#: Relative margin above a filter threshold within which the exact SVD decides whether the
+#: filter acts (the closed-form smallest singular value is accurate to ~1e-15 absolute).
+_FILTER_MARGIN = 1e-6
+_MOVES = 1e-9  # srsik.limits.NULL_COMPONENT_MOVES: a joint the self-motion moves
+
+
+@njit(cache=True)
+def _sc_factors(s4: float, c4: float, n: int, threshold: float) -> tuple[float, float]:
+    """srsik.scaling.sc_factors: (b_z, b_z / S4), eq. (17) from the nearest zero of S4.
+
+    Outside the region (|S4| > eps, ``threshold``) b_z = sgn(S4) and b_z / S4 = 1 / |S4|
+    without an atan2 (at the edge both forms agree, b_z being C1 there).
+    """
+    if abs(s4) > threshold:
+        return math.copysign(1.0, s4), 1.0 / abs(s4)
+    if c4 >= 0.0:
+        delta, parity = math.atan2(s4, c4), 1.0
+    else:
+        delta, parity = math.atan2(-s4, -c4), -1.0
+    if abs(delta) <= math.pi / 2.0 ** (n + 1):
+        ratio = 1.0
+        for j in range(n):
+            ratio *= 2.0 * math.cos(2.0**j * delta)
+        return parity * math.sin(2.0**n * delta), ratio
+    return parity * math.copysign(1.0, delta), 1.0 / abs(s4)
+
+
+@njit(cache=True)
+def _model_angle(q: np.ndarray, p: np.ndarray, i: int, mapped: bool) -> float:
+    """srsik.SRSArm.to_model for joint i: joint_signs * theta + joint_offsets."""
+    return p[JOINT_SIGNS + i] * q[i] + p[JOINT_OFFSETS + i] if mapped else q[i]
+
+
+@njit(cache=True)
+def _filtered_pinv_svd(
+    matrix: np.ndarray, threshold: float, rhs: np.ndarray
+) -> tuple[np.ndarray, float, bool, np.ndarray]:
+    """srsik.linalg.filtered_pinv applied to ``rhs``: (x, sigma_min, active, kernel row)."""
+    u, sigma, vt = np.linalg.svd(matrix, full_matrices=True)
+    rank = sigma.shape[0]
+    t2 = threshold * threshold
+    inverse = np.empty(rank)
+    active = False
+    for i in range(rank):
+        if sigma[i] < threshold:
+            inverse[i] = sigma[i] * (2.0 * t2 - sigma[i] * sigma[i]) / (t2 * t2)
+            active = True
+        else:
+            inverse[i] = 1.0 / sigma[i]
+    # pinv @ rhs = sum_r vt[r] inverse[r] (u[:, r] . rhs)
+    x = np.zeros(vt.shape[0])
+    for r in range(rank):
+        weight = 0.0
+        for i in range(u.shape[0]):
+            weight += u[i, r] * rhs[i]
+        x += vt[r] * (inverse[r] * weight)
+    return x, sigma[rank - 1], active, _wrist_kernel(vt, sigma[rank - 1])
+
+
+@njit(cache=True)
+def _wrist_kernel(vt: np.ndarray, sigma_min: float) -> np.ndarray:
+    """srsik.decomposition.wrist_kernel."""
+    last = vt.shape[0] - 1
+    if sigma_min > _WRIST_KERNEL_ROUND_OFF:
+        return vt[last].copy()
+    for axis in (3, 0):
+        a, b = vt[last - 1, axis], vt[last, axis]
+        projection = a * vt[last - 1] + b * vt[last]
+        norm = math.sqrt(np.sum(projection * projection))
+        if norm > 1e-6:
+            return projection / norm
+    return vt[last].copy()
+
+
+@njit(cache=True)
+def _det3(
+    a0: float,
+    a1: float,
+    a2: float,
+    b0: float,
+    b1: float,
+    b2: float,
+    c0: float,
+    c1: float,
+    c2: float,
+) -> float:
+    """Determinant of the 3x3 matrix with columns a, b, c."""
+    return a0 * (b1 * c2 - b2 * c1) - b0 * (a1 * c2 - a2 * c1) + c0 * (a1 * b2 - a2 * b1)
+
+
+@njit(cache=True)
+def _smallest_eigenvalue3(
+    g00: float, g01: float, g02: float, g11: float, g12: float, g22: float
+) -> float:
+    """Smallest eigenvalue of a symmetric 3x3 matrix (trigonometric closed form)."""
+    off = g01 * g01 + g02 * g02 + g12 * g12
+    mean = (g00 + g11 + g22) / 3.0
+    p2 = (g00 - mean) ** 2 + (g11 - mean) ** 2 + (g22 - mean) ** 2 + 2.0 * off
+    p = math.sqrt(p2 / 6.0)
+    if p == 0.0:
+        return mean
+    b00, b11, b22 = (g00 - mean) / p, (g11 - mean) / p, (g22 - mean) / p
+    b01, b02, b12 = g01 / p, g02 / p, g12 / p
+    half_det = 0.5 * _det3(b00, b01, b02, b01, b11, b12, b02, b12, b22)
+    half_det = min(1.0, max(-1.0, half_det))
+    phi = math.acos(half_det) / 3.0
+    return mean + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
+
+
+@njit(cache=True)
+def _positive_definite_above(
+    g00: float, g01: float, g02: float, g11: float, g12: float, g22: float, shift: float
+) -> bool:
+    """Whether G - shift I is positive definite (G symmetric 3x3): Sylvester's criterion.
+
+    Equivalent to: the smallest eigenvalue of G exceeds ``shift``.
+    """
+    a, b, c = g00 - shift, g11 - shift, g22 - shift
+    if a <= 0.0 or a * b - g01 * g01 <= 0.0:
+        return False
+    return _det3(a, g01, g02, g01, b, g12, g02, g12, c) > 0.0
+
+
+@njit(cache=True)
+def _rate_bounds(q: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """srsik.limits.rate_bounds for robot angles q (7,)."""
+    lower = np.full(7, -np.inf)
+    upper = np.full(7, np.inf)
+    if p[HAS_VELOCITY_LIMITS] != 0.0:
+        for i in range(7):
+            lower[i] = -p[MAX_RATES + i]
+            upper[i] = p[MAX_RATES + i]
+    if p[HAS_POSITION_LIMITS] != 0.0:
+        gain = p[POSITION_GAIN]
+        for i in range(7):
+            high, low = p[UPPER_LIMITS + i], p[LOWER_LIMITS + i]
+            upper[i] = min(upper[i], max(gain * (high - q[i]), 0.0))
+            lower[i] = max(lower[i], min(-gain * (q[i] - low), 0.0))
+    return lower, upper
+
+
+@njit(cache=True)
+def _avoidance_rate(q: np.ndarray, null: np.ndarray, p: np.ndarray) -> float:
+    """srsik.limits.avoidance_rate: self-motion speed along ``null`` that lowers H(q)."""
+    gain = p[SELF_MOTION_GAIN]
+    if p[HAS_POSITION_LIMITS] == 0.0 or gain == 0.0:
+        return 0.0
+    dot = 0.0
+    for i in range(7):
+        low, high = p[LOWER_LIMITS + i], p[UPPER_LIMITS + i]
+        if math.isfinite(low) and math.isfinite(high):
+            middle, half = 0.5 * (low + high), 0.5 * (high - low)
+            dot += 2.0 * (q[i] - middle) / half**2 * null[i]
+    rate = -gain * dot
+    speed = p[SELF_MOTION_SPEED]
+    return max(-speed, min(speed, rate))
+
+
+@njit(cache=True)
+def _best_scale(
+    task: np.ndarray, null: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> tuple[float, float, float, int, int]:
+    """srsik.limits._best_scale: (kappa, mu_low, mu_high, binding joint, second binding joint),
+    -1 for no joint."""
+    kappa, first_joint, second_joint = 1.0, -1, -1
+    for i in range(7):
+        if abs(null[i]) > _MOVES:
+            continue
+        if task[i] > 0.0 and task[i] > upper[i]:
+            limit = upper[i] / task[i]
+        elif task[i] < 0.0 and task[i] < lower[i]:
+            limit = lower[i] / task[i]
+        else:
+            continue
+        if limit < kappa:
+            kappa, first_joint, second_joint = limit, i, -1
+    # The mu interval ends, c + kappa d, of the joints the self-motion moves.
+    first = np.empty(7)
+    second = np.empty(7)
+    slope = np.empty(7)
+    moving = np.empty(7, dtype=np.int64)
+    count = 0
+    for i in range(7):
+        nm = null[i]
+        if abs(nm) > _MOVES:
+            first[count] = (lower[i] if nm > 0 else upper[i]) / nm
+            second[count] = (upper[i] if nm > 0 else lower[i]) / nm
+            slope[count] = -task[i] / nm
+            moving[count] = i
+            count += 1
+    smallest, best_i, best_j = np.inf, -1, -1
+    for i in range(count):  # row-major, strict <: numpy's argmin picks the first minimum
+        for j in range(count):
+            gap_slope = slope[j] - slope[i]
+            if gap_slope < 0.0:
+                crossing = (second[j] - first[i]) / -gap_slope
+                if crossing < smallest:
+                    smallest, best_i, best_j = crossing, i, j
+    if best_i >= 0 and smallest < kappa:
+        kappa = max(smallest, 0.0)
+        a, b = moving[best_i], moving[best_j]
+        first_joint, second_joint = min(a, b), (max(a, b) if a != b else -1)
+    if count == 0:
+        return kappa, -np.inf, np.inf, first_joint, second_joint
+    mu_low, mu_high = -np.inf, np.inf
+    for i in range(count):  # (bound - kappa task) / null: no cancellation of large ends
+        j = moving[i]
+        nm = null[j]
+        mu_low = max(mu_low, ((lower[j] if nm > 0 else upper[j]) - kappa * task[j]) / nm)
+        mu_high = min(mu_high, ((upper[j] if nm > 0 else lower[j]) - kappa * task[j]) / nm)
+    return kappa, mu_low, max(mu_low, mu_high), first_joint, second_joint
+
+
+@njit(cache=True)
+def _apply_limits(q: np.ndarray, p: np.ndarray, out: np.ndarray, null: np.ndarray) -> None:
+    """srsik.limits.apply_limits on the task rates in out[QDOT:QDOT+7] (robot convention)."""
+    task = out[QDOT : QDOT + 7].copy()
+    lower, upper = _rate_bounds(q, p)
+    kappa, mu_low, mu_high, joint_a, joint_b = _best_scale(task, null, lower, upper)
+    desired = _avoidance_rate(q, null, p)
+    rate = min(max(desired, mu_low), mu_high) if math.isfinite(mu_low) else desired
+    if kappa == 1.0 and rate == 0.0:
+        return
+    for i in range(7):  # clipped as in srsik.limits.apply_limits
+        out[QDOT + i] = min(max(kappa * task[i] + rate * null[i], lower[i]), upper[i])
+    out[VELOCITY_SCALE] = kappa
+    out[AVOIDANCE_RATE] = rate
+    out[LIMITING_JOINTS] = joint_a
+    out[LIMITING_JOINTS + 1] = joint_b
+
+
+# Inputs of any layout (a strided q or twist is solved without a copy), writable or not.
+_VECTOR = types.Array(types.float64, 1, "A", readonly=True)
+_PARAMETERS = types.Array(types.float64, 1, "C", readonly=True)
+_STEP_SIGNATURE = types.int64(
+    _VECTOR, _VECTOR, types.float64, types.float64, _PARAMETERS, types.float64[::1]
+)
+
+
+@njit(_STEP_SIGNATURE, cache=True)
+def solve_step(
+    q: np.ndarray,
+    twist: np.ndarray,
+    self_motion_rate: float,
+    radial_velocity_over_s4: float,
+    p: np.ndarray,
+    out: np.ndarray,
+) -> int:
+    """One SingularityConsistentSolver.solve (eqs. 6-23 and the limits) into ``out``.
+
+    Args:
+        q: robot joint angles (7,), rad; twist: flange [v; omega] (6,), world frame.
+        self_motion_rate: rad/s along the unit null vector; radial_velocity_over_s4: the
+            path-factor rule's ratio (ignored by the SC rule).
+        p: parameters (``srsik.compiled.layout``); out: results (OUTPUT_SIZE,).
+
+    Returns:
+        A status code of ``srsik.compiled.layout`` (OK, or why the reference must decide).
+    """
+    if q.shape[0] != 7 or twist.shape[0] != 6:
+        return WRONG_SHAPE
+    for i in range(7):
+        if not math.isfinite(q[i]):
+            return NON_FINITE_INPUT
+    for i in range(6):
+        if not math.isfinite(twist[i]):
+            return NON_FINITE_INPUT
+    if not (math.isfinite(self_motion_rate) and math.isfinite(radial_velocity_over_s4)):
+        return NON_FINITE_INPUT
+    d3, d5, d_wf = p[D_SE], p[D_EW], p[D_WF]
+
+    # --- ArmState (srsik.state.arm_state) -------------------------------------------
+    mapped = p[HAS_JOINT_MAP] != 0.0
+    # Model angles q1..q6 (q7 does not enter the step): joint_signs * theta + joint_offsets.
+    m1, m2, m3 = (
+        _model_angle(q, p, 0, mapped),
+        _model_angle(q, p, 1, mapped),
+        _model_angle(q, p, 2, mapped),
+    )
+    m4, m5, m6 = (
+        _model_angle(q, p, 3, mapped),
+        _model_angle(q, p, 4, mapped),
+        _model_angle(q, p, 5, mapped),
+    )
+    s1, c1 = math.sin(m1), math.cos(m1)
+    s2, c2 = math.sin(m2), math.cos(m2)
+    s3, c3 = math.sin(m3), math.cos(m3)
+    s4, c4 = math.sin(m4), math.cos(m4)
+    s5, c5 = math.sin(m5), math.cos(m5)
+    s6, c6 = math.sin(m6), math.cos(m6)
+    # cos^2(q4/2), from C4 except near the folded arm, where (1 + C4) / 2 cancels.
+    half2 = 0.5 * (1.0 + c4) if c4 > -0.5 else math.cos(0.5 * m4) ** 2
+    radial = (d3 - d5) + 2.0 * d5 * half2  # srsik.arm.triangle_legs
+    lateral = d5 * s4
+    r_s = math.sqrt(radial * radial + lateral * lateral)
+    if r_s <= WRIST_AT_SHOULDER_TOLERANCE * (d3 + d5):
+        return WRIST_AT_SHOULDER
+    sa, ca = lateral / r_s, radial / r_s
+    sb, cb = d3 * s4 / r_s, ((d5 - d3) + 2.0 * d3 * half2) / r_s
+    c_term = radial * s2 + d5 * c2 * c3 * s4  # eq. (8), srsik.state.self_motion_terms
+    n0, n1, n2 = -d5 * c3 * s4, d5 * s2 * s3 * s4, c_term
+    gram = c_term * c_term + (d5 * s4) ** 2 * (c3 * c3 + (s2 * s3) ** 2)
+    norm = math.sqrt(gram)
+    if norm <= SELF_MOTION_DEGENERACY_TOLERANCE * r_s:
+        return SELF_MOTION_UNDEFINED
+    # R123 = Rz(q1) Ry(q2) Rz(q3), rows r0, r1, r2.
+    r00, r01, r02 = c1 * c2 * c3 - s1 * s3, -c1 * c2 * s3 - s1 * c3, c1 * s2
+    r10, r11, r12 = s1 * c2 * c3 + c1 * s3, -s1 * c2 * s3 + c1 * c3, s1 * s2
+    r20, r21, r22 = -s2 * c3, s2 * s3, c2
+    # {W} = R123 Ry(alpha), eq. (6): columns x_w, y_w (= R123 y), z_w = e_z (eq. 7).
+    xw0, xw1, xw2 = r00 * ca - r02 * sa, r10 * ca - r12 * sa, r20 * ca - r22 * sa
+    yw0, yw1, yw2 = r01, r11, r21
+    ez0, ez1, ez2 = r00 * sa + r02 * ca, r10 * sa + r12 * ca, r20 * sa + r22 * ca
+    # Flange axis R123 Ry(q4) Rz(q5) Ry(q6) e_z; the lever from the wrist centre to the flange.
+    u0, u1, u2 = c4 * c5 * s6 + s4 * c6, s5 * s6, -s4 * c5 * s6 + c4 * c6
+    lever0 = d_wf * (r00 * u0 + r01 * u1 + r02 * u2)
+    lever1 = d_wf * (r10 * u0 + r11 * u1 + r12 * u2)
+    lever2 = d_wf * (r20 * u0 + r21 * u1 + r22 * u2)
+
+    # --- the twist in the model base frame (SRSArm.vector_to_model) -------------------
+    v0, v1, v2, w0, w1, w2 = twist[0], twist[1], twist[2], twist[3], twist[4], twist[5]
+    has_base = p[HAS_BASE] != 0.0
+    if has_base:
+        b = p[BASE_ROTATION : BASE_ROTATION + 9]
+        v0, v1, v2 = (
+            v0 * b[0] + v1 * b[3] + v2 * b[6],
+            v0 * b[1] + v1 * b[4] + v2 * b[7],
+            v0 * b[2] + v1 * b[5] + v2 * b[8],
+        )
+        w0, w1, w2 = (
+            w0 * b[0] + w1 * b[3] + w2 * b[6],
+            w0 * b[1] + w1 * b[4] + w2 * b[7],
+            w0 * b[2] + w1 * b[5] + w2 * b[8],
+        )
+    # Wrist-centre velocity of the flange twist (rigid body W-F): v - omega x lever.
+    pv0 = v0 - (w1 * lever2 - w2 * lever1)
+    pv1 = v1 - (w2 * lever0 - w0 * lever2)
+    pv2 = v2 - (w0 * lever1 - w1 * lever0)
+
+    path_factor = p[RULE] == RULE_PATH_FACTOR
+    for i in range(6):
+        out[COMMAND + i] = twist[i]
+    if path_factor:  # SingularityConsistentSolver._followed_twist: radial speed S4 * ratio
+        scale, scale_over_s4 = 1.0, 0.0
+        correction = s4 * radial_velocity_over_s4 - (pv0 * ez0 + pv1 * ez1 + pv2 * ez2)
+        v0, v1, v2 = v0 + correction * ez0, v1 + correction * ez1, v2 + correction * ez2
+        if has_base:  # SRSArm.vector_from_model
+            b = p[BASE_ROTATION : BASE_ROTATION + 9]
+            out[COMMAND + 0] = b[0] * v0 + b[1] * v1 + b[2] * v2
+            out[COMMAND + 1] = b[3] * v0 + b[4] * v1 + b[5] * v2
+            out[COMMAND + 2] = b[6] * v0 + b[7] * v1 + b[8] * v2
+            out[COMMAND + 3] = b[0] * w0 + b[1] * w1 + b[2] * w2
+            out[COMMAND + 4] = b[3] * w0 + b[4] * w1 + b[5] * w2
+            out[COMMAND + 5] = b[6] * w0 + b[7] * w1 + b[8] * w2
+        else:
+            out[COMMAND + 0], out[COMMAND + 1], out[COMMAND + 2] = v0, v1, v2
+        pv0 = v0 - (w1 * lever2 - w2 * lever1)
+        pv1 = v1 - (w2 * lever0 - w0 * lever2)
+        pv2 = v2 - (w0 * lever1 - w1 * lever0)
+    else:
+        b_z, b_z_over_s4 = _sc_factors(s4, c4, int(p[REGION_ORDER]), p[REGION_THRESHOLD])
+        scale, scale_over_s4 = p[ELBOW_SIGN] * b_z, p[ELBOW_SIGN] * b_z_over_s4
+    # In {W}: the wrist velocity and the flange angular velocity.
+    px, py, pz = (
+        xw0 * pv0 + xw1 * pv1 + xw2 * pv2,
+        yw0 * pv0 + yw1 * pv1 + yw2 * pv2,
+        ez0 * pv0 + ez1 * pv1 + ez2 * pv2,
+    )
+    ox, oy, oz = (
+        xw0 * w0 + xw1 * w1 + xw2 * w2,
+        yw0 * w0 + yw1 * w1 + yw2 * w2,
+        ez0 * w0 + ez1 * w1 + ez2 * w2,
+    )
+    radial_rate_over_s4 = radial_velocity_over_s4 if path_factor else scale_over_s4 * pz
+
+    # --- positioning subchain (srsik.decomposition.positioning_rates, eqs. 12-15, 23) --
+    a00, a01, a02, a03 = r_s * s2 * s3, r_s * c3, 0.0, d5 * cb  # W J-bar_v (eq. 12)
+    a10, a11, a12, a13 = r_s * (ca * s2 * c3 + sa * c2), -r_s * ca * s3, r_s * sa, 0.0
+    planar_threshold = p[PLANAR_THRESHOLD] * (d3 + d5)
+    g00 = a00 * a00 + a01 * a01 + a02 * a02 + a03 * a03
+    g01 = a00 * a10 + a01 * a11 + a02 * a12 + a03 * a13
+    g11 = a10 * a10 + a11 * a11 + a12 * a12 + a13 * a13
+    determinant = g00 * g11 - g01 * g01
+    planar_active = False
+    # sigma_min(A) > threshold (with a margin) iff A A^T - t^2 I is positive definite.
+    shift = planar_threshold**2 * (1.0 + _FILTER_MARGIN)
+    if g00 > shift and (g00 - shift) * (g11 - shift) - g01 * g01 > 0.0:
+        # Exact pinv = A^T (A A^T)^-1.
+        y0 = (g11 * px - g01 * py) / determinant
+        y1 = (g00 * py - g01 * px) / determinant
+        q00, q01 = a00 * y0 + a10 * y1, a01 * y0 + a11 * y1
+        q02, q03 = a02 * y0 + a12 * y1, a03 * y0 + a13 * y1
+    else:
+        planar = np.array([[a00, a01, a02, a03], [a10, a11, a12, a13]])
+        q0, _, planar_active, _ = _filtered_pinv_svd(planar, planar_threshold, np.array([px, py]))
+        q00, q01, q02, q03 = q0[0], q0[1], q0[2], q0[3]
+    k = r_s * r_s * cb  # the corrected bracket of eq. (14)
+    e0 = k * s3 * (s2 + sa * ca * c2 * c3)
+    e1 = k * (2.0 * sa * sa * c2 * c2 * c3 + s2 * s2 * c3 + sa * ca * s2 * c2 * (1.0 + c3 * c3))
+    e2 = k * c2 * s3 * sa * (c2 * c3 * ca - s2 * sa)
+    e3 = -r_s * gram / d5
+    shoulder_threshold = (p[SHOULDER_THRESHOLD] * r_s) ** 2  # srsik.linalg.filtered_reciprocal
+    shoulder_active = abs(gram) < shoulder_threshold
+    if shoulder_active:
+        t2 = shoulder_threshold * shoulder_threshold
+        inverse_gram = gram * (2.0 * t2 - gram * gram) / (t2 * t2)
+    else:
+        inverse_gram = 1.0 / gram
+    leak = d5 * q03 * inverse_gram / r_s
+    along = radial_rate_over_s4 * inverse_gram / d3
+    qp0 = scale * (q00 + e0 * leak) + e0 * along
+    qp1 = scale * (q01 + e1 * leak) + e1 * along
+    qp2 = scale * (q02 + e2 * leak) + e2 * along
+    qp3 = scale * (q03 + e3 * leak) + e3 * along
+
+    # --- orientation (srsik.decomposition._complete_rates, eqs. 21-22) ----------------
+    # Relative wrist angular velocity: scale W omega_7 - W omega_4 (forearm Jacobian).
+    rel0 = scale * ox - ((-s2 * c3 * ca - sa * c2) * qp0 + ca * s3 * qp1 - sa * qp2)
+    rel1 = scale * oy - (s2 * s3 * qp0 + c3 * qp1 + qp3)
+    rel2 = scale * oz - ((-s2 * c3 * sa + ca * c2) * qp0 + sa * s3 * qp1 + ca * qp2)
+    # Normalised J-bar_omega, columns m0..m3 (the fourth is the self-motion, ERRATA item 4).
+    m00, m10, m20 = sb, 0.0, cb
+    m01, m11, m21 = -cb * s5, c5, sb * s5
+    m02, m12, m22 = sb * c6 + cb * c5 * s6, s5 * s6, cb * c6 - sb * c5 * s6
+    m03, m13, m23 = 0.0, 0.0, r_s * s2 / norm
+    h00 = m00 * m00 + m01 * m01 + m02 * m02 + m03 * m03
+    h01 = m00 * m10 + m01 * m11 + m02 * m12 + m03 * m13
+    h02 = m00 * m20 + m01 * m21 + m02 * m22 + m03 * m23
+    h11 = m10 * m10 + m11 * m11 + m12 * m12 + m13 * m13
+    h12 = m10 * m20 + m11 * m21 + m12 * m22 + m13 * m23
+    h22 = m20 * m20 + m21 * m21 + m22 * m22 + m23 * m23
+    wrist_threshold = p[WRIST_THRESHOLD]
+    wrist_active = False
+    if _positive_definite_above(
+        h00, h01, h02, h11, h12, h22, wrist_threshold**2 * (1.0 + _FILTER_MARGIN)
+    ):
+        # Exact pinv = M^T (M M^T)^-1 (adjugate), kernel = the 4D cross product of the rows.
+        i00, i01, i02 = h11 * h22 - h12 * h12, h02 * h12 - h01 * h22, h01 * h12 - h02 * h11
+        i11, i12, i22 = h00 * h22 - h02 * h02, h01 * h02 - h00 * h12, h00 * h11 - h01 * h01
+        det = h00 * i00 + h01 * i01 + h02 * i02
+        y0 = (i00 * rel0 + i01 * rel1 + i02 * rel2) / det
+        y1 = (i01 * rel0 + i11 * rel1 + i12 * rel2) / det
+        y2 = (i02 * rel0 + i12 * rel1 + i22 * rel2) / det
+        x0 = m00 * y0 + m10 * y1 + m20 * y2
+        x1 = m01 * y0 + m11 * y1 + m21 * y2
+        x2 = m02 * y0 + m12 * y1 + m22 * y2
+        x3 = m03 * y0 + m13 * y1 + m23 * y2
+        k0 = _det3(m01, m11, m21, m02, m12, m22, m03, m13, m23)
+        k1 = -_det3(m00, m10, m20, m02, m12, m22, m03, m13, m23)
+        k2 = _det3(m00, m10, m20, m01, m11, m21, m03, m13, m23)
+        k3 = -_det3(m00, m10, m20, m01, m11, m21, m02, m12, m22)
+        length = math.sqrt(k0 * k0 + k1 * k1 + k2 * k2 + k3 * k3)
+        k0, k1, k2, k3 = k0 / length, k1 / length, k2 / length, k3 / length
+        wrist_sigma_min = math.nan  # only computed with the diagnostics
+        if p[DIAGNOSTICS] != 0.0:
+            smallest = _smallest_eigenvalue3(h00, h01, h02, h11, h12, h22)
+            wrist_sigma_min = math.sqrt(max(smallest, 0.0))
+    else:
+        wrist = np.array([[m00, m01, m02, m03], [m10, m11, m12, m13], [m20, m21, m22, m23]])
+        x, wrist_sigma_min, wrist_active, kernel = _filtered_pinv_svd(
+            wrist, wrist_threshold, np.array([rel0, rel1, rel2])
+        )
+        x0, x1, x2, x3 = x[0], x[1], x[2], x[3]
+        k0, k1, k2, k3 = kernel[0], kernel[1], kernel[2], kernel[3]
+    # Sign of the null vector (srsik.decomposition.null_vector_flipped): positive swivel about
+    # e_z; without a swivel (S6 = 0), joint 5's component positive.
+    if abs(k3) <= _SWIVEL_ROUND_OFF:
+        flip = k0 < 0.0
+    else:
+        swivel = k3 * s2
+        flip = swivel < 0.0 or (swivel == 0.0 and k3 < 0.0)
+    if flip:
+        k0, k1, k2, k3 = -k0, -k1, -k2, -k3
+    if self_motion_rate != 0.0:
+        x0 += self_motion_rate * k0
+        x1 += self_motion_rate * k1
+        x2 += self_motion_rate * k2
+        x3 += self_motion_rate * k3
+
+    # --- joint rates of eq. (23), robot convention (SRSArm.rates_from_model) -----------
+    sm, sk = x3 / norm, k3 / norm
+    model_rates = (qp0 + sm * n0, qp1 + sm * n1, qp2 + sm * n2, qp3, x0, x1, x2)
+    null_model = (sk * n0, sk * n1, sk * n2, 0.0, k0, k1, k2)
+    for i in range(7):
+        out[QDOT + i] = p[JOINT_SIGNS + i] * model_rates[i] if mapped else model_rates[i]
+        out[Q_COPY + i] = q[i]
+    out[VELOCITY_SCALE] = 1.0
+    out[AVOIDANCE_RATE] = 0.0
+    out[LIMITING_JOINTS] = -1.0
+    out[LIMITING_JOINTS + 1] = -1.0
+    if p[LIMITS_ON] != 0.0 and (p[HAS_POSITION_LIMITS] != 0.0 or p[HAS_VELOCITY_LIMITS] != 0.0):
+        null = np.empty(7)
+        for i in range(7):
+            null[i] = p[JOINT_SIGNS + i] * null_model[i] if mapped else null_model[i]
+        _apply_limits(q, p, out, null)
+    out[SCALE] = scale * out[VELOCITY_SCALE]
+    out[S4], out[R_S], out[S2], out[C3] = s4, r_s, s2, c3
+    out[SHOULDER_INDEX], out[S6], out[C5] = norm / r_s, s6, c5
+    out[WRIST_SIGMA_MIN] = wrist_sigma_min
+    out[PLANAR_ACTIVE] = 1.0 if planar_active else 0.0
+    out[SHOULDER_ACTIVE] = 1.0 if shoulder_active else 0.0
+    out[WRIST_ACTIVE] = 1.0 if wrist_active else 0.0
+    return OK
+
+
+_BATCH_SIGNATURE = types.void(
+    types.Array(types.float64, 2, "A", readonly=True),
+    types.Array(types.float64, 2, "A", readonly=True),
+    types.Array(types.float64, 1, "C", readonly=True),
+    types.Array(types.float64, 1, "C", readonly=True),
+    _PARAMETERS,
+    types.float64[:, ::1],
+    types.float64[::1],
+    types.int64[::1],
+)
+_ROWS_PER_TASK = 256
+
+
+@njit(_BATCH_SIGNATURE, cache=True, parallel=True)
+def solve_batch(
+    q: np.ndarray,
+    twists: np.ndarray,
+    self_motion_rates: np.ndarray,
+    radial_velocities_over_s4: np.ndarray,
+    p: np.ndarray,
+    qdot: np.ndarray,
+    scale: np.ndarray,
+    status: np.ndarray,
+) -> None:
+    """:func:`solve_step` for every row of q (N, 7) and twists (N, 6), in parallel.
+
+    Writes qdot (N, 7), scale (N,) and the status of each row.
+    """
+    rows = q.shape[0]
+    tasks = (rows + _ROWS_PER_TASK - 1) // _ROWS_PER_TASK
+    for task in prange(tasks):
+        results = np.empty(OUTPUT_SIZE)
+        for i in range(task * _ROWS_PER_TASK, min(rows, (task + 1) * _ROWS_PER_TASK)):
+            status[i] = solve_step(
+                q[i], twists[i], self_motion_rates[i], radial_velocities_over_s4[i], p, results
+            )
+            for j in range(7):
+                qdot[i, j] = results[QDOT + j]
+            scale[i] = results[SCALE]

@@ -1,0 +1,314 @@
+"""The compiled (numba) step against the numpy reference implementation.
+
+Both backends evaluate the same equations; the kernel in another order and with closed forms
+where the reference calls an SVD (see ``srsik/compiled/kernels.py``). They must agree to round-off:
+joint rates to 1e-12 relative (1e-10 where a bounded inverse acts, whose 1/threshold amplifies
+round-off), and everything a Solution reports. Where the joint-limit LP binds with a self-motion,
+the speed mu it picks is fixed by a binding joint's task rate divided by that joint's null
+component, so the 1e-12 round-off of the task rates is amplified by 1/|null_j| in both
+implementations; there the scale and binding joints must agree, mu to that amplified round-off,
+the rates by no more than the mu difference, and both solutions must respect the bounds.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import srsik
+from conftest import GEOMETRIES, MAPPED
+from srsik import compiled
+from srsik.exceptions import InvalidParameterError
+from srsik.limits import rate_bounds
+
+ARMS = {**GEOMETRIES, "mapped": MAPPED, "iiwa14": srsik.SRSArm.kuka_iiwa14()}
+RULES = ("singularity_consistent", "path_factor")
+
+
+def _special_configurations(arm: srsik.SRSArm, count: int, seed: int) -> np.ndarray:
+    """Random robot angles; a share of them on or near every singular set (model angles)."""
+    rng = np.random.default_rng(seed)
+    model = rng.uniform(-3.0, 3.0, (count, 7))
+    for row, q in enumerate(model):
+        case = row % 6
+        if case == 1:  # the elbow: S4 = 0 and around it, stretched and folded
+            q[3] = rng.choice([0.0, math.pi, -math.pi]) + rng.choice([0, 1e-12, 1e-8, 1e-4])
+        elif case == 2:  # the wrist singularity exactly
+            q[5] = 0.0
+        elif case == 3:  # near the internal shoulder singularity (shoulder filter)
+            q[1], q[2] = 1e-3 * rng.normal(), math.pi / 2 + 1e-3 * rng.normal()
+        elif case == 4:  # near S6 = C5 = 0 (wrist filter)
+            q[5], q[4] = 1e-3 * rng.normal(), math.pi / 2 + 1e-3 * rng.normal()
+        elif case == 5:  # near the north pole
+            q[1], q[3] = 1e-3 * rng.normal(), 1e-3 * rng.normal()
+    signs, offsets = np.array(arm.joint_signs), np.array(arm.joint_offsets)
+    return (model - offsets) * signs
+
+
+def _pair(arm, **options):
+    return (
+        srsik.SingularityConsistentSolver(arm, backend="compiled", **options),
+        srsik.SingularityConsistentSolver(arm, backend="numpy", **options),
+    )
+
+
+def _assert_same(fast, reference, arm, solver):
+    """The two solutions of one solve agree (see the module docstring for the tolerances)."""
+    assert fast.regularized == reference.regularized
+    assert fast.scale == pytest.approx(reference.scale, abs=1e-12)
+    assert np.allclose(fast.command, reference.command, rtol=0, atol=1e-12)
+    assert np.array_equal(fast.q, reference.q)
+    assert fast.wrist_sigma_min == pytest.approx(reference.wrist_sigma_min, abs=1e-12)
+    for name, value in vars_of(reference.measures).items():
+        assert getattr(fast.measures, name) == pytest.approx(value, rel=1e-12, abs=1e-13)
+    limits, expected = fast.limits, reference.limits
+    assert limits.velocity_scale == pytest.approx(expected.velocity_scale, abs=1e-12)
+    assert limits.limiting_joints == expected.limiting_joints
+    size = max(1.0, float(np.abs(reference.qdot).max()))
+    tolerance = 1e-10 if reference.regularized else 1e-12
+    degenerate_vertex = expected.active and expected.self_motion_rate != 0.0
+    if not degenerate_vertex:
+        assert limits.self_motion_rate == pytest.approx(expected.self_motion_rate, abs=1e-12)
+        assert np.abs(fast.qdot - reference.qdot).max() <= tolerance * size
+        return
+    # Both within the bounds, and apart only by the self-motion: the binding joint's task rate,
+    # equal to 1e-12 relative in both, fixes mu through its null component, so mu agrees to
+    # that round-off over |null_j|.
+    lower, upper = rate_bounds(arm, reference.q, solver.limits)
+    for qdot in (fast.qdot, reference.qdot):
+        assert np.all(qdot <= upper) and np.all(qdot >= lower)
+    _, singular_values, right = np.linalg.svd(arm.jacobian(reference.q))
+    if singular_values[-1] > 1e-9:  # one null direction, independent of both backends
+        null = right[-1]
+        conditioning = min(abs(null[j]) for j in expected.limiting_joints)
+        mu_difference = limits.self_motion_rate - expected.self_motion_rate
+        assert abs(mu_difference) <= 10 * tolerance * size / conditioning
+    # Unit null vector: a mu difference moves no joint by more than itself.
+    difference = np.abs(fast.qdot - reference.qdot).max()
+    assert difference <= abs(limits.self_motion_rate - expected.self_motion_rate) + tolerance * size
+
+
+def vars_of(measures) -> dict[str, float]:
+    return {k: v for k, v in vars(measures).items() if v is not None}
+
+
+@pytest.mark.parametrize("rule", RULES)
+@pytest.mark.parametrize("name", sorted(ARMS))
+def test_compiled_step_matches_the_reference(name, rule):
+    arm = ARMS[name]
+    rng = np.random.default_rng(7)
+    for n, elbow_sign in ((1, 1), (2, -1), (4, 1)):
+        fast_solver, reference_solver = _pair(arm, n=n, elbow_sign=elbow_sign, rule=rule)
+        compared = 0
+        for q in _special_configurations(arm, 120, seed=n):
+            twist = rng.normal(size=6)
+            options = {"self_motion_rate": float(rng.normal()) if rng.random() < 0.5 else 0.0}
+            if rule == "path_factor":
+                options["radial_velocity_over_s4"] = float(rng.normal())
+            try:
+                reference = reference_solver.solve(q, twist, **options)
+            except srsik.exceptions.UnsupportedConfigurationError as error:
+                with pytest.raises(type(error), match=error.kind):
+                    fast_solver.solve(q, twist, **options)
+                continue
+            fast = fast_solver.solve(q, twist, **options)
+            _assert_same(fast, reference, arm, fast_solver)
+            compared += 1
+        assert compared > 100
+
+
+angle = st.floats(-math.pi, math.pi, allow_nan=False)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    q=st.lists(angle, min_size=7, max_size=7).map(np.array),
+    twist=st.lists(st.floats(-1, 1, allow_nan=False), min_size=6, max_size=6).map(np.array),
+    self_motion_rate=st.floats(-1, 1, allow_nan=False),
+    s4=st.one_of(st.just(None), st.floats(-1e-6, 1e-6)),
+)
+def test_compiled_step_matches_the_reference_property(q, twist, self_motion_rate, s4):
+    arm = srsik.SRSArm.paper()
+    if s4 is not None:
+        q[3] = math.asin(s4)
+    fast_solver, reference_solver = _pair(arm)
+    try:
+        reference = reference_solver.solve(q, twist, self_motion_rate=self_motion_rate)
+    except srsik.exceptions.UnsupportedConfigurationError:
+        return
+    fast = fast_solver.solve(q, twist, self_motion_rate=self_motion_rate)
+    _assert_same(fast, reference, arm, fast_solver)
+
+
+def test_the_limits_lp_is_compared_on_configurations_where_it_binds():
+    """The iiwa comparison above must include steps where the limits scale the motion."""
+    arm = ARMS["iiwa14"]
+    fast_solver, reference_solver = _pair(arm)
+    rng = np.random.default_rng(3)
+    active = 0
+    for q in rng.uniform(arm.lower_limits, arm.upper_limits, (200, 7)):
+        twist = 3.0 * rng.normal(size=6)
+        reference = reference_solver.solve(q, twist)
+        _assert_same(fast_solver.solve(q, twist), reference, arm, fast_solver)
+        active += reference.limits.active
+    assert active > 50
+
+
+@pytest.mark.parametrize(
+    "q, twist, error",
+    [
+        (np.zeros(6), np.ones(6), srsik.exceptions.ShapeError),
+        (np.zeros((7, 1)), np.ones(6), srsik.exceptions.ShapeError),
+        (np.full(7, np.nan), np.ones(6), srsik.exceptions.NonFiniteError),
+        (np.ones(7), [0, 0, np.inf, 0, 0, 0], srsik.exceptions.NonFiniteError),
+        ("abc", np.ones(6), srsik.exceptions.DtypeError),
+        (np.ones(7, dtype=complex), np.ones(6), srsik.exceptions.DtypeError),
+        (np.zeros(7), np.ones(6), srsik.exceptions.UnsupportedConfigurationError),
+    ],
+)
+def test_bad_input_gets_the_reference_error(q, twist, error):
+    fast_solver, reference_solver = _pair(srsik.SRSArm.paper())
+    with pytest.raises(error) as expected:
+        reference_solver.solve(q, twist)
+    with pytest.raises(error) as raised:
+        fast_solver.solve(q, twist)
+    assert str(raised.value) == str(expected.value)
+
+
+def test_any_real_input_gives_the_same_rates():
+    fast_solver, _ = _pair(srsik.SRSArm.paper())
+    q = np.radians([70.0, 20.0, 20.0, 50.0, 50.0, 20.0, 0.0])
+    twist = np.array([0.0, 0.4, 0.0, 0.2, 0.0, 0.0])
+    expected = fast_solver.solve(q, twist).qdot
+    strided = np.zeros((7, 3))
+    strided[:, 1] = q
+    read_only = q.copy()
+    read_only.flags.writeable = False
+    for variant in (list(q), strided[:, 1], read_only, q.astype(np.float32).astype(float)):
+        assert np.allclose(fast_solver.solve(variant, list(twist)).qdot, expected, atol=1e-15)
+    rates = fast_solver.solve(np.round(q).astype(int), twist).qdot  # integer angles
+    assert np.all(np.isfinite(rates))
+    with pytest.raises(srsik.exceptions.DtypeError):
+        fast_solver.solve(q, twist, self_motion_rate=True)
+
+
+def test_a_solution_owns_its_arrays():
+    """Changing the caller's arrays afterwards, or solving again, changes no solution."""
+    fast_solver, _ = _pair(srsik.SRSArm.paper())
+    q = np.radians([70.0, 20.0, 20.0, 50.0, 50.0, 20.0, 0.0])
+    twist = np.array([0.0, 0.4, 0.0, 0.2, 0.0, 0.0])
+    first = fast_solver.solve(q, twist)
+    kept = first.qdot.copy(), first.q.copy(), first.command.copy()
+    q[:] = 0.3
+    twist[:] = 1.0
+    fast_solver.solve(q, twist)
+    assert np.array_equal(first.qdot, kept[0])
+    assert np.array_equal(first.q, kept[1]) and np.array_equal(first.command, kept[2])
+    assert not first.q.flags.writeable and not first.command.flags.writeable
+    with pytest.raises(AttributeError):
+        first.scale = 0.5  # type: ignore[misc]
+
+
+@pytest.mark.parametrize("rule", RULES)
+@pytest.mark.parametrize("name", ["paper", "mapped", "iiwa14"])
+def test_batch_rows_equal_single_solves(name, rule):
+    arm = ARMS[name]
+    fast_solver, reference_solver = _pair(arm, rule=rule)
+    rng = np.random.default_rng(11)
+    q = _special_configurations(arm, 300, seed=5)
+    q = q[[_supported(reference_solver, row) for row in q]]
+    twists = rng.normal(size=(len(q), 6))
+    rates = rng.normal(size=len(q))
+    ratios = rng.normal(size=len(q)) if rule == "path_factor" else None
+    qdot, scale = fast_solver.solve_batch(
+        q, twists, self_motion_rates=rates, radial_velocities_over_s4=ratios
+    )
+    for i in range(len(q)):
+        extra = {} if ratios is None else {"radial_velocity_over_s4": ratios[i]}
+        single = fast_solver.solve(q[i], twists[i], self_motion_rate=rates[i], **extra)
+        assert np.array_equal(qdot[i], single.qdot) and scale[i] == single.scale
+    reference_qdot, reference_scale = reference_solver.solve_batch(
+        q[:40],
+        twists[:40],
+        self_motion_rates=rates[:40],
+        radial_velocities_over_s4=None if ratios is None else ratios[:40],
+    )
+    assert np.allclose(scale[:40], reference_scale, rtol=0, atol=1e-12)
+    assert qdot.shape == (len(q), 7) and reference_qdot.shape == (40, 7)
+
+
+def _supported(solver, q) -> bool:
+    try:
+        solver.solve(
+            q,
+            np.zeros(6),
+            **({"radial_velocity_over_s4": 0.0} if solver.rule == "path_factor" else {}),
+        )
+    except srsik.exceptions.UnsupportedConfigurationError:
+        return False
+    return True
+
+
+def test_batch_broadcasts_one_twist_and_names_the_failing_row():
+    fast_solver, reference_solver = _pair(srsik.SRSArm.paper())
+    rng = np.random.default_rng(2)
+    q = rng.uniform(-1.0, 1.0, (50, 7)) + 0.5
+    twist = np.array([0.1, 0.0, 0.2, 0.0, 0.3, 0.0])
+    qdot, _ = fast_solver.solve_batch(q, twist)
+    assert np.array_equal(qdot[7], fast_solver.solve(q[7], twist).qdot)
+    bad = q.copy()
+    bad[13, 2] = np.nan
+    for solver in (fast_solver, reference_solver):
+        with pytest.raises(srsik.exceptions.NonFiniteError, match=r"q\[13\]"):
+            solver.solve_batch(bad, twist)
+    north_pole = q.copy()
+    north_pole[21] = 0.0
+    for solver in (fast_solver, reference_solver):
+        with pytest.raises(srsik.exceptions.UnsupportedConfigurationError, match="row 21"):
+            solver.solve_batch(north_pole, twist)
+    with pytest.raises(srsik.exceptions.ShapeError, match="twists"):
+        fast_solver.solve_batch(q, np.zeros((3, 6)))
+    with pytest.raises(srsik.exceptions.ShapeError, match="self_motion_rates"):
+        fast_solver.solve_batch(q, twist, self_motion_rates=np.zeros(3))
+    with pytest.raises(srsik.exceptions.InvalidInputError, match="radial_velocity"):
+        fast_solver.solve_batch(q, twist, radial_velocities_over_s4=np.zeros(50))
+
+
+def test_backend_choice():
+    arm = srsik.SRSArm.paper()
+    assert srsik.SingularityConsistentSolver(arm).backend == "compiled"  # numba is a dependency
+    assert srsik.SingularityConsistentSolver(arm, backend="numpy").backend == "numpy"
+    with pytest.raises(InvalidParameterError, match="backend"):
+        srsik.SingularityConsistentSolver(arm, backend="gpu")
+
+
+def test_without_numba_auto_falls_back_and_compiled_is_refused(monkeypatch):
+    monkeypatch.setattr(compiled, "available", lambda: False)
+    arm = srsik.SRSArm.paper()
+    assert srsik.SingularityConsistentSolver(arm).backend == "numpy"
+    with pytest.raises(InvalidParameterError, match="needs numba"):
+        srsik.SingularityConsistentSolver(arm, backend="compiled")
+
+
+def test_importing_srsik_does_not_import_numba():
+    code = (
+        "import sys, srsik; srsik.SRSArm.paper().jacobian([0.1] * 7); print('numba' in sys.modules)"
+    )
+    output = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert output.stdout.strip() == "False"
+
+
+def test_the_batch_parameters_skip_only_the_diagnostics():
+    solver = srsik.SingularityConsistentSolver(ARMS["iiwa14"])
+    step, batch = solver._parameters, solver._batch_parameters
+    differs = np.flatnonzero(step != batch)
+    assert differs.tolist() == [compiled.layout.DIAGNOSTICS]
+    assert not step.flags.writeable and not batch.flags.writeable
