@@ -207,3 +207,35 @@ def test_presets(preset, flange_height):
     assert len(arm.position_limits) == 7 and len(arm.velocity_limits) == 7
     assert np.all(arm.max_joint_rates > 1.0) and np.all(arm.upper_limits > 1.5)
     assert preset(base_pose=np.eye(4)).name == arm.name
+
+
+@pytest.mark.parametrize(
+    "arm", [PLAIN, MAPPED, srsik.SRSArm.kuka_iiwa14()], ids=["plain", "mapped", "iiwa14"]
+)
+def test_batch_kinematics_equal_the_per_configuration_methods(arm):
+    """fk/jacobian/position_jacobian/wrist_center_batch: row i is the single-configuration
+    method's result."""
+    q = random_configurations(40, seed=5)
+    poses, jacobians = arm.fk_batch(q), arm.jacobian_batch(q)
+    centres, centres_of_four = arm.wrist_center_batch(q), arm.wrist_center_batch(q[:, :4])
+    wrist_jacobians = arm.position_jacobian_batch(q)
+    assert np.array_equal(arm.position_jacobian_batch(q[:, :4]), wrist_jacobians)
+    assert poses.shape == (40, 4, 4) and jacobians.shape == (40, 6, 7) and centres.shape == (40, 3)
+    for i, row in enumerate(q):
+        assert np.allclose(poses[i], arm.fk(row), rtol=0, atol=1e-15)
+        assert np.allclose(jacobians[i], arm.jacobian(row), rtol=0, atol=1e-15)
+        assert np.allclose(centres[i], arm.wrist_center(row), rtol=0, atol=1e-15)
+        assert np.allclose(centres_of_four[i], arm.wrist_center(row[:4]), rtol=0, atol=1e-15)
+        assert np.allclose(wrist_jacobians[i], arm.position_jacobian(row), rtol=0, atol=1e-15)
+
+
+def test_batch_kinematics_refuse_bad_rows():
+    arm = PLAIN
+    with pytest.raises(srsik.exceptions.ShapeError, match=r"\(N, 7\)"):
+        arm.fk_batch(np.zeros(7))
+    with pytest.raises(srsik.exceptions.ShapeError):
+        arm.jacobian_batch(np.zeros((3, 4)))
+    q = np.zeros((3, 7))
+    q[2, 1] = np.nan
+    with pytest.raises(srsik.exceptions.NonFiniteError, match=r"q\[2\]"):
+        arm.wrist_center_batch(q)

@@ -3,7 +3,8 @@
 Both backends evaluate the same equations; the kernel in another order and with closed forms
 where the reference calls an SVD (see ``srsik/compiled/kernels.py``). They must agree to round-off:
 joint rates to 1e-12 relative (1e-10 where a bounded inverse acts, whose 1/threshold amplifies
-round-off), and everything a Solution reports. Where the joint-limit LP binds with a self-motion,
+round-off, plus eps / sigma_min of J-bar_omega, by which round-off turns its null vector), and
+everything a Solution reports. Where the joint-limit LP binds with a self-motion,
 the speed mu it picks is fixed by a binding joint's task rate divided by that joint's null
 component, so the 1e-12 round-off of the task rates is amplified by 1/|null_j| in both
 implementations; there the scale and binding joints must agree, mu to that amplified round-off,
@@ -67,11 +68,20 @@ def _assert_same(fast, reference, arm, solver):
     assert fast.wrist_sigma_min == pytest.approx(reference.wrist_sigma_min, abs=1e-12)
     for name, value in vars_of(reference.measures).items():
         assert getattr(fast.measures, name) == pytest.approx(value, rel=1e-12, abs=1e-13)
+    tolerance = 1e-10 if reference.regularized else 1e-12
+    # The unit null vector of J-bar_omega moves by ~eps / sigma_min under round-off (near the
+    # sets where its kernel becomes a plane), and the self-motion rate carries that.
+    tolerance += 1e-15 / max(reference.wrist_sigma_min, 1e-15)
+    _assert_same_limited_rates(fast, reference, arm.jacobian(reference.q), solver.limits, tolerance)
+
+
+def _assert_same_limited_rates(fast, reference, jacobian, policy, tolerance):
+    """Same rates to ``tolerance`` (relative to the largest); where the limits bind with a
+    self-motion, the looser agreement of the module docstring."""
     limits, expected = fast.limits, reference.limits
     assert limits.velocity_scale == pytest.approx(expected.velocity_scale, abs=1e-12)
     assert limits.limiting_joints == expected.limiting_joints
     size = max(1.0, float(np.abs(reference.qdot).max()))
-    tolerance = 1e-10 if reference.regularized else 1e-12
     degenerate_vertex = expected.active and expected.self_motion_rate != 0.0
     if not degenerate_vertex:
         assert limits.self_motion_rate == pytest.approx(expected.self_motion_rate, abs=1e-12)
@@ -80,10 +90,10 @@ def _assert_same(fast, reference, arm, solver):
     # Both within the bounds, and apart only by the self-motion: the binding joint's task rate,
     # equal to 1e-12 relative in both, fixes mu through its null component, so mu agrees to
     # that round-off over |null_j|.
-    lower, upper = rate_bounds(arm, reference.q, solver.limits)
+    lower, upper = rate_bounds(reference.arm, reference.q, policy)
     for qdot in (fast.qdot, reference.qdot):
         assert np.all(qdot <= upper) and np.all(qdot >= lower)
-    _, singular_values, right = np.linalg.svd(arm.jacobian(reference.q))
+    _, singular_values, right = np.linalg.svd(jacobian)
     if singular_values[-1] > 1e-9:  # one null direction, independent of both backends
         null = right[-1]
         conditioning = min(abs(null[j]) for j in expected.limiting_joints)
@@ -312,3 +322,103 @@ def test_the_batch_parameters_skip_only_the_diagnostics():
     differs = np.flatnonzero(step != batch)
     assert differs.tolist() == [compiled.layout.DIAGNOSTICS]
     assert not step.flags.writeable and not batch.flags.writeable
+
+
+@pytest.mark.parametrize("name", sorted(ARMS))
+def test_compiled_jacobians_and_measures_match_the_arm(name):
+    """flange_jacobians (the baselines' compiled path) against SRSArm and singularity_measures."""
+    arm = ARMS[name]
+    kernels, parameters = compiled.load(), compiled.arm_parameters(arm)
+    for q in _special_configurations(arm, 60, seed=3):
+        jacobian, wrist_jacobian = np.empty((6, 7)), np.empty((3, 4))
+        values = kernels.flange_jacobians(q, parameters, jacobian, wrist_jacobian)
+        assert np.allclose(jacobian, arm.jacobian(q), rtol=0, atol=1e-15)
+        assert np.allclose(wrist_jacobian, arm.position_jacobian(q), rtol=0, atol=1e-15)
+        expected = srsik.singularity_measures(arm, q)
+        for name_, value in vars_of(expected).items():
+            got = getattr(compiled.results.measures_from(values, arm, full=True), name_)
+            assert got == pytest.approx(value, rel=1e-14, abs=1e-15)
+        four = kernels.flange_jacobians(q[:4], parameters, jacobian, wrist_jacobian)
+        assert np.allclose(wrist_jacobian, arm.position_jacobian(q[:4]), rtol=0, atol=1e-15)
+        assert np.array_equal(four[:5], values[:5]) and np.isnan(four[5:]).all()
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda arm, backend: srsik.PseudoinverseSolver(arm, backend=backend),
+        lambda arm, backend: srsik.DampedLeastSquaresSolver(arm, backend=backend),
+        lambda arm, backend: srsik.DampedLeastSquaresSolver(arm, adaptive=True, backend=backend),
+        lambda arm, backend: srsik.PseudoinverseSolver(arm, "positioning", backend=backend),
+    ],
+    ids=["pinv", "dls", "dls-adaptive", "pinv-positioning"],
+)
+def test_compiled_baselines_match_their_numpy_backend(make):
+    """Same Jacobian (to 1e-16, above), so the same solutions where J is well conditioned."""
+    for name in ("iiwa14", "mapped"):
+        arm = ARMS[name]
+        fast, reference = make(arm, "compiled"), make(arm, "numpy")
+        rng = np.random.default_rng(11)
+        width = 6 if fast.subchain == "full" else 3
+        compared = 0
+        special = _special_configurations(arm, 60, seed=4)
+        for q in np.vstack([special, rng.uniform(-3.0, 3.0, (40, 7))]):
+            twist = rng.normal(size=width)
+            jacobian = arm.jacobian(q) if width == 6 else arm.position_jacobian(q)
+            if np.linalg.svd(jacobian, compute_uv=False)[-1] < 1e-3:
+                continue  # a plain pseudoinverse amplifies the 1e-16 Jacobian differences
+            a, b = fast.solve(q, twist), reference.solve(q, twist)
+            assert np.allclose(a.qdot, b.qdot, rtol=1e-9, atol=1e-12)
+            assert a.regularized == b.regularized and a.limits == b.limits
+            for name_, value in vars_of(b.measures).items():
+                assert getattr(a.measures, name_) == pytest.approx(value, rel=1e-14, abs=1e-15)
+            compared += 1
+        assert compared >= 20
+
+
+@pytest.mark.parametrize("rule", RULES)
+@pytest.mark.parametrize("name", sorted(ARMS))
+def test_compiled_positioning_step_matches_the_reference(name, rule):
+    """PositioningSolver: the compiled step against the numpy reference, (4,) and (7,) q."""
+    arm = ARMS[name]
+    rng = np.random.default_rng(3)
+    compared = 0
+    for n, elbow_sign in ((1, 1), (2, -1)):
+        options = {"rule": rule, "n": n, "elbow_sign": elbow_sign}
+        fast = srsik.PositioningSolver(arm, backend="compiled", **options)
+        reference_solver = srsik.PositioningSolver(arm, backend="numpy", **options)
+        for q in _special_configurations(arm, 80, seed=5):
+            velocity = rng.normal(size=3)
+            extra = {"self_motion_coefficient": float(rng.normal())}
+            if rule == "path_factor":
+                extra["radial_velocity_over_s4"] = float(rng.normal())
+            q = q if rng.random() < 0.5 else q[:4]
+            try:
+                expected = reference_solver.solve(q, velocity, **extra)
+            except srsik.exceptions.UnsupportedConfigurationError as error:
+                with pytest.raises(type(error), match=error.kind):
+                    fast.solve(q, velocity, **extra)
+                continue
+            got = fast.solve(q, velocity, **extra)
+            tolerance = 1e-10 if expected.regularized else 1e-12
+            assert got.qdot.shape == expected.qdot.shape and np.array_equal(got.q, expected.q)
+            jacobian = arm.position_jacobian(q)  # joints 5-7 neither move nor bind
+            _assert_same_limited_rates(got, expected, jacobian, fast.limits, tolerance)
+            assert got.scale == pytest.approx(expected.scale, abs=1e-12)
+            assert np.allclose(got.command, expected.command, rtol=0, atol=1e-12)
+            assert got.regularized == expected.regularized
+            for field, value in vars_of(expected.measures).items():
+                assert getattr(got.measures, field) == pytest.approx(value, rel=1e-12, abs=1e-13)
+            assert (got.measures.s6 is None) == (q.shape[0] == 4) and got.wrist_sigma_min is None
+            compared += 1
+    assert compared > 120
+
+
+def test_compiled_positioning_step_refuses_what_the_reference_refuses():
+    solver = srsik.PositioningSolver(srsik.SRSArm.paper(), backend="compiled")
+    with pytest.raises(srsik.exceptions.NonFiniteError):
+        solver.solve([0.1, 0.2, np.nan, 1.0], [0.1, 0.0, 0.0])
+    with pytest.raises(srsik.exceptions.ShapeError):
+        solver.solve(np.zeros(5), [0.1, 0.0, 0.0])
+    with pytest.raises(srsik.exceptions.InvalidInputError, match="path-factor"):
+        solver.solve(np.array([0.1, 0.2, 0.3, 1.0]), [0.1, 0.0, 0.0], radial_velocity_over_s4=1.0)

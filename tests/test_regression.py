@@ -40,8 +40,8 @@ def test_the_compiled_solver_agrees_with_the_stored_rates():
 
 def test_positioning_and_baseline_solvers_are_unchanged():
     arm = srsik.SRSArm.paper()
-    positioning = srsik.PositioningSolver(arm)
-    dls = srsik.DampedLeastSquaresSolver(arm)
+    positioning = srsik.PositioningSolver(arm, backend="numpy")
+    dls = srsik.DampedLeastSquaresSolver(arm, backend="numpy")  # bit-for-bit: the reference
     for q, twist, expected_p, expected_d in zip(
         DATA["q"], DATA["twist"], DATA["positioning_qdot"], DATA["dls_qdot"], strict=True
     ):

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik._validation import as_scalar, as_vector, check_length, check_real
+from srsik._validation import as_rows, as_scalar, as_vector, check_length, check_real
 from srsik.exceptions import InvalidParameterError
 from srsik.rotations import cross, rot_y, rot_z, shoulder_rotation
 
@@ -359,6 +359,106 @@ class SRSArm:
         if tip is not None:
             pose[:3, :3] = pose[:3, :3] @ tip
         return pose if base is None else base @ pose
+
+    # ------------------------------------------------- many configurations at once
+    def _model_chain_batch(self, q: np.ndarray) -> np.ndarray:
+        """Model rotations R1, R12, ... for rows of model angles (N, k): (k, N, 3, 3)."""
+        count, width = q.shape
+        chain = np.empty((width, count, 3, 3))
+        rotation = np.broadcast_to(np.eye(3), (count, 3, 3))
+        cos, sin = np.cos(q), np.sin(q)
+        for i in range(width):
+            joint = np.zeros((count, 3, 3))
+            c, s = cos[:, i], sin[:, i]
+            if i % 2 == 0:  # about z
+                joint[:, 0, 0], joint[:, 0, 1], joint[:, 1, 0], joint[:, 1, 1] = c, -s, s, c
+                joint[:, 2, 2] = 1.0
+            else:  # about y
+                joint[:, 0, 0], joint[:, 0, 2], joint[:, 2, 0], joint[:, 2, 2] = c, s, -s, c
+                joint[:, 1, 1] = 1.0
+            rotation = chain[i] = rotation @ joint
+        return chain
+
+    def _model_points_batch(self, chain: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Shoulder, elbow, wrist centre (and flange if 7 joints), model frame, (N, 3) each."""
+        count = chain.shape[1]
+        shoulder = np.broadcast_to(np.array([0.0, 0.0, self.d_bs]), (count, 3))
+        elbow = shoulder + self.d_se * chain[2][:, :, 2]
+        wrist = elbow + self.d_ew * chain[3][:, :, 2]
+        if chain.shape[0] < 7:
+            return shoulder, elbow, wrist
+        return shoulder, elbow, wrist, wrist + self.d_wf * chain[6][:, :, 2]
+
+    def _rows_to_model(self, q: ArrayLike, widths: tuple[int, ...]) -> np.ndarray:
+        array = np.asarray(q)
+        width = array.shape[-1] if array.ndim == 2 and array.shape[-1] in widths else widths[0]
+        rows = as_rows(q, "q", width)
+        signs = self._maps["signs"]
+        return rows if signs is None else signs[:width] * rows + self._maps["offsets"][:width]
+
+    def _points_to_world(self, points: np.ndarray) -> np.ndarray:
+        base = self._maps["base"]
+        return points if base is None else points @ base[:3, :3].T + base[:3, 3]
+
+    def wrist_center_batch(self, q: ArrayLike) -> np.ndarray:
+        """:meth:`wrist_center` for rows of joint angles (N, 7) or (N, 4), rad: (N, 3), m."""
+        model = self._rows_to_model(q, (7, 4))
+        chain = self._model_chain_batch(model[:, :4])
+        return self._points_to_world(self._model_points_batch(chain)[2])
+
+    def fk_batch(self, q: ArrayLike) -> np.ndarray:
+        """:meth:`fk` for rows of joint angles (N, 7), rad: flange poses (N, 4, 4), world, m."""
+        chain = self._model_chain_batch(self._rows_to_model(q, (7,)))
+        poses = np.zeros((chain.shape[1], 4, 4))
+        poses[:, 3, 3] = 1.0
+        poses[:, :3, :3] = chain[6]
+        poses[:, :3, 3] = self._model_points_batch(chain)[3]
+        tip, base = self._maps["tip"], self._maps["base"]
+        if tip is not None:
+            poses[:, :3, :3] = poses[:, :3, :3] @ tip
+        return poses if base is None else base @ poses
+
+    def position_jacobian_batch(self, q: ArrayLike) -> np.ndarray:
+        """:meth:`position_jacobian` for rows of joint angles (N, 7) or (N, 4), rad: (N, 3, 4)."""
+        model = self._rows_to_model(q, (7, 4))
+        chain = self._model_chain_batch(model[:, :4])
+        shoulder, elbow, wrist = self._model_points_batch(chain)
+        count = chain.shape[1]
+        axes = (
+            np.broadcast_to(_EZ, (count, 3)),
+            chain[0][:, :, 1],
+            chain[1][:, :, 2],
+            chain[2][:, :, 1],
+        )
+        origins = (shoulder, shoulder, shoulder, elbow)
+        jac = np.empty((count, 3, 4))
+        for i in range(4):
+            jac[:, :, i] = np.cross(axes[i], wrist - origins[i])
+        signs, base = self._maps["signs"], self._maps["base"]
+        if signs is not None:
+            jac = jac * signs[:4]
+        return jac if base is None else base[:3, :3] @ jac
+
+    def jacobian_batch(self, q: ArrayLike) -> np.ndarray:
+        """:meth:`jacobian` for rows of joint angles (N, 7), rad: (N, 6, 7), world frame."""
+        chain = self._model_chain_batch(self._rows_to_model(q, (7,)))
+        shoulder, elbow, wrist, flange = self._model_points_batch(chain)
+        count = chain.shape[1]
+        identity = np.broadcast_to(np.eye(3), (count, 3, 3))
+        origins = (shoulder,) * 3 + (elbow,) + (wrist,) * 3
+        jac = np.empty((count, 6, 7))
+        for i in range(7):
+            previous = identity if i == 0 else chain[i - 1]
+            axis = previous[:, :, 2] if i % 2 == 0 else previous[:, :, 1]
+            jac[:, :3, i] = np.cross(axis, flange - origins[i])
+            jac[:, 3:, i] = axis
+        signs, base = self._maps["signs"], self._maps["base"]
+        if signs is not None:
+            jac = jac * signs
+        if base is not None:
+            rotation = base[:3, :3]
+            jac[:, :3], jac[:, 3:] = rotation @ jac[:, :3], rotation @ jac[:, 3:]
+        return jac
 
     # -------------------------------------------------------------------- Jacobians
     def _model_jacobian(self, q: np.ndarray) -> np.ndarray:

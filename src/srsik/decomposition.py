@@ -420,6 +420,17 @@ def complete_solution(
 SWIVEL_ROUND_OFF = 1e-12
 
 
+def swivel_round_off(sigma_min: float, threshold: float) -> float:
+    """The |q_sm component| of the unit null vector below which its sign is round-off.
+
+    Round-off turns the null vector of J-bar_omega (entries ~1) by ~eps / sigma_min, so near
+    the sets where its kernel becomes a plane a small swivel component is noise. The floor is
+    1e-14 / min(sigma_min, threshold), at least SWIVEL_ROUND_OFF: above the wrist filter's
+    threshold it does not depend on sigma_min, which the compiled step does not compute there.
+    """
+    return max(SWIVEL_ROUND_OFF, 1e-14 / max(min(sigma_min, threshold), 1e-300))
+
+
 #: At or below this smallest singular value of the (column-normalised) J-bar_omega its kernel is
 #: two-dimensional (S6 = 0 with S2 = 0, C5 = 0 or S4 = 0) and the SVD's last row is arbitrary.
 WRIST_KERNEL_ROUND_OFF = 1e-12
@@ -445,16 +456,17 @@ def wrist_kernel(right_singular_vectors: np.ndarray, sigma_min: float) -> np.nda
     return right_singular_vectors[-1]
 
 
-def null_vector_flipped(kernel: np.ndarray, s2: float) -> bool:
+def null_vector_flipped(kernel: np.ndarray, s2: float, round_off: float = SWIVEL_ROUND_OFF) -> bool:
     """Whether the unit null vector ``kernel`` of J-bar_omega (4,) must change sign.
 
     The sign is fixed so that the elbow swivels positively about e_z (lambda = r_s S2 per unit
-    q_sm); without a swivel (|kernel[3]| at round-off, S6 = 0) the kernel turns the aligned axes
+    q_sm); without a swivel (|kernel[3]| <= round_off, see :func:`swivel_round_off`; at S6 = 0)
+    the kernel turns the aligned axes
     5 and 7 against each other, (1, 0, -+1, 0)/sqrt(2), and joint 5's component is made positive
     (not the largest one: |kernel[0]| = |kernel[2]| there, a tie rounding would break), so that
     the result depends neither on the SVD's arbitrary sign nor on the backend.
     """
-    if abs(kernel[3]) <= SWIVEL_ROUND_OFF:
+    if abs(kernel[3]) <= round_off:
         return bool(kernel[0] < 0.0)
     swivel = kernel[3] * s2
     return bool(swivel < 0.0 or (swivel == 0.0 and kernel[3] < 0.0))
@@ -500,7 +512,8 @@ def _complete_rates(
     wrist_and_self_motion = wrist.pinv @ relative
     # Unit null vector of J-bar_omega, with a fixed sign.
     kernel = wrist_kernel(wrist.right_singular_vectors, wrist.sigma_min)
-    if null_vector_flipped(kernel, state.sin[1]):
+    round_off = swivel_round_off(wrist.sigma_min, regularization.wrist)
+    if null_vector_flipped(kernel, state.sin[1], round_off):
         kernel = -kernel
     if self_motion_rate != 0.0:
         wrist_and_self_motion = wrist_and_self_motion + self_motion_rate * kernel

@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike
 from tqdm import tqdm
 
 from srsik._validation import as_vector, check_real
+from srsik.arm import SRSArm
 from srsik.exceptions import InvalidParameterError, UnsupportedConfigurationError
 from srsik.paths import Command, CommandSample
 from srsik.solvers.base import Solution, Solver
@@ -236,34 +237,35 @@ class _Recorder:
                 "q",
                 "qdot",
                 "command",
-                "achieved",
                 "scale",
                 "limit_scale",
                 "limit_active",
                 "exact",
-                "wrist_center",
-                "flange_pose",
             )
         }
         self.measures: dict[str, list[float]] = {name: [] for name in MEASURE_FIELDS}
+        self.arm: SRSArm | None = None
+        self.twist_commands = True
 
     def add(self, t: float, commanded: np.ndarray, solution: Solution) -> None:
-        arm, q = solution.arm, solution.q
+        q = solution.q
+        self.arm = solution.arm
         rows = self.rows
         rows["time"].append(t)
         rows["q"].append(q)
         rows["qdot"].append(solution.qdot)
         rows["command"].append(commanded)
-        rows["achieved"].append(solution.achieved)
+        # Achieved twists, wrist centres and flange poses are computed for the whole run at once
+        # (SRSArm.*_batch, the per-sample values to round-off).
+        self.twist_commands = solution.command.shape[0] == 6
         rows["scale"].append(solution.scale)
-        rows["limit_scale"].append(solution.limits.velocity_scale)
-        rows["limit_active"].append(solution.limits.active)
+        limits = solution.limits
+        rows["limit_scale"].append(limits.velocity_scale)
+        rows["limit_active"].append(limits.active)
         rows["exact"].append(solution.exact)
-        rows["wrist_center"].append(arm.wrist_center(q))
-        if q.shape[0] == 7:
-            rows["flange_pose"].append(arm.fk(q))
+        measures = solution.measures
         for name in MEASURE_FIELDS:
-            value = getattr(solution.measures, name)
+            value = getattr(measures, name)
             if value is not None:
                 self.measures[name].append(value)
 
@@ -278,19 +280,28 @@ class _Recorder:
         stop_time: float | None,
     ) -> Trajectory:
         rows = self.rows
+        q, qdot = np.array(rows["q"]), np.array(rows["qdot"])
+        arm = self.arm
+        assert arm is not None  # a run records at least its first state
+        flange_pose = arm.fk_batch(q) if q.shape[1] == 7 else None
+        if self.twist_commands:  # Solution.achieved: J(q) qdot, or J_v(q) qdot[:4]
+            achieved = np.matmul(arm.jacobian_batch(q), qdot[:, :, None])[:, :, 0]
+        else:
+            achieved = np.matmul(arm.position_jacobian_batch(q), qdot[:, :4, None])[:, :, 0]
+        wrist_center = arm.wrist_center_batch(q)
         return Trajectory(
             time=np.array(rows["time"]),
-            q=np.array(rows["q"]),
-            qdot=np.array(rows["qdot"]),
+            q=q,
+            qdot=qdot,
             command=np.array(rows["command"]),
-            achieved=np.array(rows["achieved"]),
+            achieved=achieved,
             scale=np.array(rows["scale"]),
             limit_scale=np.array(rows["limit_scale"]),
             limit_active=np.array(rows["limit_active"], dtype=bool),
             exact=np.array(rows["exact"], dtype=bool),
             measures={k: np.array(v) for k, v in self.measures.items() if v},
-            wrist_center=np.array(rows["wrist_center"]),
-            flange_pose=np.array(rows["flange_pose"]) if rows["flange_pose"] else None,
+            wrist_center=wrist_center,
+            flange_pose=flange_pose,
             solver_name=solver.name,
             method=method,
             dt=dt,

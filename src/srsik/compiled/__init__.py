@@ -70,8 +70,7 @@ def step_parameters(
     limits: LimitPolicy | None,
 ) -> np.ndarray:
     """The read-only parameter array of one solver for the compiled step."""
-    p = np.zeros(layout.PARAMETER_SIZE)
-    p[[layout.D_BS, layout.D_SE, layout.D_EW, layout.D_WF]] = arm.d_bs, arm.d_se, arm.d_ew, arm.d_wf
+    p = _arm_parameters(arm)
     p[layout.REGION_ORDER] = n
     p[layout.REGION_THRESHOLD] = region_threshold(n)
     p[layout.DIAGNOSTICS] = 1.0
@@ -82,6 +81,25 @@ def step_parameters(
     p[layout.SHOULDER_THRESHOLD] = regularization.shoulder
     p[layout.PLANAR_THRESHOLD] = regularization.planar
     p[layout.WRIST_THRESHOLD] = regularization.wrist
+    if limits is not None:
+        p[layout.LIMITS_ON] = 1.0
+        p[layout.POSITION_GAIN] = limits.position_gain
+        p[layout.SELF_MOTION_GAIN] = limits.self_motion_gain
+        p[layout.SELF_MOTION_SPEED] = limits.self_motion_speed
+    p.flags.writeable = False
+    return p
+
+
+def arm_parameters(arm: SRSArm) -> np.ndarray:
+    """The read-only parameter array of an arm alone (``flange_jacobians``)."""
+    p = _arm_parameters(arm)
+    p.flags.writeable = False
+    return p
+
+
+def _arm_parameters(arm: SRSArm) -> np.ndarray:
+    p = np.zeros(layout.PARAMETER_SIZE)
+    p[[layout.D_BS, layout.D_SE, layout.D_EW, layout.D_WF]] = arm.d_bs, arm.d_se, arm.d_ew, arm.d_wf
     # SRSArm skips an identity joint map; so does the kernel (bit-for-bit the same inputs).
     identity = arm.joint_signs == (1,) * 7 and arm.joint_offsets == (0.0,) * 7
     p[layout.HAS_JOINT_MAP] = 0.0 if identity else 1.0
@@ -98,12 +116,6 @@ def step_parameters(
     if arm.velocity_limits is not None:
         p[layout.HAS_VELOCITY_LIMITS] = 1.0
         p[layout.MAX_RATES : layout.MAX_RATES + 7] = arm.velocity_limits
-    if limits is not None:
-        p[layout.LIMITS_ON] = 1.0
-        p[layout.POSITION_GAIN] = limits.position_gain
-        p[layout.SELF_MOTION_GAIN] = limits.self_motion_gain
-        p[layout.SELF_MOTION_SPEED] = limits.self_motion_speed
-    p.flags.writeable = False
     return p
 
 

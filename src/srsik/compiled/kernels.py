@@ -22,6 +22,7 @@ from srsik.compiled.layout import (
     C3,
     C5,
     COMMAND,
+    D_BS,
     D_EW,
     D_SE,
     D_WF,
@@ -100,6 +101,117 @@ def _sc_factors(s4: float, c4: float, n: int, threshold: float) -> tuple[float, 
             ratio *= 2.0 * math.cos(2.0**j * delta)
         return parity * math.sin(2.0**n * delta), ratio
     return parity * math.copysign(1.0, delta), 1.0 / abs(s4)
+
+
+@njit(cache=True)
+def _positioning_state(q: np.ndarray, p: np.ndarray) -> tuple:
+    """srsik.state.arm_state for joints 1-4 as 35 floats: (status, S2, C2, S3, C3, S4, C4, r_s,
+    sin/cos alpha, sin/cos beta, n_sm (3), its Gram D and norm, R123 row-major (9), the {W}
+    axes x_w, y_w, z_w = e_z (3 each)); status WRIST_AT_SHOULDER or SELF_MOTION_UNDEFINED
+    where the reference refuses q."""
+    d3, d5 = p[D_SE], p[D_EW]
+    mapped = p[HAS_JOINT_MAP] != 0.0
+    # Model angles: joint_signs * theta + joint_offsets.
+    m1, m2, m3 = (
+        _model_angle(q, p, 0, mapped),
+        _model_angle(q, p, 1, mapped),
+        _model_angle(q, p, 2, mapped),
+    )
+    m4 = _model_angle(q, p, 3, mapped)
+    s1, c1 = math.sin(m1), math.cos(m1)
+    s2, c2 = math.sin(m2), math.cos(m2)
+    s3, c3 = math.sin(m3), math.cos(m3)
+    s4, c4 = math.sin(m4), math.cos(m4)
+    # cos^2(q4/2), from C4 except near the folded arm, where (1 + C4) / 2 cancels.
+    half2 = 0.5 * (1.0 + c4) if c4 > -0.5 else math.cos(0.5 * m4) ** 2
+    radial = (d3 - d5) + 2.0 * d5 * half2  # srsik.arm.triangle_legs
+    lateral = d5 * s4
+    r_s = math.sqrt(radial * radial + lateral * lateral)
+    status = OK
+    if r_s <= WRIST_AT_SHOULDER_TOLERANCE * (d3 + d5):
+        status, r_s = WRIST_AT_SHOULDER, 1.0  # r_s only keeps the rest finite
+    sa, ca = lateral / r_s, radial / r_s
+    sb, cb = d3 * s4 / r_s, ((d5 - d3) + 2.0 * d3 * half2) / r_s
+    c_term = radial * s2 + d5 * c2 * c3 * s4  # eq. (8), srsik.state.self_motion_terms
+    n0, n1, n2 = -d5 * c3 * s4, d5 * s2 * s3 * s4, c_term
+    gram = c_term * c_term + (d5 * s4) ** 2 * (c3 * c3 + (s2 * s3) ** 2)
+    norm = math.sqrt(gram)
+    if status == OK and norm <= SELF_MOTION_DEGENERACY_TOLERANCE * r_s:
+        status = SELF_MOTION_UNDEFINED
+    # R123 = Rz(q1) Ry(q2) Rz(q3), rows r0, r1, r2.
+    r00, r01, r02 = c1 * c2 * c3 - s1 * s3, -c1 * c2 * s3 - s1 * c3, c1 * s2
+    r10, r11, r12 = s1 * c2 * c3 + c1 * s3, -s1 * c2 * s3 + c1 * c3, s1 * s2
+    r20, r21, r22 = -s2 * c3, s2 * s3, c2
+    # {W} = R123 Ry(alpha), eq. (6): columns x_w, y_w (= R123 y), z_w = e_z (eq. 7).
+    xw0, xw1, xw2 = r00 * ca - r02 * sa, r10 * ca - r12 * sa, r20 * ca - r22 * sa
+    yw0, yw1, yw2 = r01, r11, r21
+    ez0, ez1, ez2 = r00 * sa + r02 * ca, r10 * sa + r12 * ca, r20 * sa + r22 * ca
+    return (
+        float(status), s2, c2, s3, c3, s4, c4, r_s, sa, ca, sb, cb, n0, n1, n2, gram, norm,
+        r00, r01, r02, r10, r11, r12, r20, r21, r22,
+        xw0, xw1, xw2, yw0, yw1, yw2, ez0, ez1, ez2,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _positioning_rates(
+    p: np.ndarray,
+    r_s: float,
+    s2: float,
+    c2: float,
+    s3: float,
+    c3: float,
+    sa: float,
+    ca: float,
+    cb: float,
+    gram: float,
+    px: float,
+    py: float,
+    scale: float,
+    radial_rate_over_s4: float,
+) -> tuple[float, float, float, float, bool, bool]:
+    """srsik.decomposition.positioning_rates (eqs. 12-15, 23) for the {W} wrist velocity
+    (px, py, .): model rates of joints 1-4 and whether the planar / shoulder filters acted."""
+    d3, d5 = p[D_SE], p[D_EW]
+    a00, a01, a02, a03 = r_s * s2 * s3, r_s * c3, 0.0, d5 * cb  # W J-bar_v (eq. 12)
+    a10, a11, a12, a13 = r_s * (ca * s2 * c3 + sa * c2), -r_s * ca * s3, r_s * sa, 0.0
+    planar_threshold = p[PLANAR_THRESHOLD] * (d3 + d5)
+    g00 = a00 * a00 + a01 * a01 + a02 * a02 + a03 * a03
+    g01 = a00 * a10 + a01 * a11 + a02 * a12 + a03 * a13
+    g11 = a10 * a10 + a11 * a11 + a12 * a12 + a13 * a13
+    determinant = g00 * g11 - g01 * g01
+    planar_active = False
+    # sigma_min(A) > threshold (with a margin) iff A A^T - t^2 I is positive definite.
+    shift = planar_threshold**2 * (1.0 + _FILTER_MARGIN)
+    if g00 > shift and (g00 - shift) * (g11 - shift) - g01 * g01 > 0.0:
+        # Exact pinv = A^T (A A^T)^-1.
+        y0 = (g11 * px - g01 * py) / determinant
+        y1 = (g00 * py - g01 * px) / determinant
+        q00, q01 = a00 * y0 + a10 * y1, a01 * y0 + a11 * y1
+        q02, q03 = a02 * y0 + a12 * y1, a03 * y0 + a13 * y1
+    else:
+        planar = np.array([[a00, a01, a02, a03], [a10, a11, a12, a13]])
+        q0, _, planar_active, _ = _filtered_pinv_svd(planar, planar_threshold, np.array([px, py]))
+        q00, q01, q02, q03 = q0[0], q0[1], q0[2], q0[3]
+    k = r_s * r_s * cb  # the corrected bracket of eq. (14)
+    e0 = k * s3 * (s2 + sa * ca * c2 * c3)
+    e1 = k * (2.0 * sa * sa * c2 * c2 * c3 + s2 * s2 * c3 + sa * ca * s2 * c2 * (1.0 + c3 * c3))
+    e2 = k * c2 * s3 * sa * (c2 * c3 * ca - s2 * sa)
+    e3 = -r_s * gram / d5
+    shoulder_threshold = (p[SHOULDER_THRESHOLD] * r_s) ** 2  # srsik.linalg.filtered_reciprocal
+    shoulder_active = abs(gram) < shoulder_threshold
+    if shoulder_active:
+        t2 = shoulder_threshold * shoulder_threshold
+        inverse_gram = gram * (2.0 * t2 - gram * gram) / (t2 * t2)
+    else:
+        inverse_gram = 1.0 / gram
+    leak = d5 * q03 * inverse_gram / r_s
+    along = radial_rate_over_s4 * inverse_gram / d3
+    qp0 = scale * (q00 + e0 * leak) + e0 * along
+    qp1 = scale * (q01 + e1 * leak) + e1 * along
+    qp2 = scale * (q02 + e2 * leak) + e2 * along
+    qp3 = scale * (q03 + e3 * leak) + e3 * along
+    return qp0, qp1, qp2, qp3, planar_active, shoulder_active
 
 
 @njit(cache=True)
@@ -344,50 +456,19 @@ def solve_step(
             return NON_FINITE_INPUT
     if not (math.isfinite(self_motion_rate) and math.isfinite(radial_velocity_over_s4)):
         return NON_FINITE_INPUT
-    d3, d5, d_wf = p[D_SE], p[D_EW], p[D_WF]
+    d_wf = p[D_WF]
 
     # --- ArmState (srsik.state.arm_state) -------------------------------------------
+    state = _positioning_state(q, p)
+    if state[0] != OK:
+        return int(state[0])
+    _, s2, c2, s3, c3, s4, c4, r_s, sa, ca, sb, cb, n0, n1, n2, gram, norm = state[:17]
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = state[17:26]
+    xw0, xw1, xw2, yw0, yw1, yw2, ez0, ez1, ez2 = state[26:35]
     mapped = p[HAS_JOINT_MAP] != 0.0
-    # Model angles q1..q6 (q7 does not enter the step): joint_signs * theta + joint_offsets.
-    m1, m2, m3 = (
-        _model_angle(q, p, 0, mapped),
-        _model_angle(q, p, 1, mapped),
-        _model_angle(q, p, 2, mapped),
-    )
-    m4, m5, m6 = (
-        _model_angle(q, p, 3, mapped),
-        _model_angle(q, p, 4, mapped),
-        _model_angle(q, p, 5, mapped),
-    )
-    s1, c1 = math.sin(m1), math.cos(m1)
-    s2, c2 = math.sin(m2), math.cos(m2)
-    s3, c3 = math.sin(m3), math.cos(m3)
-    s4, c4 = math.sin(m4), math.cos(m4)
+    m5, m6 = _model_angle(q, p, 4, mapped), _model_angle(q, p, 5, mapped)
     s5, c5 = math.sin(m5), math.cos(m5)
     s6, c6 = math.sin(m6), math.cos(m6)
-    # cos^2(q4/2), from C4 except near the folded arm, where (1 + C4) / 2 cancels.
-    half2 = 0.5 * (1.0 + c4) if c4 > -0.5 else math.cos(0.5 * m4) ** 2
-    radial = (d3 - d5) + 2.0 * d5 * half2  # srsik.arm.triangle_legs
-    lateral = d5 * s4
-    r_s = math.sqrt(radial * radial + lateral * lateral)
-    if r_s <= WRIST_AT_SHOULDER_TOLERANCE * (d3 + d5):
-        return WRIST_AT_SHOULDER
-    sa, ca = lateral / r_s, radial / r_s
-    sb, cb = d3 * s4 / r_s, ((d5 - d3) + 2.0 * d3 * half2) / r_s
-    c_term = radial * s2 + d5 * c2 * c3 * s4  # eq. (8), srsik.state.self_motion_terms
-    n0, n1, n2 = -d5 * c3 * s4, d5 * s2 * s3 * s4, c_term
-    gram = c_term * c_term + (d5 * s4) ** 2 * (c3 * c3 + (s2 * s3) ** 2)
-    norm = math.sqrt(gram)
-    if norm <= SELF_MOTION_DEGENERACY_TOLERANCE * r_s:
-        return SELF_MOTION_UNDEFINED
-    # R123 = Rz(q1) Ry(q2) Rz(q3), rows r0, r1, r2.
-    r00, r01, r02 = c1 * c2 * c3 - s1 * s3, -c1 * c2 * s3 - s1 * c3, c1 * s2
-    r10, r11, r12 = s1 * c2 * c3 + c1 * s3, -s1 * c2 * s3 + c1 * c3, s1 * s2
-    r20, r21, r22 = -s2 * c3, s2 * s3, c2
-    # {W} = R123 Ry(alpha), eq. (6): columns x_w, y_w (= R123 y), z_w = e_z (eq. 7).
-    xw0, xw1, xw2 = r00 * ca - r02 * sa, r10 * ca - r12 * sa, r20 * ca - r22 * sa
-    yw0, yw1, yw2 = r01, r11, r21
-    ez0, ez1, ez2 = r00 * sa + r02 * ca, r10 * sa + r12 * ca, r20 * sa + r22 * ca
     # Flange axis R123 Ry(q4) Rz(q5) Ry(q6) e_z; the lever from the wrist centre to the flange.
     u0, u1, u2 = c4 * c5 * s6 + s4 * c6, s5 * s6, -s4 * c5 * s6 + c4 * c6
     lever0 = d_wf * (r00 * u0 + r01 * u1 + r02 * u2)
@@ -451,44 +532,9 @@ def solve_step(
     radial_rate_over_s4 = radial_velocity_over_s4 if path_factor else scale_over_s4 * pz
 
     # --- positioning subchain (srsik.decomposition.positioning_rates, eqs. 12-15, 23) --
-    a00, a01, a02, a03 = r_s * s2 * s3, r_s * c3, 0.0, d5 * cb  # W J-bar_v (eq. 12)
-    a10, a11, a12, a13 = r_s * (ca * s2 * c3 + sa * c2), -r_s * ca * s3, r_s * sa, 0.0
-    planar_threshold = p[PLANAR_THRESHOLD] * (d3 + d5)
-    g00 = a00 * a00 + a01 * a01 + a02 * a02 + a03 * a03
-    g01 = a00 * a10 + a01 * a11 + a02 * a12 + a03 * a13
-    g11 = a10 * a10 + a11 * a11 + a12 * a12 + a13 * a13
-    determinant = g00 * g11 - g01 * g01
-    planar_active = False
-    # sigma_min(A) > threshold (with a margin) iff A A^T - t^2 I is positive definite.
-    shift = planar_threshold**2 * (1.0 + _FILTER_MARGIN)
-    if g00 > shift and (g00 - shift) * (g11 - shift) - g01 * g01 > 0.0:
-        # Exact pinv = A^T (A A^T)^-1.
-        y0 = (g11 * px - g01 * py) / determinant
-        y1 = (g00 * py - g01 * px) / determinant
-        q00, q01 = a00 * y0 + a10 * y1, a01 * y0 + a11 * y1
-        q02, q03 = a02 * y0 + a12 * y1, a03 * y0 + a13 * y1
-    else:
-        planar = np.array([[a00, a01, a02, a03], [a10, a11, a12, a13]])
-        q0, _, planar_active, _ = _filtered_pinv_svd(planar, planar_threshold, np.array([px, py]))
-        q00, q01, q02, q03 = q0[0], q0[1], q0[2], q0[3]
-    k = r_s * r_s * cb  # the corrected bracket of eq. (14)
-    e0 = k * s3 * (s2 + sa * ca * c2 * c3)
-    e1 = k * (2.0 * sa * sa * c2 * c2 * c3 + s2 * s2 * c3 + sa * ca * s2 * c2 * (1.0 + c3 * c3))
-    e2 = k * c2 * s3 * sa * (c2 * c3 * ca - s2 * sa)
-    e3 = -r_s * gram / d5
-    shoulder_threshold = (p[SHOULDER_THRESHOLD] * r_s) ** 2  # srsik.linalg.filtered_reciprocal
-    shoulder_active = abs(gram) < shoulder_threshold
-    if shoulder_active:
-        t2 = shoulder_threshold * shoulder_threshold
-        inverse_gram = gram * (2.0 * t2 - gram * gram) / (t2 * t2)
-    else:
-        inverse_gram = 1.0 / gram
-    leak = d5 * q03 * inverse_gram / r_s
-    along = radial_rate_over_s4 * inverse_gram / d3
-    qp0 = scale * (q00 + e0 * leak) + e0 * along
-    qp1 = scale * (q01 + e1 * leak) + e1 * along
-    qp2 = scale * (q02 + e2 * leak) + e2 * along
-    qp3 = scale * (q03 + e3 * leak) + e3 * along
+    qp0, qp1, qp2, qp3, planar_active, shoulder_active = _positioning_rates(
+        p, r_s, s2, c2, s3, c3, sa, ca, cb, gram, px, py, scale, radial_rate_over_s4
+    )
 
     # --- orientation (srsik.decomposition._complete_rates, eqs. 21-22) ----------------
     # Relative wrist angular velocity: scale W omega_7 - W omega_4 (forearm Jacobian).
@@ -541,7 +587,11 @@ def solve_step(
         k0, k1, k2, k3 = kernel[0], kernel[1], kernel[2], kernel[3]
     # Sign of the null vector (srsik.decomposition.null_vector_flipped): positive swivel about
     # e_z; without a swivel (S6 = 0), joint 5's component positive.
-    if abs(k3) <= _SWIVEL_ROUND_OFF:
+    # Its floor (srsik.decomposition.swivel_round_off): above the threshold, wrist_sigma_min
+    # is NaN here unless diagnosed, and the floor does not depend on it.
+    below = wrist_active or wrist_sigma_min < wrist_threshold
+    floor = 1e-14 / max(wrist_sigma_min if below else wrist_threshold, 1e-300)
+    if abs(k3) <= max(_SWIVEL_ROUND_OFF, floor):
         flip = k0 < 0.0
     else:
         swivel = k3 * s2
@@ -619,3 +669,217 @@ def solve_batch(
             for j in range(7):
                 qdot[i, j] = results[QDOT + j]
             scale[i] = results[SCALE]
+
+
+@njit(cache=True)
+def flange_jacobians(
+    q: np.ndarray, p: np.ndarray, jacobian: np.ndarray, wrist_jacobian: np.ndarray
+) -> np.ndarray:
+    """SRSArm.jacobian, SRSArm.position_jacobian and srsik.singularity_measures at once.
+
+    Args:
+        q: robot joint angles, (7,) or (4,) (joints 1-4), rad; p: the arm's parameters.
+        jacobian: out, (6, 7) flange Jacobian [linear; angular], world frame (left untouched
+            for a (4,) q); wrist_jacobian: out, (3, 4) wrist-centre Jacobian J_v, world frame.
+
+    Returns:
+        The measures (s4, r_s, s2, c3, shoulder_index, s6, c5), (7,); s6, c5 NaN for a (4,) q.
+    """
+    width = q.shape[0]
+    d3, d5 = p[D_SE], p[D_EW]
+    mapped = p[HAS_JOINT_MAP] != 0.0
+    model = np.empty(width)
+    for i in range(width):
+        model[i] = _model_angle(q, p, i, mapped)
+    # Joint axes (model base frame): z of frame i-1 for odd joints, y for even ones.
+    rotation = np.eye(3)
+    axes = np.empty((width, 3))
+    points = np.empty((4, 3))  # shoulder, elbow, wrist centre, flange
+    points[0, 0], points[0, 1], points[0, 2] = 0.0, 0.0, p[D_BS]
+    for i in range(width):
+        about_z = i % 2 == 0
+        for k in range(3):
+            axes[i, k] = rotation[k, 2] if about_z else rotation[k, 1]
+        c, s = math.cos(model[i]), math.sin(model[i])
+        for k in range(3):  # rotation @ Rz(angle) or rotation @ Ry(angle), column updates
+            x = rotation[k, 0]
+            if about_z:
+                y = rotation[k, 1]
+                rotation[k, 0], rotation[k, 1] = c * x + s * y, c * y - s * x
+            else:
+                z = rotation[k, 2]
+                rotation[k, 0], rotation[k, 2] = c * x - s * z, s * x + c * z
+        if i == 2 or i == 3 or i == 6:  # z after joints 3, 4, 7: upper arm, forearm, hand
+            row = 1 if i == 2 else (2 if i == 3 else 3)
+            length = d3 if i == 2 else (d5 if i == 3 else p[D_WF])
+            for k in range(3):
+                points[row, k] = points[row - 1, k] + length * rotation[k, 2]
+    has_base = p[HAS_BASE] != 0.0
+    b = p[BASE_ROTATION : BASE_ROTATION + 9]
+    for i in range(4):
+        origin = 0 if i < 3 else 1
+        _axis_column(axes[i], points[2], points[origin], p, i, mapped, has_base, b, wrist_jacobian)
+    if width == 7:
+        for i in range(7):
+            origin = 0 if i < 3 else (1 if i == 3 else 2)
+            _axis_column(axes[i], points[3], points[origin], p, i, mapped, has_base, b, jacobian)
+    # srsik.singularity.singularity_measures
+    s2, c2 = math.sin(model[1]), math.cos(model[1])
+    s3, c3 = math.sin(model[2]), math.cos(model[2])
+    s4 = math.sin(model[3])
+    half = math.cos(0.5 * model[3])
+    radial = (d3 - d5) + 2.0 * d5 * half * half  # srsik.arm.triangle_legs
+    r_s = math.hypot(radial, d5 * s4)
+    c_term = radial * s2 + d5 * c2 * c3 * s4  # eq. (8), srsik.state.self_motion_terms
+    gram = c_term * c_term + (d5 * s4) ** 2 * (c3 * c3 + (s2 * s3) ** 2)
+    measures = np.empty(7)
+    measures[0], measures[1], measures[2], measures[3] = s4, r_s, s2, c3
+    measures[4] = math.sqrt(gram) / r_s if r_s > 0.0 else 0.0
+    measures[5] = math.sin(model[5]) if width == 7 else math.nan
+    measures[6] = math.cos(model[4]) if width == 7 else math.nan
+    return measures
+
+
+@njit(cache=True)
+def _axis_column(
+    axis: np.ndarray,
+    point: np.ndarray,
+    origin: np.ndarray,
+    p: np.ndarray,
+    i: int,
+    mapped: bool,
+    has_base: bool,
+    b: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Column i of a geometric Jacobian: [axis x (point - origin); axis] (rows as out has),
+    per robot joint rate (sign) and in the world frame (base rotation)."""
+    lever0, lever1, lever2 = point[0] - origin[0], point[1] - origin[1], point[2] - origin[2]
+    column = np.empty(6)
+    column[0] = axis[1] * lever2 - axis[2] * lever1
+    column[1] = axis[2] * lever0 - axis[0] * lever2
+    column[2] = axis[0] * lever1 - axis[1] * lever0
+    column[3], column[4], column[5] = axis[0], axis[1], axis[2]
+    if mapped:
+        sign = p[JOINT_SIGNS + i]
+        for k in range(6):
+            column[k] *= sign
+    rows = out.shape[0]
+    for block in range(rows // 3):
+        x, y, z = column[3 * block], column[3 * block + 1], column[3 * block + 2]
+        if has_base:
+            x, y, z = (
+                b[0] * x + b[1] * y + b[2] * z,
+                b[3] * x + b[4] * y + b[5] * z,
+                b[6] * x + b[7] * y + b[8] * z,
+            )
+        out[3 * block, i], out[3 * block + 1, i], out[3 * block + 2, i] = x, y, z
+
+
+@njit(cache=True)
+def positioning_step(
+    q: np.ndarray,
+    wrist_velocity: np.ndarray,
+    radial_velocity_over_s4: float,
+    self_motion_coefficient: float,
+    p: np.ndarray,
+    out: np.ndarray,
+) -> int:
+    """One PositioningSolver.solve (eqs. 6-19 for joints 1-4 and the limits) into ``out``.
+
+    Args:
+        q: robot joint angles, (4,) or (7,), rad; wrist_velocity: wrist-centre velocity (3,),
+            world frame, m/s. radial_velocity_over_s4: the path-factor rule's ratio (ignored by
+            the SC rule); self_motion_coefficient: b_sm of eq. (19), 1/m.
+        p: parameters (``srsik.compiled.layout``); out: results (OUTPUT_SIZE,): QDOT (zeros
+            beyond joint 4), SCALE, the limit fields, the measures (S6, C5 NaN for a (4,) q),
+            PLANAR_ACTIVE, SHOULDER_ACTIVE and COMMAND[0:3], the wrist velocity followed.
+
+    Returns:
+        A status code of ``srsik.compiled.layout``.
+    """
+    width = q.shape[0]
+    if (width != 4 and width != 7) or wrist_velocity.shape[0] != 3:
+        return WRONG_SHAPE
+    for i in range(width):
+        if not math.isfinite(q[i]):
+            return NON_FINITE_INPUT
+    for i in range(3):
+        if not math.isfinite(wrist_velocity[i]):
+            return NON_FINITE_INPUT
+    if not (math.isfinite(self_motion_coefficient) and math.isfinite(radial_velocity_over_s4)):
+        return NON_FINITE_INPUT
+    state = _positioning_state(q, p)
+    if state[0] != OK:
+        return int(state[0])
+    _, s2, c2, s3, c3, s4, c4, r_s, sa, ca, sb, cb, n0, n1, n2, gram, norm = state[:17]
+    xw0, xw1, xw2, yw0, yw1, yw2, ez0, ez1, ez2 = state[26:35]
+    v0, v1, v2 = wrist_velocity[0], wrist_velocity[1], wrist_velocity[2]
+    has_base = p[HAS_BASE] != 0.0
+    b = p[BASE_ROTATION : BASE_ROTATION + 9]
+    if has_base:  # SRSArm.vector_to_model
+        v0, v1, v2 = (
+            v0 * b[0] + v1 * b[3] + v2 * b[6],
+            v0 * b[1] + v1 * b[4] + v2 * b[7],
+            v0 * b[2] + v1 * b[5] + v2 * b[8],
+        )
+    px = xw0 * v0 + xw1 * v1 + xw2 * v2
+    py = yw0 * v0 + yw1 * v1 + yw2 * v2
+    pz = ez0 * v0 + ez1 * v1 + ez2 * v2
+    for i in range(3):
+        out[COMMAND + i] = wrist_velocity[i]
+    out[COMMAND + 3], out[COMMAND + 4], out[COMMAND + 5] = 0.0, 0.0, 0.0
+    if p[RULE] == RULE_PATH_FACTOR:
+        scale, radial_rate_over_s4 = 1.0, radial_velocity_over_s4
+        pz = s4 * radial_velocity_over_s4  # the radial part followed: S4 times the ratio
+        f0 = xw0 * px + yw0 * py + ez0 * pz  # {W} -> model base frame
+        f1 = xw1 * px + yw1 * py + ez1 * pz
+        f2 = xw2 * px + yw2 * py + ez2 * pz
+        if has_base:  # SRSArm.vector_from_model
+            f0, f1, f2 = (
+                b[0] * f0 + b[1] * f1 + b[2] * f2,
+                b[3] * f0 + b[4] * f1 + b[5] * f2,
+                b[6] * f0 + b[7] * f1 + b[8] * f2,
+            )
+        out[COMMAND], out[COMMAND + 1], out[COMMAND + 2] = f0, f1, f2
+    else:
+        b_z, b_z_over_s4 = _sc_factors(s4, c4, int(p[REGION_ORDER]), p[REGION_THRESHOLD])
+        scale = p[ELBOW_SIGN] * b_z
+        radial_rate_over_s4 = p[ELBOW_SIGN] * b_z_over_s4 * pz
+    qp0, qp1, qp2, qp3, planar_active, shoulder_active = _positioning_rates(
+        p, r_s, s2, c2, s3, c3, sa, ca, cb, gram, px, py, scale, radial_rate_over_s4
+    )
+    # Eq. (19): the task plus b_sm n_sm, robot convention; the null vector n_sm / |n_sm|.
+    mapped = p[HAS_JOINT_MAP] != 0.0
+    bsm = self_motion_coefficient
+    model_rates = (qp0 + bsm * n0, qp1 + bsm * n1, qp2 + bsm * n2, qp3)
+    null_model = (n0 / norm, n1 / norm, n2 / norm, 0.0)
+    padded = np.zeros(7)
+    null = np.zeros(7)
+    for i in range(7):
+        out[QDOT + i] = 0.0
+        out[Q_COPY + i] = q[i] if i < width else 0.0
+    for i in range(4):
+        sign = p[JOINT_SIGNS + i] if mapped else 1.0
+        out[QDOT + i] = sign * model_rates[i] if mapped else model_rates[i]
+        null[i] = sign * null_model[i] if mapped else null_model[i]
+    for i in range(width):
+        padded[i] = q[i]
+    out[VELOCITY_SCALE] = 1.0
+    out[AVOIDANCE_RATE] = 0.0
+    out[LIMITING_JOINTS] = -1.0
+    out[LIMITING_JOINTS + 1] = -1.0
+    if p[LIMITS_ON] != 0.0 and (p[HAS_POSITION_LIMITS] != 0.0 or p[HAS_VELOCITY_LIMITS] != 0.0):
+        # Joints beyond 4 neither move nor bind (task and null components are zero there).
+        _apply_limits(padded, p, out, null)
+    out[SCALE] = scale * out[VELOCITY_SCALE]
+    out[S4], out[R_S], out[S2], out[C3] = s4, r_s, s2, c3
+    out[SHOULDER_INDEX], out[S6], out[C5] = norm / r_s, math.nan, math.nan
+    if width == 7:  # the wrist's measures too, as srsik.singularity.SingularityMeasures
+        out[S6] = math.sin(_model_angle(q, p, 5, mapped))
+        out[C5] = math.cos(_model_angle(q, p, 4, mapped))
+    out[WRIST_SIGMA_MIN] = math.nan
+    out[PLANAR_ACTIVE] = 1.0 if planar_active else 0.0
+    out[SHOULDER_ACTIVE] = 1.0 if shoulder_active else 0.0
+    out[WRIST_ACTIVE] = 0.0
+    return OK

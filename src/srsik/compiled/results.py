@@ -18,17 +18,23 @@ _FILTERS = (
 
 def measures(results: np.ndarray, arm: SRSArm) -> SingularityMeasures:
     """The singularity measures of the configuration solved at."""
-    r_s = float(results[layout.R_S])
+    return measures_from(results[layout.S4 : layout.C5 + 1], arm, full=True)
+
+
+def measures_from(values: np.ndarray, arm: SRSArm, *, full: bool) -> SingularityMeasures:
+    """SingularityMeasures of (s4, r_s, s2, c3, shoulder_index, s6, c5); s6, c5 only if
+    ``full`` (all 7 joints)."""
+    s4, r_s, s2, c3, shoulder_index, s6, c5 = (float(v) for v in values)
     return SingularityMeasures(
-        s4=float(results[layout.S4]),
+        s4=s4,
         r_s=r_s,
         boundary_distance=arm.outer_reach - r_s,
         inner_boundary_distance=r_s - arm.inner_reach,
-        s2=float(results[layout.S2]),
-        c3=float(results[layout.C3]),
-        shoulder_index=float(results[layout.SHOULDER_INDEX]),
-        s6=float(results[layout.S6]),
-        c5=float(results[layout.C5]),
+        s2=s2,
+        c3=c3,
+        shoulder_index=shoulder_index,
+        s6=s6 if full else None,
+        c5=c5 if full else None,
     )
 
 

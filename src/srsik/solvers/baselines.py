@@ -23,11 +23,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from srsik import compiled
 from srsik._validation import as_vector, check_arm, check_real
 from srsik.arm import SRSArm
+from srsik.compiled import results as compiled_results
 from srsik.exceptions import InvalidParameterError
 from srsik.limits import DEFAULT_LIMIT_POLICY, LimitPolicy, LimitStatus, rate_bounds
-from srsik.singularity import singularity_measures
+from srsik.singularity import SingularityMeasures, singularity_measures
 from srsik.solvers.base import Solution
 
 _SUBCHAINS = ("full", "positioning")
@@ -40,7 +42,9 @@ class _JacobianSolver:
 
     name = "jacobian solver"
 
-    def __init__(self, arm: SRSArm, subchain: str, limits: LimitPolicy | None) -> None:
+    def __init__(
+        self, arm: SRSArm, subchain: str, limits: LimitPolicy | None, backend: str
+    ) -> None:
         check_arm(arm)
         if subchain not in _SUBCHAINS:
             raise InvalidParameterError("subchain", subchain, f"must be one of {_SUBCHAINS}")
@@ -49,19 +53,30 @@ class _JacobianSolver:
         self.arm = arm
         self.subchain = subchain
         self.limits = limits
+        self.backend = compiled.resolve_backend(backend)
+        self._parameters = compiled.arm_parameters(arm)
 
-    def _inputs(self, q: ArrayLike, twist: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        if self.subchain == "full":
-            q = as_vector(q, "q", (7,))
-            return q, as_vector(twist, "twist", (6,)), self.arm.jacobian(q)
-        q = as_vector(q, "q", (4, 7))
-        return q, as_vector(twist, "twist", (3,)), self.arm.position_jacobian(q)
+    def _inputs(
+        self, q: ArrayLike, twist: ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, SingularityMeasures]:
+        """(q, twist, Jacobian of the subchain, singularity measures), checked."""
+        full = self.subchain == "full"
+        q = as_vector(q, "q", (7,) if full else (4, 7))
+        twist = as_vector(twist, "twist", (6,) if full else (3,))
+        if self.backend == "compiled":  # the same quantities from one compiled call
+            jacobian, wrist_jacobian = np.empty((6, 7)), np.empty((3, 4))
+            values = compiled.load().flange_jacobians(q, self._parameters, jacobian, wrist_jacobian)
+            measures = compiled_results.measures_from(values, self.arm, full=q.shape[0] == 7)
+            return q, twist, jacobian if full else wrist_jacobian, measures
+        jacobian = self.arm.jacobian(q) if full else self.arm.position_jacobian(q)
+        return q, twist, jacobian, singularity_measures(self.arm, q)
 
     def _solution(
         self,
         q: np.ndarray,
         twist: np.ndarray,
         jac: np.ndarray,
+        measures: SingularityMeasures,
         rates: np.ndarray,
         damped: bool,
     ) -> Solution:
@@ -86,7 +101,7 @@ class _JacobianSolver:
             qdot=qdot,
             scale=1.0,
             command=twist,
-            measures=singularity_measures(self.arm, q),
+            measures=measures,
             method=self.name,
             arm=self.arm,
             q=q,
@@ -103,19 +118,25 @@ class PseudoinverseSolver(_JacobianSolver):
         subchain: ``"full"`` (7 joints, flange twist (6,)) or ``"positioning"`` (joints 1-4,
             wrist-centre velocity (3,)).
         limits: bounds for per-joint clipping on an arm with limits, or None to ignore them.
+        backend: where the Jacobian and the measures come from: ``"auto"`` (compiled with numba
+            when installed), ``"compiled"`` or ``"numpy"`` (SRSArm's own methods).
     """
 
     name = "pseudoinverse"
 
     def __init__(
-        self, arm: SRSArm, subchain: str = "full", limits: LimitPolicy | None = DEFAULT_LIMIT_POLICY
+        self,
+        arm: SRSArm,
+        subchain: str = "full",
+        limits: LimitPolicy | None = DEFAULT_LIMIT_POLICY,
+        backend: str = "auto",
     ) -> None:
-        super().__init__(arm, subchain, limits)
+        super().__init__(arm, subchain, limits, backend)
 
     def solve(self, q: ArrayLike, twist: ArrayLike) -> Solution:
         """qdot = pinv(J) twist (numpy's SVD-based pinv with its default cut-off)."""
-        q, twist, jac = self._inputs(q, twist)
-        return self._solution(q, twist, jac, np.linalg.pinv(jac) @ twist, damped=False)
+        q, twist, jac, measures = self._inputs(q, twist)
+        return self._solution(q, twist, jac, measures, np.linalg.pinv(jac) @ twist, damped=False)
 
 
 class DampedLeastSquaresSolver(_JacobianSolver):
@@ -129,7 +150,7 @@ class DampedLeastSquaresSolver(_JacobianSolver):
             ``threshold``: lambda^2 = damping^2 (1 - (sigma_min / threshold)^2).
         threshold: sigma_min below which adaptive damping starts (> 0).
         subchain: ``"full"`` or ``"positioning"``, as for :class:`PseudoinverseSolver`.
-        limits: as for :class:`PseudoinverseSolver`.
+        limits, backend: as for :class:`PseudoinverseSolver`.
     """
 
     def __init__(
@@ -140,8 +161,9 @@ class DampedLeastSquaresSolver(_JacobianSolver):
         threshold: float = 0.1,
         subchain: str = "full",
         limits: LimitPolicy | None = DEFAULT_LIMIT_POLICY,
+        backend: str = "auto",
     ) -> None:
-        super().__init__(arm, subchain, limits)
+        super().__init__(arm, subchain, limits, backend)
         # Bounds keep lambda^2 a normal, non-zero float.
         self.damping = check_real(
             damping, "damping", minimum=1e-100, allow_minimum=True, maximum=1e100
@@ -163,11 +185,11 @@ class DampedLeastSquaresSolver(_JacobianSolver):
 
     def solve(self, q: ArrayLike, twist: ArrayLike) -> Solution:
         """qdot = V diag(sigma / (sigma^2 + lambda^2)) U^T twist."""
-        q, twist, jac = self._inputs(q, twist)
+        q, twist, jac, measures = self._inputs(q, twist)
         u, sigma, vt = np.linalg.svd(jac, full_matrices=False)
         lam2 = self.damping_squared(float(sigma[-1]))
         denominator = sigma**2 + lam2
         # With no damping (adaptive, sigma_min >= threshold > 0) every sigma is > 0.
         gains = np.divide(sigma, denominator, out=np.zeros_like(sigma), where=denominator > 0.0)
         rates = vt.T @ (gains * (u.T @ twist))
-        return self._solution(q, twist, jac, rates, damped=lam2 > 0.0)
+        return self._solution(q, twist, jac, measures, rates, damped=lam2 > 0.0)

@@ -36,6 +36,7 @@ from srsik._validation import (
 )
 from srsik.arm import SRSArm
 from srsik.compiled import layout
+from srsik.compiled import results as compiled_results
 from srsik.decomposition import (
     DEFAULT_REGULARIZATION,
     Regularization,
@@ -392,6 +393,7 @@ class PositioningSolver(_PaperSolver):
         n, elbow_sign, regularization: as for :class:`SingularityConsistentSolver` (n and
             elbow_sign are unused by the path-factor rule).
         limits: How to respect the limits of joints 1-4, or None to ignore them.
+        backend: as for :class:`SingularityConsistentSolver`.
     """
 
     RULES = RULES
@@ -404,8 +406,18 @@ class PositioningSolver(_PaperSolver):
         elbow_sign: int = 1,
         regularization: Regularization = DEFAULT_REGULARIZATION,
         limits: LimitPolicy | None = DEFAULT_LIMIT_POLICY,
+        backend: str = "auto",
     ) -> None:
         super().__init__(arm, rule, n, elbow_sign, regularization, limits)
+        self.backend = compiled.resolve_backend(backend)
+        self._parameters = compiled.step_parameters(
+            arm,
+            rule=rule,
+            n=self.n,
+            elbow_sign=self.elbow_sign,
+            regularization=regularization,
+            limits=limits,
+        )
 
     @property
     def name(self) -> str:
@@ -437,6 +449,57 @@ class PositioningSolver(_PaperSolver):
             InvalidInputError: bad inputs, or a missing / superfluous radial_velocity_over_s4.
             UnsupportedConfigurationError: on the north pole or internal shoulder singularity.
         """
+        if self.backend == "compiled":
+            solution = self._solve_compiled(
+                q, wrist_velocity, radial_velocity_over_s4, self_motion_coefficient
+            )
+            if solution is not None:
+                return solution
+        return self._solve_reference(
+            q, wrist_velocity, radial_velocity_over_s4, self_motion_coefficient
+        )
+
+    def _solve_compiled(
+        self,
+        q: ArrayLike,
+        wrist_velocity: ArrayLike,
+        radial_velocity_over_s4: float | None,
+        self_motion_coefficient: float,
+    ) -> Solution | None:
+        """The compiled step's Solution, or None where the reference must decide (it raises)."""
+        ratio = self._path_ratio(radial_velocity_over_s4)
+        b_sm = as_scalar(self_motion_coefficient, "self_motion_coefficient")
+        q, velocity = as_vector(q, "q", (4, 7)), as_vector(wrist_velocity, "wrist_velocity", (3,))
+        results = np.empty(layout.OUTPUT_SIZE)
+        step = compiled.load().positioning_step
+        status = step(q, velocity, 0.0 if ratio is None else ratio, b_sm, self._parameters, results)
+        if status != layout.OK:
+            return None
+        width = q.shape[0]
+        command = results[layout.COMMAND : layout.COMMAND + 3]
+        solved_at = results[layout.Q_COPY : layout.Q_COPY + width]
+        command.flags.writeable = solved_at.flags.writeable = False
+        return Solution(
+            qdot=results[layout.QDOT : layout.QDOT + width],
+            scale=float(results[layout.SCALE]),
+            command=command,
+            measures=compiled_results.measures_from(
+                results[layout.S4 : layout.C5 + 1], self.arm, full=width == 7
+            ),
+            method=self.name,
+            arm=self.arm,
+            q=solved_at,
+            regularized=compiled_results.regularized(results),
+            limits=compiled_results.limit_status(results),
+        )
+
+    def _solve_reference(
+        self,
+        q: ArrayLike,
+        wrist_velocity: ArrayLike,
+        radial_velocity_over_s4: float | None,
+        self_motion_coefficient: float,
+    ) -> Solution:
         state = self._state(q, (4, 7))
         velocity = as_vector(wrist_velocity, "wrist_velocity", (3,))
         b_sm = as_scalar(self_motion_coefficient, "self_motion_coefficient")
