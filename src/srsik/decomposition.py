@@ -420,6 +420,11 @@ def complete_solution(
 SWIVEL_ROUND_OFF = 1e-12
 
 
+#: At or below this smallest singular value of the (column-normalised) J-bar_omega its kernel is
+#: two-dimensional (S6 = 0 with S2 = 0, C5 = 0 or S4 = 0) and the SVD's last row is arbitrary.
+WRIST_KERNEL_ROUND_OFF = 1e-12
+
+
 def swivel_round_off(sigma_min: float, threshold: float) -> float:
     """The |q_sm component| of the unit null vector below which its sign is round-off.
 
@@ -427,13 +432,12 @@ def swivel_round_off(sigma_min: float, threshold: float) -> float:
     the sets where its kernel becomes a plane a small swivel component is noise. The floor is
     1e-14 / min(sigma_min, threshold), at least SWIVEL_ROUND_OFF: above the wrist filter's
     threshold it does not depend on sigma_min, which the compiled step does not compute there.
+    Where the kernel is a plane (sigma_min <= WRIST_KERNEL_ROUND_OFF) :func:`wrist_kernel`
+    picks a vector that does not depend on round-off, and the floor is SWIVEL_ROUND_OFF.
     """
-    return max(SWIVEL_ROUND_OFF, 1e-14 / max(min(sigma_min, threshold), 1e-300))
-
-
-#: At or below this smallest singular value of the (column-normalised) J-bar_omega its kernel is
-#: two-dimensional (S6 = 0 with S2 = 0, C5 = 0 or S4 = 0) and the SVD's last row is arbitrary.
-WRIST_KERNEL_ROUND_OFF = 1e-12
+    if sigma_min <= WRIST_KERNEL_ROUND_OFF:
+        return SWIVEL_ROUND_OFF
+    return max(SWIVEL_ROUND_OFF, 1e-14 / min(sigma_min, threshold))
 
 
 def wrist_kernel(right_singular_vectors: np.ndarray, sigma_min: float) -> np.ndarray:

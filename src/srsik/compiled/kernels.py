@@ -590,8 +590,11 @@ def solve_step(
     # Its floor (srsik.decomposition.swivel_round_off): above the threshold, wrist_sigma_min
     # is NaN here unless diagnosed, and the floor does not depend on it.
     below = wrist_active or wrist_sigma_min < wrist_threshold
-    floor = 1e-14 / max(wrist_sigma_min if below else wrist_threshold, 1e-300)
-    if abs(k3) <= max(_SWIVEL_ROUND_OFF, floor):
+    if below and wrist_sigma_min <= _WRIST_KERNEL_ROUND_OFF:
+        floor = _SWIVEL_ROUND_OFF  # a planar kernel: _wrist_kernel's choice is exact
+    else:
+        floor = max(_SWIVEL_ROUND_OFF, 1e-14 / (wrist_sigma_min if below else wrist_threshold))
+    if abs(k3) <= floor:
         flip = k0 < 0.0
     else:
         swivel = k3 * s2

@@ -16,11 +16,6 @@ _FILTERS = (
 )
 
 
-def measures(results: np.ndarray, arm: SRSArm) -> SingularityMeasures:
-    """The singularity measures of the configuration solved at."""
-    return measures_from(results[layout.S4 : layout.C5 + 1], arm, full=True)
-
-
 def measures_from(values: np.ndarray, arm: SRSArm, *, full: bool) -> SingularityMeasures:
     """SingularityMeasures of (s4, r_s, s2, c3, shoulder_index, s6, c5); s6, c5 only if
     ``full`` (all 7 joints)."""

@@ -206,14 +206,20 @@ class Solution:
 class CompiledSolution(Solution):
     """A :class:`Solution` backed by a compiled step's result array (``srsik.compiled``).
 
-    Built with two assignments; every attribute is read from the array on first access.
+    Built with a few assignments; every attribute is read from the array on first access.
+    ``width`` is the length of q and qdot (7, or 4 for a positioning step given joints 1-4)
+    and ``command_size`` that of the command (6: flange twist, 3: wrist-centre velocity).
     """
 
-    __slots__ = ("_results", "_solver")
+    __slots__ = ("_results", "_solver", "_width", "_command_size")
 
-    def __init__(self, results: np.ndarray, solver: _NamedSolver) -> None:
+    def __init__(
+        self, results: np.ndarray, solver: _NamedSolver, width: int = 7, command_size: int = 6
+    ) -> None:
         self._results = results
         self._solver = solver
+        self._width = width
+        self._command_size = command_size
 
     def _cached(self, slot: str, value: object) -> object:
         setattr(self, slot, value)
@@ -224,7 +230,8 @@ class CompiledSolution(Solution):
         try:
             return self._qdot
         except AttributeError:
-            return self._cached("_qdot", self._results[layout.QDOT : layout.QDOT + 7])  # type: ignore[return-value]
+            qdot = self._results[layout.QDOT : layout.QDOT + self._width]
+            return self._cached("_qdot", qdot)  # type: ignore[return-value]
 
     @property
     def scale(self) -> float:
@@ -235,16 +242,19 @@ class CompiledSolution(Solution):
         try:
             return self._command
         except AttributeError:
-            return self._cached("_command", _read_only(self._results, layout.COMMAND, 6))  # type: ignore[return-value]
+            command = _read_only(self._results, layout.COMMAND, self._command_size)
+            return self._cached("_command", command)  # type: ignore[return-value]
 
     @property
     def measures(self) -> SingularityMeasures:
         try:
             return self._measures
         except AttributeError:
-            return self._cached(  # type: ignore[return-value]
-                "_measures", compiled_results.measures(self._results, self._solver.arm)
+            values = self._results[layout.S4 : layout.C5 + 1]
+            measures = compiled_results.measures_from(
+                values, self._solver.arm, full=self._width == 7
             )
+            return self._cached("_measures", measures)  # type: ignore[return-value]
 
     @property
     def method(self) -> str:
@@ -259,14 +269,17 @@ class CompiledSolution(Solution):
         try:
             return self._q
         except AttributeError:
-            return self._cached("_q", _read_only(self._results, layout.Q_COPY, 7))  # type: ignore[return-value]
+            q = _read_only(self._results, layout.Q_COPY, self._width)
+            return self._cached("_q", q)  # type: ignore[return-value]
 
     @property
     def regularized(self) -> tuple[str, ...]:
         return compiled_results.regularized(self._results)
 
     @property
-    def wrist_sigma_min(self) -> float:
+    def wrist_sigma_min(self) -> float | None:
+        if self._command_size != 6:
+            return None  # positioning only: no wrist
         return float(self._results[layout.WRIST_SIGMA_MIN])
 
     @property

@@ -36,7 +36,6 @@ from srsik._validation import (
 )
 from srsik.arm import SRSArm
 from srsik.compiled import layout
-from srsik.compiled import results as compiled_results
 from srsik.decomposition import (
     DEFAULT_REGULARIZATION,
     Regularization,
@@ -475,23 +474,7 @@ class PositioningSolver(_PaperSolver):
         status = step(q, velocity, 0.0 if ratio is None else ratio, b_sm, self._parameters, results)
         if status != layout.OK:
             return None
-        width = q.shape[0]
-        command = results[layout.COMMAND : layout.COMMAND + 3]
-        solved_at = results[layout.Q_COPY : layout.Q_COPY + width]
-        command.flags.writeable = solved_at.flags.writeable = False
-        return Solution(
-            qdot=results[layout.QDOT : layout.QDOT + width],
-            scale=float(results[layout.SCALE]),
-            command=command,
-            measures=compiled_results.measures_from(
-                results[layout.S4 : layout.C5 + 1], self.arm, full=width == 7
-            ),
-            method=self.name,
-            arm=self.arm,
-            q=solved_at,
-            regularized=compiled_results.regularized(results),
-            limits=compiled_results.limit_status(results),
-        )
+        return CompiledSolution(results, self, width=q.shape[0], command_size=3)
 
     def _solve_reference(
         self,
