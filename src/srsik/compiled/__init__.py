@@ -90,9 +90,13 @@ def step_parameters(
     return p
 
 
-def arm_parameters(arm: SRSArm) -> np.ndarray:
-    """The read-only parameter array of an arm alone (``flange_jacobians``)."""
+def arm_parameters(arm: SRSArm, *, limits: LimitPolicy | None = None) -> np.ndarray:
+    """The read-only parameter array of an arm (``flange_jacobians``, ``baseline_step``), with
+    the rate bounds of ``limits`` if given."""
     p = _arm_parameters(arm)
+    if limits is not None:
+        p[layout.LIMITS_ON] = 1.0
+        p[layout.POSITION_GAIN] = limits.position_gain
     p.flags.writeable = False
     return p
 

@@ -19,19 +19,25 @@ from numba import njit, prange, types
 from srsik.compiled.layout import (
     AVOIDANCE_RATE,
     BASE_ROTATION,
+    BASELINE_MEASURES,
+    BASELINE_QDOT,
     C3,
     C5,
+    CLIPPED_MASK,
     COMMAND,
     D_BS,
     D_EW,
     D_SE,
     D_WF,
+    DAMPED,
+    DAMPED_FIXED,
     DIAGNOSTICS,
     ELBOW_SIGN,
     HAS_BASE,
     HAS_JOINT_MAP,
     HAS_POSITION_LIMITS,
     HAS_VELOCITY_LIMITS,
+    INEXACT,
     JOINT_OFFSETS,
     JOINT_SIGNS,
     LIMITING_JOINTS,
@@ -44,6 +50,7 @@ from srsik.compiled.layout import (
     PLANAR_ACTIVE,
     PLANAR_THRESHOLD,
     POSITION_GAIN,
+    PSEUDOINVERSE,
     Q_COPY,
     QDOT,
     R_S,
@@ -74,6 +81,7 @@ from srsik.compiled.layout import (
 from srsik.decomposition import SELF_MOTION_DEGENERACY_TOLERANCE
 from srsik.decomposition import SWIVEL_ROUND_OFF as _SWIVEL_ROUND_OFF
 from srsik.decomposition import WRIST_KERNEL_ROUND_OFF as _WRIST_KERNEL_ROUND_OFF
+from srsik.solvers.baselines import EXACTNESS_TOLERANCE as _EXACTNESS_TOLERANCE
 from srsik.state import WRIST_AT_SHOULDER_TOLERANCE
 
 #: Relative margin above a filter threshold within which the exact SVD decides whether the
@@ -885,4 +893,94 @@ def positioning_step(
     out[PLANAR_ACTIVE] = 1.0 if planar_active else 0.0
     out[SHOULDER_ACTIVE] = 1.0 if shoulder_active else 0.0
     out[WRIST_ACTIVE] = 0.0
+    return OK
+
+
+@njit(cache=True)
+def baseline_step(
+    q: np.ndarray,
+    command: np.ndarray,
+    p: np.ndarray,
+    kind: int,
+    damping: float,
+    threshold: float,
+    out: np.ndarray,
+) -> int:
+    """One PseudoinverseSolver / DampedLeastSquaresSolver solve (srsik.solvers.baselines).
+
+    Args:
+        q: robot joint angles, (7,) for the flange twist command (6,), or (4,)/(7,) for the
+            wrist-centre velocity command (3,) of the positioning subchain, rad.
+        kind: PSEUDOINVERSE (cut-off 1e-15 sigma_max, numpy's default), DAMPED_FIXED or
+            DAMPED_ADAPTIVE (lambda^2 = damping^2 (1 - (sigma_min / threshold)^2) below it).
+        p: the arm's parameters, LIMITS_ON when the rates are clipped to the rate bounds.
+        out: (BASELINE_OUTPUT_SIZE,), see ``srsik.compiled.layout``.
+
+    Returns:
+        OK, WRONG_SHAPE or NON_FINITE_INPUT.
+    """
+    width, size = q.shape[0], command.shape[0]
+    full = size == 6
+    if (full and width != 7) or (not full and (size != 3 or (width != 4 and width != 7))):
+        return WRONG_SHAPE
+    for i in range(width):
+        if not math.isfinite(q[i]):
+            return NON_FINITE_INPUT
+    for i in range(size):
+        if not math.isfinite(command[i]):
+            return NON_FINITE_INPUT
+    jacobian, wrist_jacobian = np.empty((6, 7)), np.empty((3, 4))
+    measures = flange_jacobians(q, p, jacobian, wrist_jacobian)
+    matrix = jacobian if full else wrist_jacobian
+    u, sigma, vt = np.linalg.svd(matrix, full_matrices=False)
+    count = sigma.shape[0]
+    gains = np.zeros(count)
+    lam2 = 0.0
+    if kind == PSEUDOINVERSE:
+        cutoff = 1e-15 * sigma[0]
+        for r in range(count):
+            if sigma[r] > cutoff:
+                gains[r] = 1.0 / sigma[r]
+    else:
+        if kind == DAMPED_FIXED:
+            lam2 = damping * damping
+        elif sigma[count - 1] < threshold:
+            lam2 = damping * damping * (1.0 - (sigma[count - 1] / threshold) ** 2)
+        for r in range(count):
+            denominator = sigma[r] * sigma[r] + lam2
+            if denominator > 0.0:
+                gains[r] = sigma[r] / denominator
+    columns = matrix.shape[1]
+    rates = np.zeros(columns)
+    for r in range(count):  # V diag(gains) U^T command
+        weight = 0.0
+        for i in range(size):
+            weight += u[i, r] * command[i]
+        weight *= gains[r]
+        for j in range(columns):
+            rates[j] += vt[r, j] * weight
+    clipped = 0
+    if p[LIMITS_ON] != 0.0 and (p[HAS_POSITION_LIMITS] != 0.0 or p[HAS_VELOCITY_LIMITS] != 0.0):
+        padded = np.zeros(7)
+        for i in range(width):
+            padded[i] = q[i]
+        lower, upper = _rate_bounds(padded, p)
+        for j in range(columns):
+            limited = min(max(rates[j], lower[j]), upper[j])
+            if limited != rates[j]:
+                clipped |= 1 << j
+                rates[j] = limited
+    residual, norm = 0.0, 0.0
+    for i in range(size):
+        achieved = 0.0
+        for j in range(columns):
+            achieved += matrix[i, j] * rates[j]
+        residual += (achieved - command[i]) ** 2
+        norm += command[i] * command[i]
+    for i in range(7):
+        out[BASELINE_QDOT + i] = rates[i] if i < columns else 0.0
+        out[BASELINE_MEASURES + i] = measures[i]
+    out[DAMPED] = 1.0 if lam2 > 0.0 else 0.0
+    out[INEXACT] = 1.0 if math.sqrt(residual) > _EXACTNESS_TOLERANCE * math.sqrt(norm) else 0.0
+    out[CLIPPED_MASK] = clipped
     return OK

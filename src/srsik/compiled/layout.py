@@ -49,3 +49,10 @@ NON_FINITE_INPUT = 1
 WRIST_AT_SHOULDER = 2
 SELF_MOTION_UNDEFINED = 3
 WRONG_SHAPE = 4
+
+# ------------------------------------------------------------------ a baseline step's results
+BASELINE_QDOT = 0  # 7 joint rates (the first 4 for the positioning subchain), rad/s
+BASELINE_MEASURES = 7  # s4, r_s, s2, c3, shoulder_index, s6, c5 (NaN without joints 5-7)
+DAMPED, INEXACT, CLIPPED_MASK = 14, 15, 16  # flags; bit i of the mask: joint i was clipped
+BASELINE_OUTPUT_SIZE = 17
+PSEUDOINVERSE, DAMPED_FIXED, DAMPED_ADAPTIVE = 0, 1, 2  # the baseline kinds

@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike
 from srsik import compiled
 from srsik._validation import as_vector, check_arm, check_real
 from srsik.arm import SRSArm
+from srsik.compiled import layout
 from srsik.compiled import results as compiled_results
 from srsik.exceptions import InvalidParameterError
 from srsik.limits import DEFAULT_LIMIT_POLICY, LimitPolicy, LimitStatus, rate_bounds
@@ -54,7 +55,40 @@ class _JacobianSolver:
         self.subchain = subchain
         self.limits = limits
         self.backend = compiled.resolve_backend(backend)
-        self._parameters = compiled.arm_parameters(arm)
+        self._parameters = compiled.arm_parameters(arm, limits=limits)
+
+    def _solve_compiled(
+        self, q: ArrayLike, twist: ArrayLike, kind: int, damping: float, threshold: float
+    ) -> Solution | None:
+        """The whole step compiled (srsik.compiled.kernels.baseline_step), or None where the
+        numpy path must decide (bad input: it raises)."""
+        full = self.subchain == "full"
+        q = as_vector(q, "q", (7,) if full else (4, 7))
+        twist = as_vector(twist, "twist", (6,) if full else (3,))
+        out = np.empty(layout.BASELINE_OUTPUT_SIZE)
+        step = compiled.load().baseline_step
+        if step(q, twist, self._parameters, kind, damping, threshold, out) != layout.OK:
+            return None
+        mask = int(out[layout.CLIPPED_MASK])
+        clipped = tuple(j for j in range(7) if mask >> j & 1)
+        flags = (
+            (("damping",) if out[layout.DAMPED] else ())
+            + (("clipped",) if clipped else ())
+            + (("inexact",) if out[layout.INEXACT] else ())
+        )
+        qdot = out[: q.shape[0]].copy()
+        values = out[layout.BASELINE_MEASURES : layout.BASELINE_MEASURES + 7]
+        return Solution(
+            qdot=qdot,
+            scale=1.0,
+            command=twist,
+            measures=compiled_results.measures_from(values, self.arm, full=q.shape[0] == 7),
+            method=self.name,
+            arm=self.arm,
+            q=q,
+            regularized=flags,
+            limits=LimitStatus(limiting_joints=clipped),
+        )
 
     def _inputs(
         self, q: ArrayLike, twist: ArrayLike
@@ -134,9 +168,18 @@ class PseudoinverseSolver(_JacobianSolver):
         super().__init__(arm, subchain, limits, backend)
 
     def solve(self, q: ArrayLike, twist: ArrayLike) -> Solution:
-        """qdot = pinv(J) twist (numpy's SVD-based pinv with its default cut-off)."""
+        """qdot = pinv(J) twist: singular values below 1e-15 sigma_max are dropped (numpy's
+        default cut-off)."""
+        if self.backend == "compiled":
+            solution = self._solve_compiled(q, twist, layout.PSEUDOINVERSE, 0.0, 0.0)
+            if solution is not None:
+                return solution
         q, twist, jac, measures = self._inputs(q, twist)
-        return self._solution(q, twist, jac, measures, np.linalg.pinv(jac) @ twist, damped=False)
+        u, sigma, vt = np.linalg.svd(jac, full_matrices=False)
+        large = sigma > 1e-15 * sigma[0]
+        gains = np.divide(1.0, sigma, out=np.zeros_like(sigma), where=large)
+        rates = vt.T @ (gains * (u.T @ twist))
+        return self._solution(q, twist, jac, measures, rates, damped=False)
 
 
 class DampedLeastSquaresSolver(_JacobianSolver):
@@ -185,6 +228,11 @@ class DampedLeastSquaresSolver(_JacobianSolver):
 
     def solve(self, q: ArrayLike, twist: ArrayLike) -> Solution:
         """qdot = V diag(sigma / (sigma^2 + lambda^2)) U^T twist."""
+        if self.backend == "compiled":
+            kind = layout.DAMPED_ADAPTIVE if self.adaptive else layout.DAMPED_FIXED
+            solution = self._solve_compiled(q, twist, kind, self.damping, self.threshold)
+            if solution is not None:
+                return solution
         q, twist, jac, measures = self._inputs(q, twist)
         u, sigma, vt = np.linalg.svd(jac, full_matrices=False)
         lam2 = self.damping_squared(float(sigma[-1]))
