@@ -422,3 +422,14 @@ def test_compiled_positioning_step_refuses_what_the_reference_refuses():
         solver.solve(np.zeros(5), [0.1, 0.0, 0.0])
     with pytest.raises(srsik.exceptions.InvalidInputError, match="path-factor"):
         solver.solve(np.array([0.1, 0.2, 0.3, 1.0]), [0.1, 0.0, 0.0], radial_velocity_over_s4=1.0)
+
+
+def test_compiled_baselines_refuse_what_the_reference_refuses():
+    for solver in (
+        srsik.PseudoinverseSolver(srsik.SRSArm.paper(), backend="compiled"),
+        srsik.DampedLeastSquaresSolver(srsik.SRSArm.paper(), backend="compiled"),
+    ):
+        with pytest.raises(srsik.exceptions.NonFiniteError, match="twist"):
+            solver.solve(np.zeros(7), [0.1, 0.0, np.inf, 0.0, 0.0, 0.0])
+        with pytest.raises(srsik.exceptions.ShapeError, match="q"):
+            solver.solve(np.zeros(4), np.zeros(6))
