@@ -433,3 +433,27 @@ def test_compiled_baselines_refuse_what_the_reference_refuses():
             solver.solve(np.zeros(7), [0.1, 0.0, np.inf, 0.0, 0.0, 0.0])
         with pytest.raises(srsik.exceptions.ShapeError, match="q"):
             solver.solve(np.zeros(4), np.zeros(6))
+
+
+def test_compiled_limits_with_an_unlimited_joint_match_the_reference():
+    """A joint without a position range takes no part in the avoidance gradient (the kernel's
+    precomputed weights are zero there, the reference skips it)."""
+    import dataclasses
+
+    iiwa = ARMS["iiwa14"]
+    ranges = list(iiwa.position_limits)
+    ranges[6] = (-math.inf, math.inf)
+    arm = dataclasses.replace(iiwa, position_limits=tuple(ranges))
+    fast_solver, reference_solver = _pair(arm)
+    rng = np.random.default_rng(12)
+    moved = 0
+    for q in _special_configurations(arm, 150, seed=8):
+        twist = rng.normal(size=6)
+        try:
+            reference = reference_solver.solve(q, twist)
+        except srsik.exceptions.UnsupportedConfigurationError:
+            continue
+        fast = fast_solver.solve(q, twist)
+        _assert_same(fast, reference, arm, fast_solver)
+        moved += reference.limits.self_motion_rate != 0.0
+    assert moved > 50  # the avoidance acted, so the weights were used

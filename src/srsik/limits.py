@@ -174,8 +174,9 @@ def _best_scale(
     Returns (kappa, mu_low, mu_high, joints that bind kappa). For each joint with a non-zero
     null component the bounds give a mu interval whose ends are linear in kappa; the largest
     lower end minus the smallest upper end is concave in kappa, so kappa_max is the smallest
-    crossing over the pairs of ends (closed form, no search). Joints the self-motion does not
-    move bound kappa directly. (kappa, mu) = (0, 0) is always feasible since lower <= 0 <= upper.
+    crossing over the pairs of ends (closed form, no search), and no crossing lies below a kappa
+    at which the interval is not empty (checked first). Joints the self-motion does not move
+    bound kappa directly. (kappa, mu) = (0, 0) is always feasible since lower <= 0 <= upper.
     """
     moves = np.abs(null) > NULL_COMPONENT_MOVES
     kappa, binding = 1.0, []
@@ -192,8 +193,17 @@ def _best_scale(
     # mu interval ends: (bound - kappa task) / null, i.e. c + kappa d, lower and upper ends.
     index = np.flatnonzero(moves)
     nm, tm = null[index], task[index]
-    first = np.where(nm > 0, lower[index], upper[index]) / nm  # the lower end at kappa = 0
-    second = np.where(nm > 0, upper[index], lower[index]) / nm  # the upper end
+    low_bound = np.where(nm > 0, lower[index], upper[index])
+    high_bound = np.where(nm > 0, upper[index], lower[index])
+    if index.size == 0:
+        return kappa, -math.inf, math.inf, tuple(binding)
+    # The usual case: the interval is not empty at this kappa. Every pair's gap is then >= 0
+    # there and at kappa = 0, so (linear in kappa) no crossing lies below it.
+    mu_low = float(np.max((low_bound - kappa * tm) / nm))
+    mu_high = float(np.min((high_bound - kappa * tm) / nm))
+    if mu_low <= mu_high:
+        return kappa, mu_low, mu_high, tuple(binding)
+    first, second = low_bound / nm, high_bound / nm  # the lower and upper ends at kappa = 0
     slope = -tm / nm
     # Pair (i, j): upper_j - lower_i = (second_j - first_i) + kappa (slope_j - slope_i)
     gap0 = second[None, :] - first[:, None]
@@ -204,13 +214,8 @@ def _best_scale(
         kappa = float(max(crossing.min(), 0.0))
         i, j = np.unravel_index(int(np.argmin(crossing)), crossing.shape)
         binding = sorted({int(index[i]), int(index[j])})
-    if index.size:
-        # (bound - kappa task) / null rather than c + kappa d: no cancellation of large ends
-        # for joints the self-motion barely moves.
-        low_bound = np.where(nm > 0, lower[index], upper[index])
-        high_bound = np.where(nm > 0, upper[index], lower[index])
-        mu_low = float(np.max((low_bound - kappa * tm) / nm))
-        mu_high = float(np.min((high_bound - kappa * tm) / nm))
-    else:
-        mu_low, mu_high = -math.inf, math.inf
+    # (bound - kappa task) / null rather than c + kappa d: no cancellation of large ends for
+    # joints the self-motion barely moves.
+    mu_low = float(np.max((low_bound - kappa * tm) / nm))
+    mu_high = float(np.min((high_bound - kappa * tm) / nm))
     return kappa, mu_low, max(mu_low, mu_high), tuple(binding)

@@ -115,8 +115,14 @@ def _arm_parameters(arm: SRSArm) -> np.ndarray:
     if arm.position_limits is not None:
         p[layout.HAS_POSITION_LIMITS] = 1.0
         table = np.array(arm.position_limits)
-        p[layout.LOWER_LIMITS : layout.LOWER_LIMITS + 7] = table[:, 0]
-        p[layout.UPPER_LIMITS : layout.UPPER_LIMITS + 7] = table[:, 1]
+        low, high = table[:, 0], table[:, 1]
+        p[layout.LOWER_LIMITS : layout.LOWER_LIMITS + 7] = low
+        p[layout.UPPER_LIMITS : layout.UPPER_LIMITS + 7] = high
+        # srsik.limits.avoidance_rate: 2 (q - middle) / half^2 on joints with a finite range.
+        finite = np.isfinite(low) & np.isfinite(high)
+        middle, half = 0.5 * (low[finite] + high[finite]), 0.5 * (high[finite] - low[finite])
+        p[layout.LIMIT_MIDDLES : layout.LIMIT_MIDDLES + 7][finite] = middle
+        p[layout.LIMIT_WEIGHTS : layout.LIMIT_WEIGHTS + 7][finite] = 2.0 / half**2
     if arm.velocity_limits is not None:
         p[layout.HAS_VELOCITY_LIMITS] = 1.0
         p[layout.MAX_RATES : layout.MAX_RATES + 7] = arm.velocity_limits

@@ -40,6 +40,16 @@ from srsik.compiled.layout import (
     INEXACT,
     JOINT_OFFSETS,
     JOINT_SIGNS,
+    LIMIT_FIRST,
+    LIMIT_LOWER,
+    LIMIT_MIDDLES,
+    LIMIT_MOVING,
+    LIMIT_NULL,
+    LIMIT_SECOND,
+    LIMIT_SLOPE,
+    LIMIT_TASK,
+    LIMIT_UPPER,
+    LIMIT_WEIGHTS,
     LIMITING_JOINTS,
     LIMITS_ON,
     LOWER_LIMITS,
@@ -72,6 +82,7 @@ from srsik.compiled.layout import (
     VELOCITY_SCALE,
     WRIST_ACTIVE,
     WRIST_AT_SHOULDER,
+    WRIST_GRAM,
     WRIST_SIGMA_MIN,
     WRIST_THRESHOLD,
     WRONG_SHAPE,
@@ -319,10 +330,10 @@ def _positive_definite_above(
 
 
 @njit(cache=True)
-def _rate_bounds(q: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """srsik.limits.rate_bounds for robot angles q (7,)."""
-    lower = np.full(7, -np.inf)
-    upper = np.full(7, np.inf)
+def _rate_bounds(q: np.ndarray, p: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
+    """srsik.limits.rate_bounds for robot angles q (7,), into lower and upper (7,)."""
+    for i in range(7):
+        lower[i], upper[i] = -np.inf, np.inf
     if p[HAS_VELOCITY_LIMITS] != 0.0:
         for i in range(7):
             lower[i] = -p[MAX_RATES + i]
@@ -333,7 +344,6 @@ def _rate_bounds(q: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             high, low = p[UPPER_LIMITS + i], p[LOWER_LIMITS + i]
             upper[i] = min(upper[i], max(gain * (high - q[i]), 0.0))
             lower[i] = max(lower[i], min(-gain * (q[i] - low), 0.0))
-    return lower, upper
 
 
 @njit(cache=True)
@@ -343,22 +353,41 @@ def _avoidance_rate(q: np.ndarray, null: np.ndarray, p: np.ndarray) -> float:
     if p[HAS_POSITION_LIMITS] == 0.0 or gain == 0.0:
         return 0.0
     dot = 0.0
-    for i in range(7):
-        low, high = p[LOWER_LIMITS + i], p[UPPER_LIMITS + i]
-        if math.isfinite(low) and math.isfinite(high):
-            middle, half = 0.5 * (low + high), 0.5 * (high - low)
-            dot += 2.0 * (q[i] - middle) / half**2 * null[i]
+    for i in range(7):  # the gradient 2 (q - middle) / half^2, weights precomputed
+        dot += p[LIMIT_WEIGHTS + i] * (q[i] - p[LIMIT_MIDDLES + i]) * null[i]
     rate = -gain * dot
     speed = p[SELF_MOTION_SPEED]
     return max(-speed, min(speed, rate))
 
 
 @njit(cache=True)
+def _mu_interval(
+    task: np.ndarray,
+    null: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    moving: np.ndarray,
+    count: int,
+    kappa: float,
+) -> tuple[float, float]:
+    """The self-motion speeds mu that keep the moved joints within their bounds at kappa:
+    (bound - kappa task) / null, no cancellation of large ends."""
+    mu_low, mu_high = -np.inf, np.inf
+    for i in range(count):
+        j = int(moving[i])
+        nm = null[j]
+        inverse, task_part = 1.0 / nm, kappa * task[j]
+        mu_low = max(mu_low, ((lower[j] if nm > 0 else upper[j]) - task_part) * inverse)
+        mu_high = min(mu_high, ((upper[j] if nm > 0 else lower[j]) - task_part) * inverse)
+    return mu_low, mu_high
+
+
+@njit(cache=True)
 def _best_scale(
-    task: np.ndarray, null: np.ndarray, lower: np.ndarray, upper: np.ndarray
+    task: np.ndarray, null: np.ndarray, lower: np.ndarray, upper: np.ndarray, out: np.ndarray
 ) -> tuple[float, float, float, int, int]:
     """srsik.limits._best_scale: (kappa, mu_low, mu_high, binding joint, second binding joint),
-    -1 for no joint."""
+    -1 for no joint; out's LIMIT_* slots are its scratch space."""
     kappa, first_joint, second_joint = 1.0, -1, -1
     for i in range(7):
         if abs(null[i]) > _MOVES:
@@ -371,20 +400,28 @@ def _best_scale(
             continue
         if limit < kappa:
             kappa, first_joint, second_joint = limit, i, -1
-    # The mu interval ends, c + kappa d, of the joints the self-motion moves.
-    first = np.empty(7)
-    second = np.empty(7)
-    slope = np.empty(7)
-    moving = np.empty(7, dtype=np.int64)
+    moving = out[LIMIT_MOVING : LIMIT_MOVING + 7]  # the joints the self-motion moves
     count = 0
     for i in range(7):
-        nm = null[i]
-        if abs(nm) > _MOVES:
-            first[count] = (lower[i] if nm > 0 else upper[i]) / nm
-            second[count] = (upper[i] if nm > 0 else lower[i]) / nm
-            slope[count] = -task[i] / nm
+        if abs(null[i]) > _MOVES:
             moving[count] = i
             count += 1
+    if count == 0:
+        return kappa, -np.inf, np.inf, first_joint, second_joint
+    # The usual case: the mu interval is not empty at this kappa, so no crossing lies below it.
+    mu_low, mu_high = _mu_interval(task, null, lower, upper, moving, count, kappa)
+    if mu_low <= mu_high:
+        return kappa, mu_low, mu_high, first_joint, second_joint
+    # The mu interval ends, c + kappa d, of the joints the self-motion moves.
+    first = out[LIMIT_FIRST : LIMIT_FIRST + 7]
+    second = out[LIMIT_SECOND : LIMIT_SECOND + 7]
+    slope = out[LIMIT_SLOPE : LIMIT_SLOPE + 7]
+    for k in range(count):
+        i = int(moving[k])
+        nm = null[i]
+        first[k] = (lower[i] if nm > 0 else upper[i]) / nm
+        second[k] = (upper[i] if nm > 0 else lower[i]) / nm
+        slope[k] = -task[i] / nm
     smallest, best_i, best_j = np.inf, -1, -1
     for i in range(count):  # row-major, strict <: numpy's argmin picks the first minimum
         for j in range(count):
@@ -395,25 +432,22 @@ def _best_scale(
                     smallest, best_i, best_j = crossing, i, j
     if best_i >= 0 and smallest < kappa:
         kappa = max(smallest, 0.0)
-        a, b = moving[best_i], moving[best_j]
+        a, b = int(moving[best_i]), int(moving[best_j])
         first_joint, second_joint = min(a, b), (max(a, b) if a != b else -1)
-    if count == 0:
-        return kappa, -np.inf, np.inf, first_joint, second_joint
-    mu_low, mu_high = -np.inf, np.inf
-    for i in range(count):  # (bound - kappa task) / null: no cancellation of large ends
-        j = moving[i]
-        nm = null[j]
-        mu_low = max(mu_low, ((lower[j] if nm > 0 else upper[j]) - kappa * task[j]) / nm)
-        mu_high = min(mu_high, ((upper[j] if nm > 0 else lower[j]) - kappa * task[j]) / nm)
+    mu_low, mu_high = _mu_interval(task, null, lower, upper, moving, count, kappa)
     return kappa, mu_low, max(mu_low, mu_high), first_joint, second_joint
 
 
 @njit(cache=True)
-def _apply_limits(q: np.ndarray, p: np.ndarray, out: np.ndarray, null: np.ndarray) -> None:
-    """srsik.limits.apply_limits on the task rates in out[QDOT:QDOT+7] (robot convention)."""
-    task = out[QDOT : QDOT + 7].copy()
-    lower, upper = _rate_bounds(q, p)
-    kappa, mu_low, mu_high, joint_a, joint_b = _best_scale(task, null, lower, upper)
+def _apply_limits(q: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    """srsik.limits.apply_limits on the task rates in out[QDOT:QDOT+7] with the unit null
+    vector in out[LIMIT_NULL:LIMIT_NULL+7] (robot convention)."""
+    task, null = out[LIMIT_TASK : LIMIT_TASK + 7], out[LIMIT_NULL : LIMIT_NULL + 7]
+    lower, upper = out[LIMIT_LOWER : LIMIT_LOWER + 7], out[LIMIT_UPPER : LIMIT_UPPER + 7]
+    for i in range(7):
+        task[i] = out[QDOT + i]
+    _rate_bounds(q, p, lower, upper)
+    kappa, mu_low, mu_high, joint_a, joint_b = _best_scale(task, null, lower, upper, out)
     desired = _avoidance_rate(q, null, p)
     rate = min(max(desired, mu_low), mu_high) if math.isfinite(mu_low) else desired
     if kappa == 1.0 and rate == 0.0:
@@ -582,10 +616,10 @@ def solve_step(
         k3 = -_det3(m00, m10, m20, m01, m11, m21, m02, m12, m22)
         length = math.sqrt(k0 * k0 + k1 * k1 + k2 * k2 + k3 * k3)
         k0, k1, k2, k3 = k0 / length, k1 / length, k2 / length, k3 / length
-        wrist_sigma_min = math.nan  # only computed with the diagnostics
+        wrist_sigma_min = math.nan  # computed on demand from the Gram (wrist_sigma_min)
         if p[DIAGNOSTICS] != 0.0:
-            smallest = _smallest_eigenvalue3(h00, h01, h02, h11, h12, h22)
-            wrist_sigma_min = math.sqrt(max(smallest, 0.0))
+            out[WRIST_GRAM], out[WRIST_GRAM + 1], out[WRIST_GRAM + 2] = h00, h01, h02
+            out[WRIST_GRAM + 3], out[WRIST_GRAM + 4], out[WRIST_GRAM + 5] = h11, h12, h22
     else:
         wrist = np.array([[m00, m01, m02, m03], [m10, m11, m12, m13], [m20, m21, m22, m23]])
         x, wrist_sigma_min, wrist_active, kernel = _filtered_pinv_svd(
@@ -627,10 +661,9 @@ def solve_step(
     out[LIMITING_JOINTS] = -1.0
     out[LIMITING_JOINTS + 1] = -1.0
     if p[LIMITS_ON] != 0.0 and (p[HAS_POSITION_LIMITS] != 0.0 or p[HAS_VELOCITY_LIMITS] != 0.0):
-        null = np.empty(7)
         for i in range(7):
-            null[i] = p[JOINT_SIGNS + i] * null_model[i] if mapped else null_model[i]
-        _apply_limits(q, p, out, null)
+            out[LIMIT_NULL + i] = p[JOINT_SIGNS + i] * null_model[i] if mapped else null_model[i]
+        _apply_limits(q, p, out)
     out[SCALE] = scale * out[VELOCITY_SCALE]
     out[S4], out[R_S], out[S2], out[C3] = s4, r_s, s2, c3
     out[SHOULDER_INDEX], out[S6], out[C5] = norm / r_s, s6, c5
@@ -865,24 +898,21 @@ def positioning_step(
     bsm = self_motion_coefficient
     model_rates = (qp0 + bsm * n0, qp1 + bsm * n1, qp2 + bsm * n2, qp3)
     null_model = (n0 / norm, n1 / norm, n2 / norm, 0.0)
-    padded = np.zeros(7)
-    null = np.zeros(7)
     for i in range(7):
         out[QDOT + i] = 0.0
-        out[Q_COPY + i] = q[i] if i < width else 0.0
+        out[LIMIT_NULL + i] = 0.0
+        out[Q_COPY + i] = q[i] if i < width else 0.0  # q padded to 7 joints
     for i in range(4):
         sign = p[JOINT_SIGNS + i] if mapped else 1.0
         out[QDOT + i] = sign * model_rates[i] if mapped else model_rates[i]
-        null[i] = sign * null_model[i] if mapped else null_model[i]
-    for i in range(width):
-        padded[i] = q[i]
+        out[LIMIT_NULL + i] = sign * null_model[i] if mapped else null_model[i]
     out[VELOCITY_SCALE] = 1.0
     out[AVOIDANCE_RATE] = 0.0
     out[LIMITING_JOINTS] = -1.0
     out[LIMITING_JOINTS + 1] = -1.0
     if p[LIMITS_ON] != 0.0 and (p[HAS_POSITION_LIMITS] != 0.0 or p[HAS_VELOCITY_LIMITS] != 0.0):
         # Joints beyond 4 neither move nor bind (task and null components are zero there).
-        _apply_limits(padded, p, out, null)
+        _apply_limits(out[Q_COPY : Q_COPY + 7], p, out)
     out[SCALE] = scale * out[VELOCITY_SCALE]
     out[S4], out[R_S], out[S2], out[C3] = s4, r_s, s2, c3
     out[SHOULDER_INDEX], out[S6], out[C5] = norm / r_s, math.nan, math.nan
@@ -961,10 +991,10 @@ def baseline_step(
             rates[j] += vt[r, j] * weight
     clipped = 0
     if p[LIMITS_ON] != 0.0 and (p[HAS_POSITION_LIMITS] != 0.0 or p[HAS_VELOCITY_LIMITS] != 0.0):
-        padded = np.zeros(7)
+        padded, lower, upper = np.zeros(7), np.empty(7), np.empty(7)
         for i in range(width):
             padded[i] = q[i]
-        lower, upper = _rate_bounds(padded, p)
+        _rate_bounds(padded, p, lower, upper)
         for j in range(columns):
             limited = min(max(rates[j], lower[j]), upper[j])
             if limited != rates[j]:
@@ -984,3 +1014,12 @@ def baseline_step(
     out[INEXACT] = 1.0 if math.sqrt(residual) > _EXACTNESS_TOLERANCE * math.sqrt(norm) else 0.0
     out[CLIPPED_MASK] = clipped
     return OK
+
+
+@njit(cache=True)
+def wrist_sigma_min(out: np.ndarray) -> float:
+    """Smallest singular value of the normalised J-bar_omega of a solve_step result whose
+    wrist the closed form solved (NaN in WRIST_SIGMA_MIN): sqrt of the smallest eigenvalue of
+    its Gram, kept in WRIST_GRAM."""
+    g = out[WRIST_GRAM : WRIST_GRAM + 6]
+    return math.sqrt(max(_smallest_eigenvalue3(g[0], g[1], g[2], g[3], g[4], g[5]), 0.0))

@@ -25,8 +25,11 @@ MAX_RATES = 51  # 7 entries
 LIMITS_ON = 58  # 1 when the solver respects the limits (a LimitPolicy is set)
 POSITION_GAIN, SELF_MOTION_GAIN, SELF_MOTION_SPEED = 59, 60, 61
 REGION_THRESHOLD = 62  # eps = sin(pi / 2^(n+1)) of eq. (18), corrected
-DIAGNOSTICS = 63  # 1: also compute the smallest singular value of J-bar_omega (solve, not batch)
-PARAMETER_SIZE = 64
+DIAGNOSTICS = 63  # 1: keep what sigma_min of J-bar_omega needs (WRIST_GRAM; solve, not batch)
+# srsik.limits.avoidance_rate's gradient of H per joint, 2 (q - middle) / half^2: precomputed
+# middle and 2 / half^2 (0 for a joint without a finite range).
+LIMIT_MIDDLES, LIMIT_WEIGHTS = 64, 71  # 7 entries each
+PARAMETER_SIZE = 78
 
 RULE_SINGULARITY_CONSISTENT, RULE_PATH_FACTOR = 0.0, 1.0
 
@@ -41,7 +44,14 @@ WRIST_SIGMA_MIN = 19
 PLANAR_ACTIVE, SHOULDER_ACTIVE, WRIST_ACTIVE = 20, 21, 22  # 1.0 where a bounded inverse acted
 Q_COPY = 23  # 7 entries: the configuration solved at
 COMMAND = 30  # 6 entries: the twist followed (world frame)
-OUTPUT_SIZE = 36
+# Scratch space of the joint-limit step (no heap allocation per step): 8 vectors of 7.
+LIMIT_LOWER, LIMIT_UPPER, LIMIT_TASK, LIMIT_NULL = 36, 43, 50, 57
+LIMIT_FIRST, LIMIT_SECOND, LIMIT_SLOPE, LIMIT_MOVING = 64, 71, 78, 85
+# With the diagnostics, where the closed form solved the wrist: the Gram M M^T of J-bar_omega
+# (h00, h01, h02, h11, h12, h22), from which wrist_sigma_min is computed when it is read
+# (WRIST_SIGMA_MIN is NaN until then).
+WRIST_GRAM = 92
+OUTPUT_SIZE = 98
 
 # ------------------------------------------------------------------ status codes
 OK = 0

@@ -8,6 +8,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
+from srsik import compiled
 from srsik.arm import SRSArm
 from srsik.compiled import layout
 from srsik.compiled import results as compiled_results
@@ -206,32 +207,23 @@ class Solution:
 class CompiledSolution(Solution):
     """A :class:`Solution` backed by a compiled step's result array (``srsik.compiled``).
 
-    Built with a few assignments; every attribute is read from the array on first access.
-    ``width`` is the length of q and qdot (7, or 4 for a positioning step given joints 1-4)
-    and ``command_size`` that of the command (6: flange twist, 3: wrist-centre velocity).
+    Built with three assignments; every other attribute is read from the array on first
+    access. q and qdot have 7 entries and the command is a flange twist (6,); see
+    :class:`CompiledPositioningSolution` for the positioning step.
     """
 
-    __slots__ = ("_results", "_solver", "_width", "_command_size")
+    __slots__ = ("_results", "_solver")
+    _width = 7  # length of q and qdot
+    _command_size = 6
 
-    def __init__(
-        self, results: np.ndarray, solver: _NamedSolver, width: int = 7, command_size: int = 6
-    ) -> None:
+    def __init__(self, results: np.ndarray, solver: _NamedSolver) -> None:
         self._results = results
         self._solver = solver
-        self._width = width
-        self._command_size = command_size
+        self._qdot = results[: self._width]  # layout.QDOT = 0; read by nearly every caller
 
     def _cached(self, slot: str, value: object) -> object:
         setattr(self, slot, value)
         return value
-
-    @property
-    def qdot(self) -> np.ndarray:
-        try:
-            return self._qdot
-        except AttributeError:
-            qdot = self._results[layout.QDOT : layout.QDOT + self._width]
-            return self._cached("_qdot", qdot)  # type: ignore[return-value]
 
     @property
     def scale(self) -> float:
@@ -280,7 +272,11 @@ class CompiledSolution(Solution):
     def wrist_sigma_min(self) -> float | None:
         if self._command_size != 6:
             return None  # positioning only: no wrist
-        return float(self._results[layout.WRIST_SIGMA_MIN])
+        value = float(self._results[layout.WRIST_SIGMA_MIN])
+        if math.isnan(value):  # the closed form solved the wrist: from its Gram, on demand
+            value = compiled.load().wrist_sigma_min(self._results)
+            self._results[layout.WRIST_SIGMA_MIN] = value
+        return value
 
     @property
     def limits(self) -> LimitStatus:
@@ -288,6 +284,18 @@ class CompiledSolution(Solution):
             return self._limits
         except AttributeError:
             return self._cached("_limits", compiled_results.limit_status(self._results))  # type: ignore[return-value]
+
+
+class CompiledPositioningSolution(CompiledSolution):
+    """A :class:`CompiledSolution` of the positioning step: q and qdot of ``width`` entries
+    (4, or 7 with zeros for joints 5-7) and the wrist-centre velocity (3,) as the command."""
+
+    __slots__ = ("_width",)
+    _command_size = 3
+
+    def __init__(self, results: np.ndarray, solver: _NamedSolver, width: int) -> None:
+        self._width = width
+        super().__init__(results, solver)
 
 
 class _NamedSolver(Protocol):

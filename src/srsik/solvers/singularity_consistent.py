@@ -51,10 +51,15 @@ from srsik.exceptions import (
 from srsik.limits import DEFAULT_LIMIT_POLICY, LimitPolicy, LimitStatus, apply_limits
 from srsik.scaling import check_region_order, sc_factors
 from srsik.singularity import SingularityMeasures
-from srsik.solvers.base import CompiledSolution, Solution
+from srsik.solvers.base import CompiledPositioningSolution, CompiledSolution, Solution
 from srsik.state import ArmState, arm_state
 
 RULES = ("singularity_consistent", "path_factor")
+
+
+_empty = np.empty
+_OUTPUT_SIZE = layout.OUTPUT_SIZE
+assert layout.OK == 0  # the fast path of SingularityConsistentSolver.solve tests "not status"
 
 
 class _PaperSolver(ABC):
@@ -199,6 +204,7 @@ class SingularityConsistentSolver(_PaperSolver):
         self.backend = compiled.resolve_backend(backend)
         self._name = f"srsik {self._suffix()}"
         self._step: Callable[..., int] | None = None
+        self._fast_step: Callable[..., int] | None = None  # set by the first compiled solve
         self._parameters = compiled.step_parameters(
             arm,
             rule=rule,
@@ -242,23 +248,40 @@ class SingularityConsistentSolver(_PaperSolver):
             UnsupportedConfigurationError: ``q`` is on the north pole or the internal
                 shoulder singularity, where n_sm = 0 and the decomposition is undefined.
         """
+        step = self._fast_step
+        if step is not None and radial_velocity_over_s4 is None and type(self_motion_rate) is float:
+            # The common call, kept short (a 1 kHz loop calls it): SC rule, float64 vectors.
+            results = _empty(_OUTPUT_SIZE)
+            try:
+                status = step(q, twist, self_motion_rate, 0.0, self._parameters, results)
+            except TypeError:  # not float64 vectors (a list, ints): the general path converts
+                status = -1
+            if not status:  # layout.OK
+                return CompiledSolution(results, self)
+        return self._solve(q, twist, self_motion_rate, radial_velocity_over_s4)
+
+    def _solve(
+        self,
+        q: ArrayLike,
+        twist: ArrayLike,
+        self_motion_rate: float,
+        radial_velocity_over_s4: float | None,
+    ) -> Solution:
+        """:meth:`solve` for any input: converted and checked, compiled where possible."""
         if self.backend == "compiled":
             step = self._step or self._load_step()
             if self.rule == "path_factor" or radial_velocity_over_s4 is not None:
                 ratio = self._path_ratio(radial_velocity_over_s4)
             else:
                 ratio = 0.0
-            if type(self_motion_rate) is not float:
-                self_motion_rate = as_scalar(self_motion_rate, "self_motion_rate")
+                self._fast_step = step
+            self_motion_rate = as_scalar(self_motion_rate, "self_motion_rate")
+            q, twist = as_vector(q, "q", (7,)), as_vector(twist, "twist", (6,))
             results = np.empty(layout.OUTPUT_SIZE)
-            try:
-                status = step(q, twist, self_motion_rate, ratio, self._parameters, results)
-            except TypeError:  # not float64 vectors: check and convert, then solve compiled
-                q, twist = as_vector(q, "q", (7,)), as_vector(twist, "twist", (6,))
-                status = step(q, twist, self_motion_rate, ratio, self._parameters, results)
+            status = step(q, twist, self_motion_rate, ratio, self._parameters, results)
             if status == layout.OK:
                 return CompiledSolution(results, self)
-            # Bad input or an unsupported configuration: the reference raises the error.
+            # Non-finite input or an unsupported configuration: the reference raises the error.
         return self._solve_reference(q, twist, self_motion_rate, radial_velocity_over_s4)
 
     def solve_batch(
@@ -474,7 +497,7 @@ class PositioningSolver(_PaperSolver):
         status = step(q, velocity, 0.0 if ratio is None else ratio, b_sm, self._parameters, results)
         if status != layout.OK:
             return None
-        return CompiledSolution(results, self, width=q.shape[0], command_size=3)
+        return CompiledPositioningSolution(results, self, q.shape[0])
 
     def _solve_reference(
         self,
