@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
 from srsik import metrics
+from srsik.paths import CircularWristPath
 from srsik.scaling import region_threshold
 from srsik.simulation import Trajectory
 
@@ -103,3 +105,28 @@ def test_a_stalled_run_has_the_largest_angle_to_the_line():
     # Standing still and moving sideways both lose the line entirely.
     assert linear.to_line == pytest.approx([math.pi / 2, math.pi / 2])
     assert linear.against_scaled[0] == math.pi
+
+
+@pytest.mark.parametrize("tilted", [False, True])
+def test_wrist_path_deviation_is_the_distance_to_the_circle(paper_arm, tilted):
+    """Points built at known distances: c(gamma) moved by a along the circle's radius and b
+    along its normal are sqrt(a^2 + b^2) from the circle (|a| < radius)."""
+    directions = {}
+    if tilted:
+        centre = np.array([1.0, 0.0, 1.0]) / math.sqrt(2.0)
+        directions = {"center_direction": centre, "tangent_direction": [0.0, 1.0, 0.0]}
+    path = CircularWristPath(paper_arm, radius=0.3, **directions)
+    rng = np.random.default_rng(4)
+    gammas = np.linspace(-math.pi, math.pi, 40, endpoint=False)
+    on_circle = np.array([path.position(g) for g in gammas])
+    centre = on_circle.mean(axis=0)  # of points spread evenly over the whole circle
+    radial = (on_circle - centre) / np.linalg.norm(on_circle - centre, axis=1)[:, None]
+    normal = np.cross(radial[0], radial[10])
+    normal /= np.linalg.norm(normal)
+    a, b = rng.uniform(-0.2, 0.2, 40), rng.uniform(-0.2, 0.2, 40)
+    points = np.vstack([on_circle, on_circle + a[:, None] * radial + b[:, None] * normal])
+    run = dataclasses.replace(synthetic(np.ones(len(points))), wrist_center=points)
+    deviation = metrics.wrist_path_deviation(run, path)
+    assert deviation[:40].max() < 1e-15
+    assert deviation[40:] == pytest.approx(np.hypot(a, b), abs=1e-14)
+    assert [path.deviation(point) for point in points] == pytest.approx(deviation, abs=1e-16)

@@ -87,3 +87,21 @@ def test_singular_region_shading_follows_s4(paper_arm):
     start, end = intervals[0]
     inside = np.abs(run.measures["s4"]) <= srsik.scaling.region_threshold(2)
     assert (start, end) == (run.time[inside][0], run.time[inside][-1])
+
+
+def test_animation_frames_show_the_title_and_the_motion(tmp_path, short_runs):
+    """Every frame carries its title (drawn over the blitted background) and the arms move."""
+    experiment, runs = short_runs["A"]
+    gif = plots.animate(
+        experiment.arm, runs, experiment.command, tmp_path / "a.gif", title="animation", frames=4
+    )
+    frames = []
+    with Image.open(gif) as image:
+        for i in range(image.n_frames):
+            image.seek(i)
+            frames.append(np.asarray(image.convert("RGB"), dtype=int))
+    assert len(frames) == 4
+    for frame in frames:
+        title_strip = frame[:30].min(axis=2)
+        assert (title_strip < 100).sum() > 50  # dark text pixels where the title is
+    assert np.abs(frames[0] - frames[-1]).max(axis=2).astype(bool).sum() > 50

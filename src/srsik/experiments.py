@@ -356,21 +356,33 @@ def boundary_contacts(
     meets the outer boundary r_s = d3 + d5.
 
     Independent of any solver: the flange pose along a constant twist is known in closed
-    form, so is the wrist centre, and the contacts are the roots of |p_W(s) - p_S| - reach.
+    form, so is the wrist centre, and the contacts are the roots of |p_W(s) - p_S| - reach:
+    bracketed on a grid of 400 points per second and bisected to the last bit.
     """
-    from scipy.optimize import brentq
-
     start = arm.fk(q0)
+    velocity, omega = command.twist[:3], command.twist[3:]
+    lever0 = start[:3, 3] - arm.wrist_center_from_flange(start)  # wrist -> flange at s = 0
+    rate = float(np.linalg.norm(omega))
+    unit = omega / rate if rate > 0.0 else np.zeros(3)
 
-    def excess(s: float) -> float:
-        pose = command.reference_pose(start, s)
-        wrist = pose[:3, 3] - arm.d_wf * pose[:3, 2]
-        return float(np.linalg.norm(wrist - arm.shoulder)) - arm.outer_reach
+    def excess(s: np.ndarray) -> np.ndarray:
+        # The lever turned by exp([omega] s) (Rodrigues), the flange moved by v s.
+        angle = rate * s[:, None]
+        lever = (
+            lever0 * np.cos(angle)
+            + np.cross(unit, lever0) * np.sin(angle)
+            + unit * (unit @ lever0) * (1.0 - np.cos(angle))
+        )
+        wrist = start[:3, 3] + velocity * s[:, None] - lever
+        return np.linalg.norm(wrist - arm.shoulder, axis=1) - arm.outer_reach
 
     grid = np.linspace(-span, span, int(400 * span) + 1)
-    values = [excess(s) for s in grid]
-    return [
-        float(brentq(excess, grid[i], grid[i + 1]))
-        for i in range(len(grid) - 1)
-        if values[i] * values[i + 1] < 0.0
-    ]
+    values = excess(grid)
+    brackets = np.flatnonzero(values[:-1] * values[1:] < 0.0)
+    low, high = grid[brackets], grid[brackets + 1]
+    low_sign = np.sign(values[brackets])
+    for _ in range(60):  # 0.0025 s / 2^60: below the spacing of doubles there
+        middle = 0.5 * (low + high)
+        same = np.sign(excess(middle)) == low_sign
+        low, high = np.where(same, middle, low), np.where(same, high, middle)
+    return [float(x) for x in 0.5 * (low + high)]

@@ -97,16 +97,13 @@ def crossing_times(trajectory: Trajectory) -> list[float]:
     """
     s4, t = trajectory.measures["s4"], trajectory.time
     nonzero = np.flatnonzero(s4 != 0.0)
-    times = []
-    for i, j in zip(nonzero[:-1], nonzero[1:], strict=True):
-        a, b = s4[i], s4[j]
-        if a * b >= 0.0:
-            continue
-        if j == i + 1:
-            times.append(float(t[i] + (t[j] - t[i]) * a / (a - b)))
-        else:
-            times.append(float(0.5 * (t[i + 1] + t[j - 1])))
-    return times
+    i, j = nonzero[:-1], nonzero[1:]
+    change = s4[i] * s4[j] < 0.0
+    i, j = i[change], j[change]
+    a, b = s4[i], s4[j]
+    interpolated = t[i] + (t[j] - t[i]) * a / (a - b)
+    middle = 0.5 * (t[i + 1] + t[j - 1])
+    return np.where(j == i + 1, interpolated, middle).tolist()
 
 
 def changes_elbow_branch(trajectory: Trajectory) -> bool:
@@ -140,7 +137,7 @@ def twist_path_deviation(
 
 def wrist_path_deviation(trajectory: Trajectory, path: CircularWristPath) -> np.ndarray:
     """Per-sample distance (m) of the wrist centre from the circle."""
-    return np.array([path.deviation(point) for point in trajectory.wrist_center])
+    return path.deviations(trajectory.wrist_center)
 
 
 def speed_at_crossings(trajectory: Trajectory) -> list[float]:

@@ -263,8 +263,12 @@ class CircularWristPath:
 
     def deviation(self, point: np.ndarray) -> float:
         """Distance (m) of a base-frame point from the circle (in and out of its plane)."""
-        relative = point - (self.arm.shoulder + self.center_distance * self.u)
+        return float(self.deviations(np.asarray(point, dtype=float)[None])[0])
+
+    def deviations(self, points: np.ndarray) -> np.ndarray:
+        """:meth:`deviation` of a stack of points (N, 3): (N,) distances, m."""
+        relative = points - (self.arm.shoulder + self.center_distance * self.u)
         normal = np.cross(self.u, self.w)
-        out_of_plane = float(relative @ normal)
-        in_plane = relative - out_of_plane * normal
-        return math.hypot(float(np.linalg.norm(in_plane)) - self.radius, out_of_plane)
+        out_of_plane = relative @ normal
+        in_plane = relative - out_of_plane[:, None] * normal
+        return np.hypot(np.linalg.norm(in_plane, axis=1) - self.radius, out_of_plane)

@@ -16,16 +16,17 @@ with :func:`save_figure`.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
+import matplotlib.image
 import numpy as np
-from matplotlib.animation import FuncAnimation, PillowWriter
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
+from PIL import Image
 
 from srsik import metrics
 from srsik.arm import SRSArm
@@ -40,9 +41,26 @@ LINESTYLES = ("-", "--", "-", "-.", ":", "--")
 
 
 def save_figure(figure: Figure, path: str | Path, dpi: int = 110) -> Path:
-    """Write ``figure`` as PNG (or the format of the suffix); returns the path."""
+    """Write ``figure`` as PNG (or the format of the suffix); returns the path.
+
+    A PNG is drawn once: the layout engine runs at the start of that draw, and the pixels are
+    written as they are (``savefig`` would add a layout-only draw before the real one). The
+    figures use constrained layout, which already fits their content into the canvas.
+    """
     path = Path(path)
-    figure.savefig(path, dpi=dpi, bbox_inches="tight")
+    if path.suffix.lower() != ".png":
+        figure.savefig(path, dpi=dpi)
+        return path
+    canvas = figure.canvas
+    if not isinstance(canvas, FigureCanvasAgg):
+        canvas = FigureCanvasAgg(figure)
+    previous = figure.get_dpi()
+    figure.set_dpi(dpi)
+    try:
+        canvas.draw()
+        matplotlib.image.imsave(path, canvas.buffer_rgba(), format="png", dpi=dpi)
+    finally:
+        figure.set_dpi(previous)
     return path
 
 
@@ -195,11 +213,14 @@ def comparison_figure(
     return figure
 
 
-def _arm_points(arm: SRSArm, q: np.ndarray) -> np.ndarray:
-    """Shoulder, elbow, wrist centre (and flange for 7 joints), (k, 3) m."""
-    points = [arm.shoulder, arm.elbow(q), arm.wrist_center(q)]
-    if q.shape[0] == 7:
-        points.append(arm.fk(q)[:3, 3])
+def _arm_points(arm: SRSArm, trajectory: Trajectory, k: int) -> np.ndarray:
+    """Shoulder, elbow, wrist centre (and flange for 7 joints) at sample ``k``, rows of m.
+
+    The wrist centre and flange are the trajectory's own records; only the elbow is computed.
+    """
+    points = [arm.shoulder, arm.elbow(trajectory.q[k]), trajectory.wrist_center[k]]
+    if trajectory.flange_pose is not None:
+        points.append(trajectory.flange_pose[k, :3, 3])
     return np.array(points)
 
 
@@ -247,7 +268,7 @@ def snapshots_figure(
     colormap = matplotlib.colormaps["viridis"]
     end = float(trajectory.time[-1]) or 1.0
     for k in indices:
-        points = _arm_points(arm, trajectory.q[k])
+        points = _arm_points(arm, trajectory, k)
         color = colormap(trajectory.time[k] / end)
         ax.plot(*points.T, color=color, marker="o", markersize=3, linewidth=2)
     mappable = ScalarMappable(norm=Normalize(0.0, end), cmap=colormap)
@@ -318,6 +339,27 @@ def _equal_axes(ax, arm: SRSArm) -> None:
     ax.set_box_aspect((1, 1, 1))
 
 
+def _canvas_image(canvas: FigureCanvasAgg) -> Image.Image:
+    """The canvas's current pixels as an RGB image (a copy: the canvas reuses its buffer)."""
+    return Image.fromarray(np.ascontiguousarray(np.asarray(canvas.buffer_rgba())[..., :3]))
+
+
+def _write_gif(images: list[Image.Image], path: Path, fps: int) -> None:
+    """Write ``images`` as a looping GIF with one palette shared by every frame.
+
+    The palette is made from the first, middle and last frame together; a shared palette keeps
+    the static background identical between frames, so each frame stores only what moved.
+    """
+    width, height = images[0].size
+    picks = (images[0], images[len(images) // 2], images[-1])
+    sample = Image.new("RGB", (width, height * len(picks)))
+    for i, image in enumerate(picks):
+        sample.paste(image, (0, i * height))
+    palette = sample.quantize(colors=256, method=Image.Quantize.MEDIANCUT)
+    frames = [image.quantize(palette=palette, dither=Image.Dither.NONE) for image in images]
+    frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0)
+
+
 def animate(
     arm: SRSArm,
     trajectories: dict[str, Trajectory],
@@ -333,8 +375,12 @@ def animate(
 
     Each method's arm and its tip trace get their own colour; a run that stopped early (a
     diverged baseline) stays at its last sample. The first run sets the title's S4 and b.
+
+    The figure is laid out once and its static part (axes, boundary, legend) drawn once; each
+    frame redraws only the arms, traces and title over a copy of it (blitting).
     """
-    figure = Figure(figsize=(6, 6), layout="constrained")
+    figure = Figure(figsize=(6, 6), dpi=dpi, layout="constrained")
+    canvas = FigureCanvasAgg(figure)
     ax = figure.add_subplot(projection="3d")
     _draw_boundary(ax, arm, command)
     _equal_axes(ax, arm)
@@ -359,25 +405,50 @@ def animate(
         )
         (trace,) = ax.plot([], [], [], color=color, linewidth=0.8)
         artists.append((trajectory, _tip(trajectory), links, trace))
-    ax.legend(fontsize=7, loc="upper left")
+    legend = ax.legend(fontsize=7, loc="upper left")
     label = ax.set_title(title, fontsize=9)
     first = next(iter(trajectories.values()))
     times = np.linspace(0.0, float(first.time[-1]), frames)
 
-    def draw(frame: int) -> Sequence:
+    def update(frame: int) -> None:
         t = times[frame]
         for trajectory, tip, links, trace in artists:
             k = min(int(np.searchsorted(trajectory.time, t)), len(trajectory) - 1)
-            links.set_data_3d(*_arm_points(arm, trajectory.q[k]).T)
+            links.set_data_3d(*_arm_points(arm, trajectory, k).T)
             trace.set_data_3d(*tip[: k + 1].T)
         k = min(int(np.searchsorted(first.time, t)), len(first) - 1)
         label.set_text(
             f"{title}\nt = {t:.2f} s, {first.solver_name}: S4 = {first.measures['s4'][k]:+.3f}, "
             f"b = {first.scale[k]:+.2f}"
         )
-        return [a[2] for a in artists] + [a[3] for a in artists] + [label]
 
-    animation = FuncAnimation(figure, draw, frames=frames, blit=False)
+    lines = [artist for *_, links, trace in artists for artist in (links, trace)]
+    update(0)
+    # Lay the figure out with the title's two lines in place. Twice: the 3D axes' extent (and
+    # so the layout) depends on a previous draw, and the second layout is the settled one.
+    canvas.draw()
+    canvas.draw()
+    figure.set_layout_engine("none")  # keep that layout for every frame
+    # The background: everything but the lines and the title's text (emptied, not hidden: a
+    # hidden title would be moved by the axes' title placement).
+    label.set_text("")
+    for line in lines:
+        line.set_visible(False)
+    canvas.draw()
+    background = canvas.copy_from_bbox(figure.bbox)
+    # The legend stays above the lines, as in a full draw: its box is pasted back each frame.
+    legend_box = canvas.copy_from_bbox(legend.get_window_extent())
+    for line in lines:
+        line.set_visible(True)
+    images = []
+    for frame in range(frames):
+        update(frame)
+        canvas.restore_region(background)
+        for line in lines:
+            ax.draw_artist(line)
+        ax.draw_artist(label)
+        canvas.restore_region(legend_box)
+        images.append(_canvas_image(canvas))
     path = Path(path)
-    animation.save(path, writer=PillowWriter(fps=fps), dpi=dpi)
+    _write_gif(images, path, fps)
     return path

@@ -20,6 +20,7 @@ import platform
 import re
 import sys
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -54,89 +55,116 @@ def _slug(name: str) -> str:
     return re.sub(r"[^a-z0-9]+", "-", name.lower().replace("=-", "=minus")).strip("-")
 
 
-def _figures(
-    experiment: Experiment, trajectories: dict[str, Trajectory], folder: Path
-) -> list[tuple[Path, str]]:
-    """The PNG figures of one experiment (the animation is a separate task).
+#: Rough CPU seconds of each post-simulation task of a full report (measured on a 2-core
+#: x86_64 machine; the self-check and the boundary contacts include a worker's first import of
+#: the compiled solver and of scipy.optimize). Only their order matters: the pool starts the
+#: longest first, so that the workers end together.
+TASK_COST = {
+    "animation": 1.4,
+    "selfcheck": 0.8,
+    "time_series": 0.8,
+    "boundary_contacts": 0.7,
+    "comparison": 0.6,
+    "wrist_paths": 0.3,
+    "snapshots": 0.3,
+    "measure": 0.2,
+}
+#: Figures drawn from the main run alone (their tasks are sent only that run).
+SINGLE_RUN_FIGURES = ("time_series", "snapshots")
 
-    The paper's experiments get the Figs. 5-8 analogues; every experiment gets the comparison
-    with the baselines, and a circle its wrist-path view.
+
+def _figure_kinds(experiment: Experiment, gif: bool) -> list[str]:
+    """The figures of one experiment, in the report's order.
+
+    The paper's experiments get the Figs. 5-8 analogues and the animation; every experiment
+    gets the comparison with the baselines, and a circle its wrist-path view.
+    """
+    paper = experiment.key in PAPER_KEYS
+    kinds = ["time_series"] if paper else []
+    kinds.append("comparison")
+    if paper:
+        kinds.append("snapshots")
+    if isinstance(experiment.command, CircularWristPath):
+        kinds.append("wrist_paths")
+    if paper and gif:
+        kinds.append("animation")
+    return kinds
+
+
+def _figure(
+    kind: str, experiment: Experiment, trajectories: dict[str, Trajectory], folder: Path
+) -> tuple[Path, str]:
+    """Write one figure of ``experiment`` (a kind of :func:`_figure_kinds`); (path, caption).
+
+    The first run of ``trajectories`` is the main one (the only one a single-run figure gets).
     """
     main_name, main = next(iter(trajectories.items()))
     key = experiment.key
-    made = []
-    if key in PAPER_KEYS:
+    if kind == "time_series":
         series = plots.time_series_figure(
             main, title=f"Experiment {key}: {main_name}", n=experiment.n
         )
-        made.append(
-            (
-                plots.save_figure(series, folder / f"{key}_time_series.png"),
-                f"Experiment {key}, {main_name}: joint angles and rates, speeds along the "
-                "commanded direction, directional error, S4 and r_s, applied scale b (analogue "
-                "of the paper's " + ("Figs. 5-6" if key == "A" else "Fig. 7") + "). Grey: "
-                "singular region |S4| <= eps; dashed: S4 = 0 crossings.",
-            )
+        return (
+            plots.save_figure(series, folder / f"{key}_time_series.png"),
+            f"Experiment {key}, {main_name}: joint angles and rates, speeds along the "
+            "commanded direction, directional error, S4 and r_s, applied scale b (analogue "
+            "of the paper's " + ("Figs. 5-6" if key == "A" else "Fig. 7") + "). Grey: "
+            "singular region |S4| <= eps; dashed: S4 = 0 crossings.",
         )
-    comparison = plots.comparison_figure(
-        trajectories,
-        experiment.command,
-        title=f"Experiment {key}: srsik and baselines",
-        n=experiment.n,
-    )
-    made.append(
-        (
+    if kind == "comparison":
+        comparison = plots.comparison_figure(
+            trajectories,
+            experiment.command,
+            title=f"Experiment {key}: srsik and baselines",
+            n=experiment.n,
+        )
+        return (
             plots.save_figure(comparison, folder / f"{key}_comparison.png"),
             f"Experiment {key}: srsik against the baselines, same integrator, step and command "
             f"(grey: {main_name}'s singular region).",
         )
-    )
-    if key in PAPER_KEYS:
+    if kind == "snapshots":
         snapshots = plots.snapshots_figure(
             experiment.arm, main, experiment.command, title=f"Experiment {key}: {main_name}"
         )
-        made.append(
-            (
-                plots.save_figure(snapshots, folder / f"{key}_snapshots.png"),
-                f"Experiment {key}: the arm along the run with the outer workspace boundary "
-                "(analogue of Fig. 8).",
-            )
+        return (
+            plots.save_figure(snapshots, folder / f"{key}_snapshots.png"),
+            f"Experiment {key}: the arm along the run with the outer workspace boundary "
+            "(analogue of Fig. 8).",
         )
-    if isinstance(experiment.command, CircularWristPath):
+    if kind == "wrist_paths":
+        if not isinstance(experiment.command, CircularWristPath):
+            raise ValueError("the wrist-path figure needs a circular wrist path")
         paths = plots.wrist_paths_figure(
             trajectories, experiment.command, title=f"Experiment {key}: wrist paths"
         )
-        made.append(
-            (
-                plots.save_figure(paths, folder / f"{key}_wrist_paths.png"),
-                f"Experiment {key}: every method's wrist path and its signed distance from "
-                "the desired circle.",
-            )
+        return (
+            plots.save_figure(paths, folder / f"{key}_wrist_paths.png"),
+            f"Experiment {key}: every method's wrist path and its signed distance from "
+            "the desired circle.",
         )
-    return made
+    if kind == "animation":
+        path = plots.animate(
+            experiment.arm,
+            trajectories,
+            experiment.command,
+            folder / f"{key}_animation.gif",
+            title=f"Experiment {key}",
+        )
+        return path, f"Experiment {key}: animation of every run (srsik and the baselines)."
+    raise ValueError(f"unknown figure kind {kind!r}")
 
 
-def _animation(
-    experiment: Experiment, trajectories: dict[str, Trajectory], folder: Path
-) -> tuple[Path, str]:
-    key = experiment.key
-    path = plots.animate(
-        experiment.arm,
-        trajectories,
-        experiment.command,
-        folder / f"{key}_animation.gif",
-        title=f"Experiment {key}",
-    )
-    return path, f"Experiment {key}: animation of every run (srsik and the baselines)."
-
-
-def _analyse(
+def _measure(
     experiment: Experiment,
     trajectories: dict[str, Trajectory],
     coarse_step: dict[str, Trajectory],
     out: Path,
-) -> tuple[dict[str, Any], list[tuple[Path, str]]]:
-    """Metrics, saved trajectories and figures of one experiment (runs in a worker)."""
+) -> dict[str, Any]:
+    """Metrics and saved trajectories of one experiment (runs in a worker).
+
+    The boundary contacts of a straight line are added by :func:`_boundary_contacts`.
+    """
     entry: dict[str, Any] = {
         "title": experiment.title,
         "duration_s": experiment.duration,
@@ -145,15 +173,67 @@ def _analyse(
         "coarse_step": evaluate(experiment, coarse_step),
         "trajectory_files": {},
     }
-    if isinstance(experiment.command, ConstantTwist):
-        entry["paper"] = PAPER_A
-        entry["boundary_contacts_path_parameter_s"] = boundary_contacts(
-            experiment.command, experiment.arm, experiment.q0
-        )
     for name, trajectory in trajectories.items():
         path = trajectory.save(out / "trajectories" / f"{experiment.key}_{_slug(name)}.npz")
         entry["trajectory_files"][name] = path.relative_to(out).as_posix()
-    return entry, _figures(experiment, trajectories, out / "figures")
+    return entry
+
+
+def _boundary_contacts(experiments: list[Experiment]) -> dict[str, list[float]]:
+    """Experiment key -> the boundary contacts of its path, for the constant twists.
+
+    One task for all of them: their root finding imports scipy.optimize, which costs a worker
+    more than the contacts themselves, so only one worker pays for it.
+    """
+    return {
+        e.key: boundary_contacts(e.command, e.arm, e.q0)
+        for e in experiments
+        if isinstance(e.command, ConstantTwist)
+    }
+
+
+def _analyse(
+    experiments: list[Experiment],
+    by_step: dict[tuple[str, float], dict[str, Trajectory]],
+    dt: float,
+    out: Path,
+    *,
+    jobs: int,
+    gif: bool,
+    selfcheck_samples: int,
+) -> tuple[dict[str, Any], dict[str, list[tuple[Path, str]]], list[CheckResult]]:
+    """Everything after the simulations, spread over ``jobs`` worker processes.
+
+    One task per experiment's metrics, per figure, for the boundary contacts and for the
+    self-check, the longest submitted first (``TASK_COST``). Returns the experiments' metric
+    entries (in ``experiments`` order), their (figure path, caption) lists (in
+    :func:`_figure_kinds` order) and the self-check.
+    """
+    tasks: list[tuple[float, tuple[str, ...], Callable[..., Any], tuple[Any, ...]]] = []
+    for e in experiments:
+        runs = by_step[(e.key, dt)]
+        coarse = by_step.get((e.key, 2 * dt), {})
+        tasks.append((TASK_COST["measure"], ("measure", e.key), _measure, (e, runs, coarse, out)))
+        for kind in _figure_kinds(e, gif):
+            given = dict([next(iter(runs.items()))]) if kind in SINGLE_RUN_FIGURES else runs
+            args = (kind, e, given, out / "figures")
+            tasks.append((TASK_COST[kind], ("figure", e.key, kind), _figure, args))
+    boundary = (TASK_COST["boundary_contacts"], ("boundary_contacts",), _boundary_contacts)
+    tasks.append((*boundary, (experiments,)))
+    tasks.append((TASK_COST["selfcheck"], ("selfcheck",), run_selfcheck, (selfcheck_samples,)))
+    tasks.sort(key=lambda task: -task[0])  # stable: equal costs keep the report's order
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        futures = {name: pool.submit(function, *args) for _, name, function, args in tasks}
+        entries = {e.key: futures[("measure", e.key)].result() for e in experiments}
+        for key, contacts in futures[("boundary_contacts",)].result().items():
+            entries[key]["paper"] = PAPER_A
+            entries[key]["boundary_contacts_path_parameter_s"] = contacts
+        made = {
+            e.key: [futures[("figure", e.key, kind)].result() for kind in _figure_kinds(e, gif)]
+            for e in experiments
+        }
+        checks = futures[("selfcheck",)].result()
+    return entries, made, checks
 
 
 def _machine() -> str:
@@ -233,28 +313,16 @@ def write_report(
         "machine": _machine(),
         "experiments": {},
     }
-    made: dict[str, list[tuple[Path, str]]] = {}
-    # Analysis, figures and animations are independent: spread them over the workers too.
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        animations = {
-            e.key: pool.submit(_animation, e, by_step[(e.key, dt)], out / "figures")
-            for e in paper_experiments
-            if gif
-        }
-        analyses = {
-            e.key: pool.submit(
-                _analyse, e, by_step[(e.key, dt)], by_step.get((e.key, 2 * dt), {}), out
-            )
-            for e in experiments
-        }
-        for experiment in experiments:
-            entry, figures_made = analyses[experiment.key].result()
-            results["experiments"][experiment.key] = entry
-            made[experiment.key] = figures_made
-            if experiment.key in animations:
-                made[experiment.key].append(animations[experiment.key].result())
-
-    checks = run_selfcheck(samples=selfcheck_samples)
+    entries, made, checks = _analyse(
+        experiments,
+        by_step,
+        dt,
+        out,
+        jobs=jobs,
+        gif=gif,
+        selfcheck_samples=selfcheck_samples,
+    )
+    results["experiments"] = entries
     results["selfcheck"] = [
         {"check": c.name, "worst": c.worst, "bound": c.bound, "samples": c.samples} for c in checks
     ]
