@@ -41,7 +41,7 @@ from srsik.solvers import (
     Solver,
 )
 from srsik.state import ArmState, arm_state
-from srsik.urdf import NotSRSError, from_urdf
+from srsik.urdf import NotSRSError, from_urdf, to_urdf
 
 __all__ = [
     "ArmState",
@@ -73,6 +73,7 @@ __all__ = [
     "paths",
     "simulate",
     "singularity_measures",
+    "to_urdf",
     "wrist_singularity_index",
 ]
 __version__ = "0.1.0"

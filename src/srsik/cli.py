@@ -1,4 +1,4 @@
-"""Command-line interface: ``srsik reproduce`` and ``srsik selfcheck``."""
+"""Command-line interface: ``srsik reproduce``, ``srsik selfcheck`` and ``srsik bench``."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+from srsik.bench import PEER_NAMES  # numpy and srsik only: the peers load when a bench runs
 from srsik.exceptions import SrsikError
 from srsik.selfcheck import format_results, run_selfcheck
 
@@ -16,6 +17,21 @@ def _cmd_selfcheck(args: argparse.Namespace) -> int:
     results = run_selfcheck(samples=args.samples, seed=args.seed)
     print(format_results(results))
     return 0 if all(r.passed for r in results) else 1
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from srsik.bench import format_report, run_bench
+
+    report = run_bench(
+        samples=args.samples,
+        repeats=args.repeats,
+        rounds=args.rounds,
+        seed=args.seed,
+        peers=args.peers,
+        skip_batch=args.skip_batch,
+    )
+    print(format_report(report))
+    return 0
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
@@ -65,6 +81,18 @@ def build_parser() -> argparse.ArgumentParser:
     selfcheck.add_argument("--samples", type=int, default=300, help="random configurations")
     selfcheck.add_argument("--seed", type=int, default=0, help="random seed")
     selfcheck.set_defaults(func=_cmd_selfcheck)
+    bench = sub.add_parser(
+        "bench", help="time one IK step of srsik and its peers (Pinocchio, mink, Drake, pink)"
+    )
+    bench.add_argument("--samples", type=int, default=300, help="random problems (q, twist)")
+    bench.add_argument("--repeats", type=int, default=10, help="timed calls per problem, round")
+    bench.add_argument("--rounds", type=int, default=3, help="interleaved rounds (best kept)")
+    bench.add_argument("--seed", type=int, default=0, help="random seed of the problems")
+    bench.add_argument(
+        "--peers", nargs="+", choices=PEER_NAMES, default=None, help="rows to run (default: all)"
+    )
+    bench.add_argument("--skip-batch", action="store_true", help="skip the solve_batch runs")
+    bench.set_defaults(func=_cmd_bench)
     return parser
 
 

@@ -1,4 +1,5 @@
-"""Import an S-R-S arm from a URDF (``srsik.from_urdf``), with a check that it is one.
+"""Import an S-R-S arm from a URDF (``srsik.from_urdf``), with a check that it is one, and
+export one (``to_urdf``).
 
 The URDF is parsed by yourdfpy (optional extra ``urdf``). The chain from ``base_link`` to
 ``tip_link`` must hold exactly seven revolute (or continuous) joints, and fixed joints anywhere.
@@ -18,6 +19,10 @@ between two of the axis lines) and compared with ``tolerance``; a failure names 
 and its size. The model's lengths, the joint signs and offsets, the base pose and the tip
 rotation are then derived one joint at a time (docs/derivation.md, section 14), and the result
 is checked against the URDF at zero (tip pose and all joint axes).
+
+:func:`to_urdf` goes the other way: a URDF without meshes or inertia of an :class:`SRSArm`,
+whose joint angles are the arm's (robot convention) and whose tip frame is the srsik flange, so
+other kinematics libraries (Pinocchio, Drake, ...) can be run on the very same arm.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
@@ -359,3 +365,169 @@ def _check_against_urdf(
                 tolerance,
                 "rad",
             )
+
+
+# ------------------------------------------------------------------------------ export
+@dataclass(frozen=True)
+class _ExportedJoint:
+    """One joint of an exported chain. The joint frame sits at ``translation`` (metres) in the
+    parent link's frame, turned by ``rotation`` (parent <- joint, (3, 3)); the child link's
+    frame is the joint frame turned by the joint angle about ``axis`` (joint frame, unit)."""
+
+    name: str
+    parent: str
+    child: str
+    translation: tuple[float, float, float]
+    rotation: np.ndarray
+    axis: tuple[float, float, float] | None = None  # None: a fixed joint
+    lower: float = -math.inf  # position limits, rad (robot convention)
+    upper: float = math.inf
+    velocity: float = math.inf  # rad/s
+
+
+def _export_joints(
+    arm: SRSArm, base_link: str = "base_link", tip_link: str = "flange"
+) -> list[_ExportedJoint]:
+    """The arm as a chain of frames: a fixed joint ``base_link`` -> ``link0`` (the base pose),
+    the revolute joints ``joint1`` ... ``joint7`` (links ``link1`` ... ``link7`` are the model
+    frames 1-7) and a fixed joint ``link7`` -> ``tip_link`` (d_wf along z, the tip rotation).
+
+    The model angle is q = sign * theta + offset: the offset turns the joint frame about the
+    model axis, and the joint turns about sign * model axis by the robot angle theta.
+    """
+    base = np.eye(4) if arm.base_pose is None else np.array(arm.base_pose)
+    tip = np.eye(3) if arm.tip_rotation is None else np.array(arm.tip_rotation)
+    lower = arm.lower_limits if arm.lower_limits is not None else np.full(7, -math.inf)
+    upper = arm.upper_limits if arm.upper_limits is not None else np.full(7, math.inf)
+    rates = arm.max_joint_rates if arm.max_joint_rates is not None else np.full(7, math.inf)
+    # Origins of joints 1-7 along the parent's z: shoulder (1-3), elbow (4), wrist centre (5-7).
+    heights = (arm.d_bs, 0.0, 0.0, arm.d_se, arm.d_ew, 0.0, 0.0)
+    joints = [
+        _ExportedJoint(
+            "base_joint", base_link, "link0", (base[0, 3], base[1, 3], base[2, 3]), base[:3, :3]
+        )
+    ]
+    for i in range(7):
+        about_z = i % 2 == 0  # joints 1, 3, 5, 7 turn about z, 2, 4, 6 about y
+        offset, sign = arm.joint_offsets[i], float(arm.joint_signs[i])
+        joints.append(
+            _ExportedJoint(
+                name=f"joint{i + 1}",
+                parent=f"link{i}",
+                child=f"link{i + 1}",
+                translation=(0.0, 0.0, float(heights[i])),
+                rotation=rot_z(offset) if about_z else rot_y(offset),
+                axis=(0.0, 0.0, sign) if about_z else (0.0, sign, 0.0),
+                lower=float(lower[i]),
+                upper=float(upper[i]),
+                velocity=float(rates[i]),
+            )
+        )
+    joints.append(_ExportedJoint("flange_joint", "link7", tip_link, (0.0, 0.0, arm.d_wf), tip))
+    return joints
+
+
+def _rpy(rotation: np.ndarray) -> tuple[float, float, float]:
+    """URDF roll, pitch, yaw (R = Rz(yaw) Ry(pitch) Rx(roll)) of a rotation, radians.
+
+    Yaw comes from the first column; roll and pitch from the rotation with the yaw removed,
+    whose entries stay of order one, so the angles reproduce the rotation to round-off also
+    near pitch = +-pi/2, where roll and yaw are not separately defined.
+    """
+    yaw = math.atan2(rotation[1, 0], rotation[0, 0])
+    rest = rot_z(-yaw) @ rotation  # = Ry(pitch) Rx(roll)
+    pitch = math.atan2(-rest[2, 0], rest[0, 0])
+    roll = math.atan2(-rest[1, 2], rest[1, 1])
+    return roll, pitch, yaw
+
+
+def _numbers(values) -> str:
+    return " ".join(repr(float(v) + 0.0) for v in values)  # + 0.0: no "-0.0"
+
+
+def to_urdf(
+    arm: SRSArm,
+    *,
+    name: str | None = None,
+    base_link: str = "base_link",
+    tip_link: str = "flange",
+    unlimited_range: float | None = None,
+) -> str:
+    """A URDF (XML text; no meshes, no inertia) of ``arm``: its kinematics and limits.
+
+    The URDF's joints ``joint1`` ... ``joint7`` take the arm's joint angles (its robot
+    convention: joint signs and offsets included) and the chain ``base_link`` -> ``tip_link``
+    reproduces the arm: the pose of ``tip_link`` in the ``base_link`` frame is ``arm.fk(q)``
+    (the base pose is the fixed joint ``base_joint``, the tip rotation ``flange_joint``), and
+    its Jacobian (about the flange origin, in the base-link frame) ``arm.jacobian(q)``.
+    ``from_urdf(to_urdf(arm), base_link, tip_link)`` gives an equivalent arm.
+
+    Position limits become the joints' ``lower``/``upper`` and velocity limits their
+    ``velocity`` (0: none, as read back by :func:`from_urdf`); ``effort`` is written as 0
+    (unknown). A joint without position limits becomes a ``continuous`` joint, unless
+    ``unlimited_range`` is given.
+
+    Args:
+        arm: The arm to export.
+        name: The robot name (default: ``arm.name``).
+        base_link, tip_link: Names of the world (base-link) link and of the flange link.
+        unlimited_range: If given, joints without position limits are written as revolute
+            joints with limits +-unlimited_range (rad), for tools that give a continuous joint
+            two coordinates (Pinocchio's cos/sin); a one-sided limit needs it.
+
+    Raises:
+        InvalidParameterError: a bad ``unlimited_range``, or a joint with a one-sided limit
+            and no ``unlimited_range``.
+    """
+    if unlimited_range is not None and not (
+        isinstance(unlimited_range, (int, float))
+        and math.isfinite(unlimited_range)
+        and unlimited_range > 0
+    ):
+        raise InvalidParameterError("unlimited_range", unlimited_range, "must be finite and > 0")
+    joints = _export_joints(arm, base_link, tip_link)
+    links = [base_link] + [joint.child for joint in joints]
+    lines = [
+        '<?xml version="1.0"?>',
+        f"<robot name={quoteattr(name or arm.name)}>",
+        "  <!-- Written by srsik.urdf.to_urdf: kinematics and limits only (no meshes, no inertia).",
+        f"       {escape(tip_link)} is the srsik flange frame. effort: unknown (0); velocity 0:",
+        "       no velocity limit. -->",
+    ]
+    lines += [f"  <link name={quoteattr(link)}/>" for link in links]
+    for joint in joints:
+        kind, limit = "fixed", None
+        if joint.axis is not None:
+            lower, upper = joint.lower, joint.upper
+            finite = math.isfinite(lower), math.isfinite(upper)
+            kind = "revolute"
+            if not any(finite) and unlimited_range is None:
+                kind = "continuous"
+            elif not all(finite):
+                if unlimited_range is None:
+                    raise InvalidParameterError(
+                        "unlimited_range",
+                        unlimited_range,
+                        f"{joint.name} has a one-sided position limit ({lower}, {upper}); "
+                        "give unlimited_range to bound its other side",
+                    )
+                lower = lower if finite[0] else -float(unlimited_range)
+                upper = upper if finite[1] else float(unlimited_range)
+            velocity = joint.velocity if math.isfinite(joint.velocity) else 0.0
+            bounds = "" if kind == "continuous" else f'lower="{lower!r}" upper="{upper!r}" '
+            limit = f'<limit {bounds}effort="0" velocity="{velocity!r}"/>'
+        lines.append(f"  <joint name={quoteattr(joint.name)} type={quoteattr(kind)}>")
+        lines.append(
+            f"    <parent link={quoteattr(joint.parent)}/><child link={quoteattr(joint.child)}/>"
+        )
+        lines.append(
+            f'    <origin xyz="{_numbers(joint.translation)}" '
+            f'rpy="{_numbers(_rpy(joint.rotation))}"/>'
+        )
+        if joint.axis is not None:
+            lines.append(f'    <axis xyz="{_numbers(joint.axis)}"/>')
+        if limit is not None:
+            lines.append(f"    {limit}")
+        lines.append("  </joint>")
+    lines.append("</robot>")
+    return "\n".join(lines) + "\n"
