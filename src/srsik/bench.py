@@ -623,6 +623,21 @@ def run_bench(
     configurations = [np.ascontiguousarray(row) for row in q]
     twist_rows = [np.ascontiguousarray(row) for row in twists]
     problems = list(zip(configurations, twist_rows, strict=True))
+    # The batch runs first, before any peer is imported: some peers leave worker threads (BLAS
+    # pools, solvers) that compete with numba's threads for the cores long after they return.
+    batch_throughputs: list[tuple[str, int, float]] = []
+    if not skip_batch:
+        runs: list[tuple[str, int]] = [("srsik compiled", int(n)) for n in batch_sizes]
+        if numpy_batch_size:
+            runs.append(("srsik numpy reference", int(numpy_batch_size)))
+        for label, count in runs:
+            backend = "numpy" if "numpy" in label else "compiled"
+            solver = SingularityConsistentSolver(arm, backend=backend)
+            rows = np.resize(np.arange(samples), count)
+            throughput = _batch_throughput(
+                solver, q[rows], twists[rows], batch_runs if backend == "compiled" else 1
+            )
+            batch_throughputs.append((label, count, throughput))
     built, skipped = build_peers(arm, peers)
     residuals = {}
     for peer in built:
@@ -657,17 +672,10 @@ def run_bench(
     notes: list[str] = []
     if not skip_batch:
         single = 1e6 / reference if math.isfinite(reference) else math.nan
-        runs: list[tuple[str, int]] = [("srsik compiled", int(n)) for n in batch_sizes]
-        if numpy_batch_size:
-            runs.append(("srsik numpy reference", int(numpy_batch_size)))
-        for label, count in runs:
-            backend = "numpy" if "numpy" in label else "compiled"
-            solver = SingularityConsistentSolver(arm, backend=backend)
-            rows = np.resize(np.arange(samples), count)
-            throughput = _batch_throughput(
-                solver, q[rows], twists[rows], batch_runs if backend == "compiled" else 1
-            )
-            batches.append(BatchResult(label, count, throughput, throughput / single))
+        batches = [
+            BatchResult(label, count, throughput, throughput / single)
+            for label, count, throughput in batch_throughputs
+        ]
         if not math.isfinite(reference):
             notes.append("batch ratios need the srsik-compiled single-step row")
     machine["load after"] = _load_average()
@@ -728,8 +736,8 @@ def format_report(report: BenchReport) -> str:
                 f"{batch.ratio:9.2f}"
             )
         lines.append(
-            "(fastest of the runs; x single: steps/s / srsik compiled's single-step rate, "
-            "1e6 / median)"
+            "(fastest of the runs, measured before any peer is loaded; x single: steps/s / "
+            "srsik compiled's single-step rate, 1e6 / median)"
         )
     lines += ["", "a timed step:"]
     lines += [f"  {row.label.strip()}: {row.includes}" for row in report.steps]

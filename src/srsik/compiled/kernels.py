@@ -347,20 +347,6 @@ def _rate_bounds(q: np.ndarray, p: np.ndarray, lower: np.ndarray, upper: np.ndar
 
 
 @njit(cache=True)
-def _avoidance_rate(q: np.ndarray, null: np.ndarray, p: np.ndarray) -> float:
-    """srsik.limits.avoidance_rate: self-motion speed along ``null`` that lowers H(q)."""
-    gain = p[SELF_MOTION_GAIN]
-    if p[HAS_POSITION_LIMITS] == 0.0 or gain == 0.0:
-        return 0.0
-    dot = 0.0
-    for i in range(7):  # the gradient 2 (q - middle) / half^2, weights precomputed
-        dot += p[LIMIT_WEIGHTS + i] * (q[i] - p[LIMIT_MIDDLES + i]) * null[i]
-    rate = -gain * dot
-    speed = p[SELF_MOTION_SPEED]
-    return max(-speed, min(speed, rate))
-
-
-@njit(cache=True)
 def _mu_interval(
     task: np.ndarray,
     null: np.ndarray,
@@ -441,14 +427,44 @@ def _best_scale(
 @njit(cache=True)
 def _apply_limits(q: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
     """srsik.limits.apply_limits on the task rates in out[QDOT:QDOT+7] with the unit null
-    vector in out[LIMIT_NULL:LIMIT_NULL+7] (robot convention)."""
+    vector in out[LIMIT_NULL:LIMIT_NULL+7] (robot convention).
+
+    One pass computes the rate bounds, the mu interval at kappa = 1 and the avoidance rate;
+    when kappa = 1 is feasible (the usual case) that is _best_scale's answer, and only
+    otherwise does _best_scale search the pairs.
+    """
     task, null = out[LIMIT_TASK : LIMIT_TASK + 7], out[LIMIT_NULL : LIMIT_NULL + 7]
     lower, upper = out[LIMIT_LOWER : LIMIT_LOWER + 7], out[LIMIT_UPPER : LIMIT_UPPER + 7]
+    velocity_limits, position_limits = p[HAS_VELOCITY_LIMITS] != 0.0, p[HAS_POSITION_LIMITS] != 0.0
+    gain = p[POSITION_GAIN]
+    feasible, mu_low, mu_high, dot = True, -np.inf, np.inf, 0.0
     for i in range(7):
-        task[i] = out[QDOT + i]
-    _rate_bounds(q, p, lower, upper)
-    kappa, mu_low, mu_high, joint_a, joint_b = _best_scale(task, null, lower, upper, out)
-    desired = _avoidance_rate(q, null, p)
+        t = task[i] = out[QDOT + i]
+        low, high = -np.inf, np.inf  # srsik.limits.rate_bounds
+        if velocity_limits:
+            low, high = -p[MAX_RATES + i], p[MAX_RATES + i]
+        if position_limits:
+            high = min(high, max(gain * (p[UPPER_LIMITS + i] - q[i]), 0.0))
+            low = max(low, min(-gain * (q[i] - p[LOWER_LIMITS + i]), 0.0))
+            # srsik.limits.avoidance_rate's gradient, 2 (q - middle) / half^2 precomputed
+            dot += p[LIMIT_WEIGHTS + i] * (q[i] - p[LIMIT_MIDDLES + i]) * null[i]
+        lower[i], upper[i] = low, high
+        n = null[i]
+        if abs(n) > _MOVES:  # as _mu_interval at kappa = 1
+            inverse = 1.0 / n
+            mu_low = max(mu_low, ((low if n > 0 else high) - t) * inverse)
+            mu_high = min(mu_high, ((high if n > 0 else low) - t) * inverse)
+        elif (t > 0.0 and t > high) or (t < 0.0 and t < low):
+            feasible = False  # a joint the self-motion cannot help binds kappa
+    if feasible and mu_low <= mu_high:
+        kappa, joint_a, joint_b = 1.0, -1, -1
+    else:
+        kappa, mu_low, mu_high, joint_a, joint_b = _best_scale(task, null, lower, upper, out)
+    desired = 0.0
+    self_motion_gain = p[SELF_MOTION_GAIN]
+    if position_limits and self_motion_gain != 0.0:
+        speed = p[SELF_MOTION_SPEED]
+        desired = max(-speed, min(speed, -self_motion_gain * dot))
     rate = min(max(desired, mu_low), mu_high) if math.isfinite(mu_low) else desired
     if kappa == 1.0 and rate == 0.0:
         return

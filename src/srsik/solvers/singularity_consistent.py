@@ -72,6 +72,8 @@ class _PaperSolver(ABC):
     elbow_sign: int
     regularization: Regularization
     limits: LimitPolicy | None
+    backend: str
+    _parameters: np.ndarray
 
     def __init__(
         self,
@@ -81,6 +83,7 @@ class _PaperSolver(ABC):
         elbow_sign: int,
         regularization: Regularization,
         limits: LimitPolicy | None,
+        backend: str,
     ) -> None:
         check_arm(arm)
         if rule not in RULES:
@@ -103,6 +106,16 @@ class _PaperSolver(ABC):
         self.elbow_sign = int(elbow_sign)
         self.regularization = regularization
         self.limits = limits
+        self.backend = compiled.resolve_backend(backend)
+        # The compiled step's read-only parameters (srsik.compiled.layout).
+        self._parameters = compiled.step_parameters(
+            arm,
+            rule=rule,
+            n=self.n,
+            elbow_sign=self.elbow_sign,
+            regularization=regularization,
+            limits=limits,
+        )
 
     def scale(self, q4: float) -> tuple[float, float]:
         """(b, b / S4) at model elbow angle ``q4`` (radians): the SC rule's scale and its
@@ -200,19 +213,10 @@ class SingularityConsistentSolver(_PaperSolver):
         limits: LimitPolicy | None = DEFAULT_LIMIT_POLICY,
         backend: str = "auto",
     ) -> None:
-        super().__init__(arm, rule, n, elbow_sign, regularization, limits)
-        self.backend = compiled.resolve_backend(backend)
+        super().__init__(arm, rule, n, elbow_sign, regularization, limits, backend)
         self._name = f"srsik {self._suffix()}"
         self._step: Callable[..., int] | None = None
         self._fast_step: Callable[..., int] | None = None  # set by the first compiled solve
-        self._parameters = compiled.step_parameters(
-            arm,
-            rule=rule,
-            n=self.n,
-            elbow_sign=self.elbow_sign,
-            regularization=regularization,
-            limits=limits,
-        )
         self._batch_parameters = compiled.batch_parameters(self._parameters)
 
     @property
@@ -430,16 +434,7 @@ class PositioningSolver(_PaperSolver):
         limits: LimitPolicy | None = DEFAULT_LIMIT_POLICY,
         backend: str = "auto",
     ) -> None:
-        super().__init__(arm, rule, n, elbow_sign, regularization, limits)
-        self.backend = compiled.resolve_backend(backend)
-        self._parameters = compiled.step_parameters(
-            arm,
-            rule=rule,
-            n=self.n,
-            elbow_sign=self.elbow_sign,
-            regularization=regularization,
-            limits=limits,
-        )
+        super().__init__(arm, rule, n, elbow_sign, regularization, limits, backend)
 
     @property
     def name(self) -> str:
