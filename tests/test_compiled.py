@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 import srsik
 from conftest import GEOMETRIES, MAPPED
 from srsik import compiled
+from srsik.compiled import layout
 from srsik.exceptions import InvalidParameterError
 from srsik.limits import rate_bounds
 
@@ -203,7 +204,9 @@ def test_any_real_input_gives_the_same_rates():
     for variant in (list(q), strided[:, 1], read_only, q.astype(np.float32).astype(float)):
         assert np.allclose(fast_solver.solve(variant, list(twist)).qdot, expected, atol=1e-15)
     rates = fast_solver.solve(np.round(q).astype(int), twist).qdot  # integer angles
-    assert np.all(np.isfinite(rates))
+    reference = srsik.SingularityConsistentSolver(srsik.SRSArm.paper(), backend="numpy")
+    expected_int = reference.solve(np.round(q).astype(int), twist).qdot
+    assert np.allclose(rates, expected_int, rtol=1e-12, atol=1e-12)
     with pytest.raises(srsik.exceptions.DtypeError):
         fast_solver.solve(q, twist, self_motion_rate=True)
 
@@ -251,6 +254,12 @@ def test_batch_rows_equal_single_solves(name, rule):
     )
     assert np.allclose(scale[:40], reference_scale, rtol=0, atol=1e-12)
     assert qdot.shape == (len(q), 7) and reference_qdot.shape == (40, 7)
+    for i in range(40):  # the batch against the reference, row by row
+        extra = {} if ratios is None else {"radial_velocity_over_s4": ratios[i]}
+        expected = reference_solver.solve(q[i], twists[i], self_motion_rate=rates[i], **extra)
+        got = fast_solver.solve(q[i], twists[i], self_motion_rate=rates[i], **extra)
+        assert np.array_equal(got.qdot, qdot[i])
+        _assert_same(got, expected, arm, fast_solver)
 
 
 def _supported(solver, q) -> bool:
@@ -288,6 +297,43 @@ def test_batch_broadcasts_one_twist_and_names_the_failing_row():
         fast_solver.solve_batch(q, twist, self_motion_rates=np.zeros(3))
     with pytest.raises(srsik.exceptions.InvalidInputError, match="radial_velocity"):
         fast_solver.solve_batch(q, twist, radial_velocities_over_s4=np.zeros(50))
+
+
+def test_batch_rows_the_kernel_does_not_solve_are_decided_by_the_reference(monkeypatch):
+    """Rows the kernel reports as not solved (here: forced) are each solved by the reference;
+    none keeps another row's values."""
+    fast_solver, reference_solver = _pair(ARMS["iiwa14"])
+    kernels = compiled.load()
+    q = _special_configurations(ARMS["iiwa14"], 60, seed=9)
+    q = q[[_supported(reference_solver, row) for row in q]]
+    twists = np.random.default_rng(4).normal(size=(len(q), 6))
+    forced = np.zeros(len(q), dtype=bool)
+    forced[[1, 2, 7, len(q) - 1]] = True
+    solve_batch = kernels.solve_batch
+
+    def batch_refusing_some_rows(q_, twists_, rates, ratios, p, qdot, scale, status):
+        solve_batch(q_, twists_, rates, ratios, p, qdot, scale, status)
+        status[forced] = layout.SELF_MOTION_UNDEFINED
+        qdot[forced], scale[forced] = np.nan, np.nan  # what the kernel writes for such rows
+
+    monkeypatch.setattr(kernels, "solve_batch", batch_refusing_some_rows)
+    qdot, scale = fast_solver.solve_batch(q, twists)
+    reference_qdot, reference_scale = reference_solver.solve_batch(q, twists)
+    assert np.isfinite(qdot).all()
+    assert np.array_equal(qdot[forced], reference_qdot[forced])  # the reference itself
+    assert np.array_equal(scale[forced], reference_scale[forced])
+
+
+def test_batch_rows_the_kernel_refuses_are_nan_in_the_kernel_output():
+    solver = srsik.SingularityConsistentSolver(srsik.SRSArm.paper())
+    q = np.full((3, 7), 0.4)
+    q[1] = 0.0  # the north pole
+    qdot, scale, status = np.empty((3, 7)), np.empty(3), np.empty(3, dtype=np.int64)
+    compiled.load().solve_batch(
+        q, np.ones((3, 6)), np.zeros(3), np.zeros(3), solver._batch_parameters, qdot, scale, status
+    )
+    assert list(status) == [layout.OK, layout.SELF_MOTION_UNDEFINED, layout.OK]
+    assert np.isnan(qdot[1]).all() and np.isnan(scale[1]) and np.isfinite(qdot[[0, 2]]).all()
 
 
 def test_backend_choice():
@@ -350,11 +396,15 @@ def test_compiled_jacobians_and_measures_match_the_arm(name):
         lambda arm, backend: srsik.DampedLeastSquaresSolver(arm, backend=backend),
         lambda arm, backend: srsik.DampedLeastSquaresSolver(arm, adaptive=True, backend=backend),
         lambda arm, backend: srsik.PseudoinverseSolver(arm, "positioning", backend=backend),
+        lambda arm, backend: srsik.DampedLeastSquaresSolver(
+            arm, adaptive=True, subchain="positioning", backend=backend
+        ),
     ],
-    ids=["pinv", "dls", "dls-adaptive", "pinv-positioning"],
+    ids=["pinv", "dls", "dls-adaptive", "pinv-positioning", "dls-positioning"],
 )
 def test_compiled_baselines_match_their_numpy_backend(make):
-    """Same Jacobian (to 1e-16, above), so the same solutions where J is well conditioned."""
+    """Same Jacobian (to 1e-16, above), so the same solutions: everywhere for DLS (the damping
+    bounds the amplification), where J is well conditioned for the plain pseudoinverse."""
     for name in ("iiwa14", "mapped"):
         arm = ARMS[name]
         fast, reference = make(arm, "compiled"), make(arm, "numpy")
@@ -365,7 +415,8 @@ def test_compiled_baselines_match_their_numpy_backend(make):
         for q in np.vstack([special, rng.uniform(-3.0, 3.0, (40, 7))]):
             twist = rng.normal(size=width)
             jacobian = arm.jacobian(q) if width == 6 else arm.position_jacobian(q)
-            if np.linalg.svd(jacobian, compute_uv=False)[-1] < 1e-3:
+            conditioning = np.linalg.svd(jacobian, compute_uv=False)[-1]
+            if isinstance(fast, srsik.PseudoinverseSolver) and conditioning < 1e-3:
                 continue  # a plain pseudoinverse amplifies the 1e-16 Jacobian differences
             a, b = fast.solve(q, twist), reference.solve(q, twist)
             assert np.allclose(a.qdot, b.qdot, rtol=1e-9, atol=1e-12)
@@ -457,3 +508,46 @@ def test_compiled_limits_with_an_unlimited_joint_match_the_reference():
         _assert_same(fast, reference, arm, fast_solver)
         moved += reference.limits.self_motion_rate != 0.0
     assert moved > 50  # the avoidance acted, so the weights were used
+
+
+@pytest.mark.parametrize("offset", [1e-7, 1e-8, 1e-9])
+def test_wrist_sigma_min_is_the_svd_value_where_two_singular_values_nearly_coincide(offset):
+    """Near q6 = pi/2 with q5 = 0 two singular values of J-bar_omega nearly coincide, where a
+    closed-form eigenvalue loses ~sqrt(eps); the value must be the SVD's (the reference's)."""
+    arm = srsik.SRSArm.paper()
+    fast_solver, reference_solver = _pair(arm)
+    q = np.radians([10.0, 30.0, 20.0, 60.0, 0.0, 90.0, 0.0])
+    q[5] += offset
+    twist = np.array([0.1, 0.0, 0.0, 0.0, 0.2, 0.0])
+    fast, reference = fast_solver.solve(q, twist), reference_solver.solve(q, twist)
+    assert fast.wrist_sigma_min == pytest.approx(reference.wrist_sigma_min, rel=0, abs=1e-14)
+
+
+def test_auto_falls_back_with_a_warning_when_numba_does_not_import(monkeypatch):
+    monkeypatch.setattr(compiled, "_numba_problem", lambda: "numba does not import (test)")
+    arm = srsik.SRSArm.paper()
+    with pytest.warns(RuntimeWarning, match="numpy backend: numba does not import"):
+        solver = srsik.SingularityConsistentSolver(arm)
+    assert solver.backend == "numpy"
+    with pytest.raises(InvalidParameterError, match="numba does not import"):
+        srsik.DampedLeastSquaresSolver(arm, backend="compiled")
+
+
+@pytest.mark.parametrize(
+    "q",
+    [
+        [0.0, 1.0, 0.0, 2.8079198943746666e-07, 1.0, 0.0, 0.0],  # kernel a near-plane, S6 = 0
+        [0.0, 1.0, 0.0, 4.462652425988488e-07, 1.0, 0.0, 0.0],
+        [0.0, 1.0607955247981135e-61, 0.0, 1.0, 1.875, 0.0, 0.0],  # a plane: S6 = S2 = 0
+        [0.0, 2.220446049250313e-16, 0.0, 1.0, 0.0, 0.0, 0.0],
+        [-1.18083102, -0.27901266, -2.19574982, 0.58132208, -1.77926856, 0.0, 1.50218804],
+    ],
+)
+def test_self_motion_where_the_reference_once_depended_on_round_off(q):
+    """Cases hypothesis and the iiwa comparison found (derivation section 16, items 1-3): the
+    self-motion direction is the same in both backends."""
+    for arm in (srsik.SRSArm.paper(), ARMS["iiwa14"]):
+        fast_solver, reference_solver = _pair(arm)
+        reference = reference_solver.solve(np.array(q), np.zeros(6), self_motion_rate=1.0)
+        fast = fast_solver.solve(np.array(q), np.zeros(6), self_motion_rate=1.0)
+        _assert_same(fast, reference, arm, fast_solver)

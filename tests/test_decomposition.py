@@ -327,3 +327,20 @@ def test_two_dimensional_wrist_kernel_is_chosen_independently_of_the_svd_basis()
     # Swivel-maximal: no unit vector of the plane has a larger q_sm component.
     plane = vt[-2:]
     assert abs(chosen[3]) == pytest.approx(np.linalg.norm(plane[:, 3]), abs=1e-14)
+
+
+def test_the_null_vector_sign_rule_does_not_depend_on_round_off():
+    """docs/derivation.md section 16, items 1 and 3: without a (significant) swivel component
+    joint 5's component is made positive; |k5| = |k7| at S6 = 0 is no tie-break."""
+    half = 1.0 / math.sqrt(2.0)
+    for kernel in ([half, 0.0, -half, 0.0], [-half, 0.0, half, 0.0]):
+        flipped = dec.null_vector_flipped(np.array(kernel), s2=0.4)
+        assert (kernel[0] < 0.0) == flipped
+    # A swivel component below the round-off floor does not decide the sign either.
+    floor = dec.swivel_round_off(sigma_min=1e-7, threshold=0.01)
+    assert floor == pytest.approx(1e-7)
+    tiny = np.array([half, 0.0, -half, -0.5 * floor])
+    assert not dec.null_vector_flipped(tiny, s2=0.4, round_off=floor)
+    assert dec.null_vector_flipped(tiny, s2=0.4)  # with the plain 1e-12 floor the swivel rules
+    # Where the kernel is a plane the exact choice applies: the plain floor.
+    assert dec.swivel_round_off(sigma_min=1e-13, threshold=0.01) == dec.SWIVEL_ROUND_OFF

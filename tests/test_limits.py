@@ -177,3 +177,21 @@ def test_avoidance_never_slows_the_task():
         travel[label] = np.linalg.norm(run.flange_pose[-1, :3, 3] - run.flange_pose[0, :3, 3])
         assert np.all(run.q <= arm.upper_limits + 1e-9)
     assert travel["on"] >= travel["off"] - 1e-9
+
+
+def test_a_joint_the_self_motion_barely_moves_binds_kappa_directly():
+    """A unit-null component of 1e-11 is treated as not moved: kappa comes from that joint's
+    own bound, well conditioned, and the rates stay within every bound (docs/derivation.md
+    section 16, item 4: dividing by 1e-11 used to round mu by ~1e-5 rad/s)."""
+    arm = srsik.SRSArm(velocity_limits=(1.0,) * 7)
+    q = np.full(7, 0.3)
+    null = np.array([1e-11, 0.5, -0.5, 0.5, -0.5, 0.0, 0.0])
+    null /= np.linalg.norm(null)
+    task = np.array([2.0, 0.9, -0.4, 0.3, 0.2, -0.6, 0.1])  # joint 1 is twice its bound
+    rates, status = apply_limits(arm, q, task, null, LimitPolicy())
+    assert status.velocity_scale == pytest.approx(0.5, abs=1e-15)
+    assert status.limiting_joints == (0,)
+    lower, upper = rate_bounds(arm, q, LimitPolicy())
+    assert np.all(rates <= upper) and np.all(rates >= lower)
+    # Apart from the (round-off) clip, a pure self-motion on top of kappa * task.
+    assert np.allclose(rates - 0.5 * task, status.self_motion_rate * null, atol=1e-12)

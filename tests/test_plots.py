@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from matplotlib.figure import Figure
 from PIL import Image
 
 import srsik
@@ -105,3 +106,16 @@ def test_animation_frames_show_the_title_and_the_motion(tmp_path, short_runs):
         title_strip = frame[:30].min(axis=2)
         assert (title_strip < 100).sum() > 50  # dark text pixels where the title is
     assert np.abs(frames[0] - frames[-1]).max(axis=2).astype(bool).sum() > 50
+
+
+def test_a_figure_without_layout_engine_is_saved_uncropped(tmp_path):
+    """A user's figure without constrained layout keeps text that sticks out of the axes."""
+    figure = Figure(figsize=(3, 2))
+    ax = figure.add_subplot()
+    ax.set_ylabel("a long label " * 3)
+    tight = plots.save_figure(figure, tmp_path / "tight.png", dpi=50)
+    with Image.open(tight) as image:
+        width = image.size[0]
+    figure.savefig(tmp_path / "plain.png", dpi=50)  # cuts the label at the canvas edge
+    with Image.open(tmp_path / "plain.png") as image:
+        assert image.size[0] == 150 and width != 150

@@ -132,6 +132,11 @@ def test_a_one_sided_limit_needs_a_range():
     assert 'lower="-1.0" upper="3.0"' in to_urdf(arm, unlimited_range=3.0)
     with pytest.raises(InvalidParameterError, match="unlimited_range"):
         to_urdf(arm, unlimited_range=-1.0)
+    with pytest.raises(InvalidParameterError, match="unlimited_range"):
+        to_urdf(arm, unlimited_range=True)
+    above = srsik.SRSArm(position_limits=((1.0, math.inf),) + limits[1:])
+    with pytest.raises(InvalidParameterError, match="reach past joint1's one-sided limit"):
+        to_urdf(above, unlimited_range=0.5)  # would write lower 1.0 > upper 0.5
 
 
 def test_names_are_escaped():

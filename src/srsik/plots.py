@@ -43,13 +43,16 @@ LINESTYLES = ("-", "--", "-", "-.", ":", "--")
 def save_figure(figure: Figure, path: str | Path, dpi: int = 110) -> Path:
     """Write ``figure`` as PNG (or the format of the suffix); returns the path.
 
-    A PNG is drawn once: the layout engine runs at the start of that draw, and the pixels are
-    written as they are (``savefig`` would add a layout-only draw before the real one). The
-    figures use constrained layout, which already fits their content into the canvas.
+    A PNG of a figure with a layout engine (all of srsik's use constrained layout, which fits
+    their content into the canvas) is drawn once and its pixels written as they are
+    (``savefig`` would add a layout-only draw before the real one); any other figure is saved
+    with ``bbox_inches="tight"``.
     """
     path = Path(path)
-    if path.suffix.lower() != ".png":
-        figure.savefig(path, dpi=dpi)
+    if path.suffix.lower() != ".png" or figure.get_layout_engine() is None:
+        # Another format, or a figure without a layout engine (one of the user's): as savefig
+        # with a tight bounding box, so that nothing is clipped.
+        figure.savefig(path, dpi=dpi, bbox_inches="tight")
         return path
     canvas = figure.canvas
     if not isinstance(canvas, FigureCanvasAgg):

@@ -481,6 +481,7 @@ def to_urdf(
     """
     if unlimited_range is not None and not (
         isinstance(unlimited_range, (int, float))
+        and not isinstance(unlimited_range, bool)
         and math.isfinite(unlimited_range)
         and unlimited_range > 0
     ):
@@ -513,6 +514,13 @@ def to_urdf(
                     )
                 lower = lower if finite[0] else -float(unlimited_range)
                 upper = upper if finite[1] else float(unlimited_range)
+                if lower >= upper:
+                    raise InvalidParameterError(
+                        "unlimited_range",
+                        unlimited_range,
+                        f"must reach past {joint.name}'s one-sided limit "
+                        f"({lower if finite[0] else upper:g} rad)",
+                    )
             velocity = joint.velocity if math.isfinite(joint.velocity) else 0.0
             bounds = "" if kind == "continuous" else f'lower="{lower!r}" upper="{upper!r}" '
             limit = f'<limit {bounds}effort="0" velocity="{velocity!r}"/>'

@@ -8,6 +8,7 @@ the two.
 
 from __future__ import annotations
 
+import warnings
 from functools import lru_cache
 from importlib.util import find_spec
 from types import ModuleType
@@ -29,8 +30,21 @@ BACKENDS = ("auto", "compiled", "numpy")
 
 
 def available() -> bool:
-    """Whether numba is installed (checked without importing it)."""
-    return find_spec("numba") is not None
+    """Whether numba is installed and imports (the import is tried once per process, when the
+    first solver is built, not by ``import srsik``)."""
+    return _numba_problem() is None
+
+
+@lru_cache(maxsize=1)
+def _numba_problem() -> str | None:
+    """Why numba cannot be used here, or None."""
+    if find_spec("numba") is None:
+        return "numba is not installed (pip install numba)"
+    try:
+        import numba  # noqa: F401
+    except Exception as error:  # an incompatible numpy, a broken install, ...
+        return f"numba does not import ({error})"
+    return None
 
 
 @lru_cache(maxsize=1)
@@ -44,6 +58,9 @@ def load() -> ModuleType:
 def resolve_backend(backend: object) -> str:
     """``"compiled"`` or ``"numpy"`` for a requested backend (one of :data:`BACKENDS`).
 
+    ``"auto"`` falls back to numpy when numba is missing, with a RuntimeWarning when it is
+    installed but does not import.
+
     Raises:
         InvalidParameterError: an unknown backend, or ``"compiled"`` without numba.
     """
@@ -55,8 +72,11 @@ def resolve_backend(backend: object) -> str:
         return "compiled"
     if backend == "compiled":
         raise InvalidParameterError(
-            "backend", backend, "needs numba (pip install numba), or use backend='numpy'"
+            "backend", backend, f"needs numba: {_numba_problem()}; or use backend='numpy'"
         )
+    problem = _numba_problem()
+    if problem is not None and problem.startswith("numba does not import"):
+        warnings.warn(f"srsik uses its numpy backend: {problem}", RuntimeWarning, stacklevel=3)
     return "numpy"
 
 

@@ -82,7 +82,7 @@ from srsik.compiled.layout import (
     VELOCITY_SCALE,
     WRIST_ACTIVE,
     WRIST_AT_SHOULDER,
-    WRIST_GRAM,
+    WRIST_MATRIX,
     WRIST_SIGMA_MIN,
     WRIST_THRESHOLD,
     WRONG_SHAPE,
@@ -294,25 +294,6 @@ def _det3(
 ) -> float:
     """Determinant of the 3x3 matrix with columns a, b, c."""
     return a0 * (b1 * c2 - b2 * c1) - b0 * (a1 * c2 - a2 * c1) + c0 * (a1 * b2 - a2 * b1)
-
-
-@njit(cache=True)
-def _smallest_eigenvalue3(
-    g00: float, g01: float, g02: float, g11: float, g12: float, g22: float
-) -> float:
-    """Smallest eigenvalue of a symmetric 3x3 matrix (trigonometric closed form)."""
-    off = g01 * g01 + g02 * g02 + g12 * g12
-    mean = (g00 + g11 + g22) / 3.0
-    p2 = (g00 - mean) ** 2 + (g11 - mean) ** 2 + (g22 - mean) ** 2 + 2.0 * off
-    p = math.sqrt(p2 / 6.0)
-    if p == 0.0:
-        return mean
-    b00, b11, b22 = (g00 - mean) / p, (g11 - mean) / p, (g22 - mean) / p
-    b01, b02, b12 = g01 / p, g02 / p, g12 / p
-    half_det = 0.5 * _det3(b00, b01, b02, b01, b11, b12, b02, b12, b22)
-    half_det = min(1.0, max(-1.0, half_det))
-    phi = math.acos(half_det) / 3.0
-    return mean + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
 
 
 @njit(cache=True)
@@ -632,10 +613,12 @@ def solve_step(
         k3 = -_det3(m00, m10, m20, m01, m11, m21, m02, m12, m22)
         length = math.sqrt(k0 * k0 + k1 * k1 + k2 * k2 + k3 * k3)
         k0, k1, k2, k3 = k0 / length, k1 / length, k2 / length, k3 / length
-        wrist_sigma_min = math.nan  # computed on demand from the Gram (wrist_sigma_min)
+        wrist_sigma_min = math.nan  # computed on demand from the matrix kept here
         if p[DIAGNOSTICS] != 0.0:
-            out[WRIST_GRAM], out[WRIST_GRAM + 1], out[WRIST_GRAM + 2] = h00, h01, h02
-            out[WRIST_GRAM + 3], out[WRIST_GRAM + 4], out[WRIST_GRAM + 5] = h11, h12, h22
+            w = WRIST_MATRIX
+            out[w], out[w + 1], out[w + 2], out[w + 3] = m00, m01, m02, m03
+            out[w + 4], out[w + 5], out[w + 6], out[w + 7] = m10, m11, m12, m13
+            out[w + 8], out[w + 9], out[w + 10], out[w + 11] = m20, m21, m22, m23
     else:
         wrist = np.array([[m00, m01, m02, m03], [m10, m11, m12, m13], [m20, m21, m22, m23]])
         x, wrist_sigma_min, wrist_active, kernel = _filtered_pinv_svd(
@@ -716,7 +699,8 @@ def solve_batch(
 ) -> None:
     """:func:`solve_step` for every row of q (N, 7) and twists (N, 6), in parallel.
 
-    Writes qdot (N, 7), scale (N,) and the status of each row.
+    Writes qdot (N, 7), scale (N,) and the status of each row; a row whose status is not OK
+    gets NaN (the caller asks the reference about it).
     """
     rows = q.shape[0]
     tasks = (rows + _ROWS_PER_TASK - 1) // _ROWS_PER_TASK
@@ -726,9 +710,10 @@ def solve_batch(
             status[i] = solve_step(
                 q[i], twists[i], self_motion_rates[i], radial_velocities_over_s4[i], p, results
             )
+            solved = status[i] == OK
             for j in range(7):
-                qdot[i, j] = results[QDOT + j]
-            scale[i] = results[SCALE]
+                qdot[i, j] = results[QDOT + j] if solved else np.nan
+            scale[i] = results[SCALE] if solved else np.nan
 
 
 @njit(cache=True)
@@ -1030,12 +1015,3 @@ def baseline_step(
     out[INEXACT] = 1.0 if math.sqrt(residual) > _EXACTNESS_TOLERANCE * math.sqrt(norm) else 0.0
     out[CLIPPED_MASK] = clipped
     return OK
-
-
-@njit(cache=True)
-def wrist_sigma_min(out: np.ndarray) -> float:
-    """Smallest singular value of the normalised J-bar_omega of a solve_step result whose
-    wrist the closed form solved (NaN in WRIST_SIGMA_MIN): sqrt of the smallest eigenvalue of
-    its Gram, kept in WRIST_GRAM."""
-    g = out[WRIST_GRAM : WRIST_GRAM + 6]
-    return math.sqrt(max(_smallest_eigenvalue3(g[0], g[1], g[2], g[3], g[4], g[5]), 0.0))

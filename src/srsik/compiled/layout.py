@@ -25,7 +25,7 @@ MAX_RATES = 51  # 7 entries
 LIMITS_ON = 58  # 1 when the solver respects the limits (a LimitPolicy is set)
 POSITION_GAIN, SELF_MOTION_GAIN, SELF_MOTION_SPEED = 59, 60, 61
 REGION_THRESHOLD = 62  # eps = sin(pi / 2^(n+1)) of eq. (18), corrected
-DIAGNOSTICS = 63  # 1: keep what sigma_min of J-bar_omega needs (WRIST_GRAM; solve, not batch)
+DIAGNOSTICS = 63  # 1: keep J-bar_omega for its sigma_min (WRIST_MATRIX; solve, not batch)
 # srsik.limits.avoidance_rate's gradient of H per joint, 2 (q - middle) / half^2: precomputed
 # middle and 2 / half^2 (0 for a joint without a finite range).
 LIMIT_MIDDLES, LIMIT_WEIGHTS = 64, 71  # 7 entries each
@@ -47,11 +47,11 @@ COMMAND = 30  # 6 entries: the twist followed (world frame)
 # Scratch space of the joint-limit step (no heap allocation per step): 8 vectors of 7.
 LIMIT_LOWER, LIMIT_UPPER, LIMIT_TASK, LIMIT_NULL = 36, 43, 50, 57
 LIMIT_FIRST, LIMIT_SECOND, LIMIT_SLOPE, LIMIT_MOVING = 64, 71, 78, 85
-# With the diagnostics, where the closed form solved the wrist: the Gram M M^T of J-bar_omega
-# (h00, h01, h02, h11, h12, h22), from which wrist_sigma_min is computed when it is read
-# (WRIST_SIGMA_MIN is NaN until then).
-WRIST_GRAM = 92
-OUTPUT_SIZE = 98
+# With the diagnostics, where the closed form solved the wrist: the normalised J-bar_omega
+# (3, 4) row-major, whose smallest singular value Solution.wrist_sigma_min computes (an SVD)
+# when it is read (WRIST_SIGMA_MIN is NaN until then).
+WRIST_MATRIX = 92
+OUTPUT_SIZE = 104
 
 # ------------------------------------------------------------------ status codes
 OK = 0

@@ -8,7 +8,6 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik import compiled
 from srsik.arm import SRSArm
 from srsik.compiled import layout
 from srsik.compiled import results as compiled_results
@@ -273,8 +272,10 @@ class CompiledSolution(Solution):
         if self._command_size != 6:
             return None  # positioning only: no wrist
         value = float(self._results[layout.WRIST_SIGMA_MIN])
-        if math.isnan(value):  # the closed form solved the wrist: from its Gram, on demand
-            value = compiled.load().wrist_sigma_min(self._results)
+        if math.isnan(value):  # the closed form solved the wrist: an SVD, on demand
+            start = layout.WRIST_MATRIX
+            matrix = self._results[start : start + 12].reshape(3, 4)
+            value = float(np.linalg.svd(matrix, compute_uv=False)[-1])
             self._results[layout.WRIST_SIGMA_MIN] = value
         return value
 

@@ -258,8 +258,8 @@ class SingularityConsistentSolver(_PaperSolver):
             results = _empty(_OUTPUT_SIZE)
             try:
                 status = step(q, twist, self_motion_rate, 0.0, self._parameters, results)
-            except TypeError:  # not float64 vectors (a list, ints): the general path converts
-                status = -1
+            except Exception:  # no matching compiled signature (a list, ints, an ndarray
+                status = -1  # subclass...): the general path converts and checks
             if not status:  # layout.OK
                 return CompiledSolution(results, self)
         return self._solve(q, twist, self_motion_rate, radial_velocity_over_s4)
@@ -338,14 +338,15 @@ class SingularityConsistentSolver(_PaperSolver):
             failed = np.flatnonzero(status != layout.OK)
             if failed.size == 0:
                 return qdot, scale
-            # The reference explains the first failing row (it raises).
-            row = int(failed[0])
-            as_vector(q[row], f"q[{row}]", (7,))  # raises for a non-finite row
-            as_vector(twists[row], f"twists[{row}]", (6,))
-            rows: Iterable[int] = (row,)
+            # The reference decides every row the kernel did not solve: it raises (naming the
+            # first such row), or solves a row refused only by round-off at a tolerance.
+            rows: Iterable[int] = (int(row) for row in failed)
         else:
             rows = range(count)
         for row in rows:
+            if compiled_backend:  # the numpy path checked every row above
+                as_vector(q[row], f"q[{row}]", (7,))
+                as_vector(twists[row], f"twists[{row}]", (6,))
             try:
                 solution = self._solve_reference(
                     q[row],
@@ -484,9 +485,10 @@ class PositioningSolver(_PaperSolver):
         self_motion_coefficient: float,
     ) -> Solution | None:
         """The compiled step's Solution, or None where the reference must decide (it raises)."""
-        ratio = self._path_ratio(radial_velocity_over_s4)
-        b_sm = as_scalar(self_motion_coefficient, "self_motion_coefficient")
+        # In the reference's order, so that the same input gives the same error.
         q, velocity = as_vector(q, "q", (4, 7)), as_vector(wrist_velocity, "wrist_velocity", (3,))
+        b_sm = as_scalar(self_motion_coefficient, "self_motion_coefficient")
+        ratio = self._path_ratio(radial_velocity_over_s4)
         results = np.empty(layout.OUTPUT_SIZE)
         step = compiled.load().positioning_step
         status = step(q, velocity, 0.0 if ratio is None else ratio, b_sm, self._parameters, results)
