@@ -5,6 +5,8 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
+import numpy as np
+
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
@@ -47,3 +49,13 @@ def test_mujoco_iiwa_short_run(capsys):
     assert result["max_orientation_drift_rad"] < 1e-9
     assert result["peak_rate_over_limit"] <= 1.0
     assert "MuJoCo measurement" in capsys.readouterr().out
+
+
+def test_batch_workspace_study_short_run(capsys):
+    scale = load("batch_workspace_study").main(count=2_000)
+    out = capsys.readouterr().out
+    assert "2000 configurations solved" in out and "5 random rows equal single solves" in out
+    # |b| <= 1 always; b = 1 outside the singular region on the elbow_sign branch when no limit
+    # binds, -1 on the other branch, so both occur among random configurations.
+    assert np.abs(scale).max() <= 1.0
+    assert (scale == 1.0).any() and (scale == -1.0).any()
