@@ -8,7 +8,11 @@ everything a Solution reports. Where the joint-limit LP binds with a self-motion
 the speed mu it picks is fixed by a binding joint's task rate divided by that joint's null
 component, so the 1e-12 round-off of the task rates is amplified by 1/|null_j| in both
 implementations; there the scale and binding joints must agree, mu to that amplified round-off,
-the rates by no more than the mu difference, and both solutions must respect the bounds.
+the rates by no more than the mu difference, and both solutions must respect the bounds. Where
+J-bar_omega's kernel is nearly a plane (S6 = 0 next to S2 = 0), round-off turns the null vector
+by eps / sigma_min and a near-tie between two binding pairs of the limits may go either way;
+there both solutions must respect the bounds and differ only along joint motions the flange
+does not see.
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ def _special_configurations(arm: srsik.SRSArm, count: int, seed: int) -> np.ndar
     rng = np.random.default_rng(seed)
     model = rng.uniform(-3.0, 3.0, (count, 7))
     for row, q in enumerate(model):
-        case = row % 6
+        case = row % 7
         if case == 1:  # the elbow: S4 = 0 and around it, stretched and folded
             q[3] = rng.choice([0.0, math.pi, -math.pi]) + rng.choice([0, 1e-12, 1e-8, 1e-4])
         elif case == 2:  # the wrist singularity exactly
@@ -49,6 +53,8 @@ def _special_configurations(arm: srsik.SRSArm, count: int, seed: int) -> np.ndar
             q[5], q[4] = 1e-3 * rng.normal(), math.pi / 2 + 1e-3 * rng.normal()
         elif case == 5:  # near the north pole
             q[1], q[3] = 1e-3 * rng.normal(), 1e-3 * rng.normal()
+        elif case == 6:  # S6 = 0 next to S2 = 0: J-bar_omega's kernel nearly a plane
+            q[1], q[5] = rng.choice([1e-10, -1e-7, 1e-4]), 0.0
     signs, offsets = np.array(arm.joint_signs), np.array(arm.joint_offsets)
     return (model - offsets) * signs
 
@@ -62,17 +68,20 @@ def _pair(arm, **options):
 
 def _assert_same(fast, reference, arm, solver):
     """The two solutions of one solve agree (see the module docstring for the tolerances)."""
+    tolerance = 1e-10 if reference.regularized else 1e-12
+    # The unit null vector of J-bar_omega moves by ~eps / sigma_min under round-off (near the
+    # sets where its kernel becomes a plane), and the self-motion rate carries that; so does
+    # the limits' kappa (part of the scale) where the limits bind.
+    tolerance += 1e-15 / max(reference.wrist_sigma_min, 1e-15)
     assert fast.regularized == reference.regularized
-    assert fast.scale == pytest.approx(reference.scale, abs=1e-12)
+    size = max(1.0, float(np.abs(reference.qdot).max()))
+    scale_tolerance = 10.0 * tolerance * size if reference.limits.active else 1e-12
+    assert fast.scale == pytest.approx(reference.scale, abs=scale_tolerance)
     assert np.allclose(fast.command, reference.command, rtol=0, atol=1e-12)
     assert np.array_equal(fast.q, reference.q)
     assert fast.wrist_sigma_min == pytest.approx(reference.wrist_sigma_min, abs=1e-12)
     for name, value in vars_of(reference.measures).items():
         assert getattr(fast.measures, name) == pytest.approx(value, rel=1e-12, abs=1e-13)
-    tolerance = 1e-10 if reference.regularized else 1e-12
-    # The unit null vector of J-bar_omega moves by ~eps / sigma_min under round-off (near the
-    # sets where its kernel becomes a plane), and the self-motion rate carries that.
-    tolerance += 1e-15 / max(reference.wrist_sigma_min, 1e-15)
     _assert_same_limited_rates(fast, reference, arm.jacobian(reference.q), solver.limits, tolerance)
 
 
@@ -80,12 +89,31 @@ def _assert_same_limited_rates(fast, reference, jacobian, policy, tolerance):
     """Same rates to ``tolerance`` (relative to the largest); where the limits bind with a
     self-motion, the looser agreement of the module docstring."""
     limits, expected = fast.limits, reference.limits
-    assert limits.velocity_scale == pytest.approx(expected.velocity_scale, abs=1e-12)
-    assert limits.limiting_joints == expected.limiting_joints
     size = max(1.0, float(np.abs(reference.qdot).max()))
+    # kappa comes from task rates that agree to `tolerance` relative to their own size; near
+    # S6 = 0 they reach 1e5 rad/s and a pair crossing's cancellation turns that into ~1e-12 of
+    # the scaled rates: 10 tolerance |qdot| covers it (measured 1.6e-12 at |qdot| = 2.3).
+    kappa_tolerance = 10.0 * tolerance * size
+    assert limits.velocity_scale == pytest.approx(expected.velocity_scale, abs=kappa_tolerance)
+    if limits.limiting_joints != expected.limiting_joints:
+        # Only where round-off turns the null vector by more than 1e-10 (its kernel nearly a
+        # plane) may a near-tie of two binding pairs go either way: both respect the bounds
+        # and differ only along joint motions the flange (nearly) does not see: the right
+        # singular vectors of J with sigma <= 1e-6 (the self-motion and, near S6 = 0, the
+        # wrist's own).
+        assert tolerance > 1e-10, (limits.limiting_joints, expected.limiting_joints)
+        lower, upper = rate_bounds(reference.arm, reference.q, policy)
+        for qdot in (fast.qdot, reference.qdot):
+            assert np.all(qdot <= upper) and np.all(qdot >= lower)
+        _, singular_values, right = np.linalg.svd(jacobian)
+        seen = right[: len(singular_values)][singular_values > 1e-6]
+        assert np.abs(seen @ (fast.qdot - reference.qdot)).max() <= tolerance * size
+        return
     degenerate_vertex = expected.active and expected.self_motion_rate != 0.0
     if not degenerate_vertex:
-        assert limits.self_motion_rate == pytest.approx(expected.self_motion_rate, abs=1e-12)
+        # The avoidance speed is gradient . null: as round-off sensitive as the null vector.
+        mu_tolerance = tolerance * max(1.0, abs(expected.self_motion_rate))
+        assert limits.self_motion_rate == pytest.approx(expected.self_motion_rate, abs=mu_tolerance)
         assert np.abs(fast.qdot - reference.qdot).max() <= tolerance * size
         return
     # Both within the bounds, and apart only by the self-motion: the binding joint's task rate,
