@@ -1,10 +1,12 @@
-"""Compiled (numba) kernels of the singularity-consistent step (eqs. 6-23) and its batch form.
+"""Compiled (numba) kernels of the solvers: the singularity-consistent step (eqs. 6-23) and its
+batch form, the positioning step, the baselines' step and the flange Jacobians.
 
 The numpy implementation (:mod:`srsik.state`, :mod:`srsik.decomposition`, :mod:`srsik.limits`,
-:mod:`srsik.solvers.singularity_consistent`) is the reference; every function here names the one
-it mirrors, and ``tests/test_compiled.py`` compares the two to 1e-12. The step works on scalars
-(no heap allocation) except near the ERRATA-5 sets, where a bounded inverse may act: there it
-calls the same SVD-based filter as the reference (:func:`srsik.linalg.filtered_pinv`).
+:mod:`srsik.solvers`) is the reference; every function here names the one it mirrors, and
+``tests/test_compiled.py`` compares the two (to 1e-12 in general; docs/derivation.md section 16
+has where round-off allows more). The SC step works on scalars and scratch slots of its result
+array (no heap allocation) except near the ERRATA-5 sets, where a bounded inverse may act:
+there it calls the same SVD-based filter as the reference (:func:`srsik.linalg.filtered_pinv`).
 
 Importing this module imports numba; ``srsik.compiled.load`` does so on first use only.
 """

@@ -93,15 +93,11 @@ class _JacobianSolver:
     def _inputs(
         self, q: ArrayLike, twist: ArrayLike
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, SingularityMeasures]:
-        """(q, twist, Jacobian of the subchain, singularity measures), checked."""
+        """(q, twist, Jacobian of the subchain, singularity measures), checked (the numpy path;
+        the compiled one computes them inside baseline_step)."""
         full = self.subchain == "full"
         q = as_vector(q, "q", (7,) if full else (4, 7))
         twist = as_vector(twist, "twist", (6,) if full else (3,))
-        if self.backend == "compiled":  # the same quantities from one compiled call
-            jacobian, wrist_jacobian = np.empty((6, 7)), np.empty((3, 4))
-            values = compiled.load().flange_jacobians(q, self._parameters, jacobian, wrist_jacobian)
-            measures = compiled_results.measures_from(values, self.arm, full=q.shape[0] == 7)
-            return q, twist, jacobian if full else wrist_jacobian, measures
         jacobian = self.arm.jacobian(q) if full else self.arm.position_jacobian(q)
         return q, twist, jacobian, singularity_measures(self.arm, q)
 
