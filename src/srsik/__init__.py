@@ -16,7 +16,7 @@ Typical use::
     solution.qdot, solution.scale
 """
 
-from srsik import exceptions, metrics, paths
+from srsik import boundary, exceptions, metrics, paths
 from srsik.arm import SRSArm
 from srsik.decomposition import Regularization
 from srsik.limits import LimitPolicy, LimitStatus
@@ -69,6 +69,7 @@ __all__ = [
     "exceptions",
     "from_urdf",
     "internal_singularity_index",
+    "boundary",
     "metrics",
     "paths",
     "simulate",

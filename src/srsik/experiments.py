@@ -24,6 +24,7 @@ import numpy as np
 
 from srsik import metrics
 from srsik.arm import SRSArm
+from srsik.boundary import find_boundary_contacts
 from srsik.paths import CircularWristPath, Command, ConstantTwist
 from srsik.simulation import Trajectory, simulate
 from srsik.solvers import (
@@ -356,33 +357,16 @@ def boundary_contacts(
     meets the outer boundary r_s = d3 + d5.
 
     Independent of any solver: the flange pose along a constant twist is known in closed
-    form, so is the wrist centre, and the contacts are the roots of |p_W(s) - p_S| - reach:
-    bracketed on a grid of 400 points per second and bisected to the last bit.
+    form, so is the wrist centre (:meth:`ConstantTwist.wrist_centers`), and the contacts are
+    the zeros of the boundary function (:func:`srsik.boundary.find_boundary_contacts`, on a
+    grid of 400 points per second).
     """
     start = arm.fk(q0)
-    velocity, omega = command.twist[:3], command.twist[3:]
-    lever0 = start[:3, 3] - arm.wrist_center_from_flange(start)  # wrist -> flange at s = 0
-    rate = float(np.linalg.norm(omega))
-    unit = omega / rate if rate > 0.0 else np.zeros(3)
-
-    def excess(s: np.ndarray) -> np.ndarray:
-        # The lever turned by exp([omega] s) (Rodrigues), the flange moved by v s.
-        angle = rate * s[:, None]
-        lever = (
-            lever0 * np.cos(angle)
-            + np.cross(unit, lever0) * np.sin(angle)
-            + unit * (unit @ lever0) * (1.0 - np.cos(angle))
-        )
-        wrist = start[:3, 3] + velocity * s[:, None] - lever
-        return np.linalg.norm(wrist - arm.shoulder, axis=1) - arm.outer_reach
-
-    grid = np.linspace(-span, span, int(400 * span) + 1)
-    values = excess(grid)
-    brackets = np.flatnonzero(values[:-1] * values[1:] < 0.0)
-    low, high = grid[brackets], grid[brackets + 1]
-    low_sign = np.sign(values[brackets])
-    for _ in range(60):  # 0.0025 s / 2^60: below the spacing of doubles there
-        middle = 0.5 * (low + high)
-        same = np.sign(excess(middle)) == low_sign
-        low, high = np.where(same, middle, low), np.where(same, high, middle)
-    return [float(x) for x in 0.5 * (low + high)]
+    contacts = find_boundary_contacts(
+        arm,
+        lambda s: command.wrist_centers(arm, start, s),
+        -span,
+        span,
+        samples=int(400 * span) + 1,
+    )
+    return [float(c.s) for c in contacts if c.boundary == "outer"]

@@ -67,6 +67,23 @@ class ConstantTwist:
     def __call__(self, t: float, q: np.ndarray) -> np.ndarray:
         return self.twist
 
+    def wrist_centers(self, arm: SRSArm, start_pose: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """Wrist centres (N, 3) on the commanded curve at path parameters ``s`` (N,), world
+        frame, m: the flange moved by v s and the wrist-flange lever turned by exp([omega] s)
+        (Rodrigues), so a solver-independent wrist path (e.g. for srsik.boundary)."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        velocity, omega = self.twist[:3], self.twist[3:]
+        lever0 = start_pose[:3, 3] - arm.wrist_center_from_flange(start_pose)  # wrist -> flange
+        rate = float(np.linalg.norm(omega))
+        unit = omega / rate if rate > 0.0 else np.zeros(3)
+        angle = rate * s[:, None]
+        lever = (
+            lever0 * np.cos(angle)
+            + np.cross(unit, lever0) * np.sin(angle)
+            + unit * (unit @ lever0) * (1.0 - np.cos(angle))
+        )
+        return start_pose[:3, 3] + velocity * s[:, None] - lever
+
     def reference_pose(self, start_pose: np.ndarray, s: float) -> np.ndarray:
         """Pose (4, 4) on the commanded curve at path parameter ``s`` (seconds at full speed)."""
         pose = np.eye(4)

@@ -1,0 +1,287 @@
+"""Where a wrist path meets the elbow boundary, and the path's own singular factor there.
+
+S4 = 0 on two spheres about the shoulder: the outer boundary r_s = d3 + d5 (stretched arm,
+q4 = 0) and the inner one r_s = |d3 - d5| (folded arm, q4 = pi). For a wrist path p(s) with
+r(s) = |p(s) - p_S| let
+
+    g(s) = ((d3 + d5)^2 - r^2) / (d3 d5)      (outer)     or     (r^2 - (d3 - d5)^2) / (d3 d5)
+    (inner), so that 1 -+ C4 = g / 2 and g >= 0 inside the workspace.
+
+A contact is a zero of g: *transversal* where g changes sign (the path leaves the workspace; a
+degenerate singular path, the SC rule's case), *tangent* where g has a double zero (the path
+touches the boundary and stays inside; a nondegenerate one). On a branch that changes at a
+tangent contact s0, S4 = sigma h(s) sqrt((1 +- C4) / 2) with the signed root
+h = sign(s - s0) sqrt(g), smooth through s0, and the radial wrist speed r' s-dot over S4 is
+
+    r-dot / S4 = -+ sigma d3 d5 h'(s) s-dot / (r sqrt((1 +- C4) / 2)),
+
+finite at s0 (h'(s0) = sqrt(g''(s0) / 2)): the generalisation of the paper's eqs. (24)-(25),
+which work it out by hand for one circle (docs/derivation.md section 17). It is what the
+path-factor rule takes as ``radial_velocity_over_s4``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from srsik._validation import check_arm, check_real
+from srsik.arm import SRSArm
+from srsik.exceptions import InvalidParameterError
+
+#: A wrist path: path parameters (N,) -> wrist centres (N, 3), world frame, metres.
+WristPath = Callable[[np.ndarray], np.ndarray]
+
+BOUNDARIES = ("outer", "inner")
+
+
+def boundary_function(arm: SRSArm, points: np.ndarray, boundary: str = "outer") -> np.ndarray:
+    """g of the module docstring for wrist centres ``points`` (N, 3): >= 0 inside, 0 on it."""
+    if boundary not in BOUNDARIES:
+        raise InvalidParameterError("boundary", boundary, f"must be one of {BOUNDARIES}")
+    r2 = np.sum((np.asarray(points, dtype=float) - arm.shoulder) ** 2, axis=-1)
+    product = arm.d_se * arm.d_ew
+    if boundary == "outer":
+        return (arm.outer_reach**2 - r2) / product
+    return (r2 - arm.inner_reach**2) / product
+
+
+@dataclass(frozen=True)
+class BoundaryContact:
+    """Where a wrist path meets a boundary.
+
+    Attributes:
+        s: Path parameter of the contact.
+        kind: ``"transversal"`` (g changes sign: the path leaves the workspace) or
+            ``"tangent"`` (g touches zero and stays >= 0: the path stays inside).
+        boundary: ``"outer"`` (r_s = d3 + d5) or ``"inner"`` (r_s = |d3 - d5|).
+    """
+
+    s: float
+    kind: str
+    boundary: str
+
+
+def find_boundary_contacts(
+    arm: SRSArm,
+    path: WristPath,
+    s_start: float,
+    s_end: float,
+    *,
+    samples: int = 4001,
+    touch: float = 1e-9,
+) -> list[BoundaryContact]:
+    """The contacts of ``path`` on [s_start, s_end] with both boundaries, in path order.
+
+    g is sampled at ``samples`` points and read as +1 (> ``touch``), -1 (< -touch) or 0 (on the
+    boundary to within round-off: g is a difference of squares of ~1 m, so a tangent path
+    grazes it with values of either sign around 1e-16). A change between +1 and -1 is a
+    transversal contact (bisected to the last bit); a local minimum of g, or a run of 0s,
+    between +1s whose minimum (golden-section search) is within ``touch`` of 0 is a tangent
+    contact. Contacts closer than the sampling step can be missed; raise ``samples`` for fine
+    paths.
+    """
+    check_arm(arm)
+    s_start = check_real(s_start, "s_start", minimum=-math.inf)
+    s_end = check_real(s_end, "s_end", minimum=s_start)
+    if samples < 3:
+        raise InvalidParameterError("samples", samples, "must be >= 3")
+    grid = np.linspace(s_start, s_end, int(samples))
+    contacts = []
+    for boundary in BOUNDARIES:
+        if boundary == "inner" and arm.inner_reach == 0.0:
+            continue  # d3 = d5: the inner boundary is the shoulder point itself
+
+        def g(s: np.ndarray, boundary: str = boundary) -> np.ndarray:
+            return boundary_function(arm, path(np.atleast_1d(s)), boundary)
+
+        values = g(grid)
+        side = np.where(values > touch, 1, np.where(values < -touch, -1, 0))
+        off = np.flatnonzero(side)
+        for a, b in zip(off[:-1], off[1:], strict=True):
+            if side[a] != side[b]:
+                contacts.append(
+                    BoundaryContact(_bisect(g, grid[a], grid[b]), "transversal", boundary)
+                )
+        # Tangent candidates: interior local minima, and runs of 0s, with +1 on both sides.
+        minima = np.flatnonzero((values[1:-1] <= values[:-2]) & (values[1:-1] <= values[2:]))
+        candidates = [(int(i), int(i) + 2) for i in minima]
+        candidates += _zero_runs(side)
+        found: list[float] = []
+        for low, high in candidates:
+            left = side[: low + 1][side[: low + 1] != 0]
+            right = side[high:][side[high:] != 0]
+            if (left.size and left[-1] < 0) or (right.size and right[0] < 0):
+                continue  # next to a stretch outside the workspace: transversal contacts
+            s = _golden_minimum(g, grid[low], grid[high])
+            spacing = grid[1] - grid[0]
+            if abs(float(g(np.array([s]))[0])) <= touch and all(
+                abs(s - other) > 2.0 * spacing for other in found
+            ):
+                found.append(s)
+                contacts.append(BoundaryContact(s, "tangent", boundary))
+    return sorted(contacts, key=lambda contact: contact.s)
+
+
+def _zero_runs(side: np.ndarray) -> list[tuple[int, int]]:
+    """(index before, index after) of each run of 0s in ``side`` (clipped to the ends)."""
+    runs, start = [], None
+    for i, value in enumerate(side):
+        if value == 0 and start is None:
+            start = i
+        elif value != 0 and start is not None:
+            runs.append((max(start - 1, 0), i))
+            start = None
+    if start is not None:
+        runs.append((max(start - 1, 0), len(side) - 1))
+    return runs
+
+
+def _bisect(g: Callable[[np.ndarray], np.ndarray], low: float, high: float) -> float:
+    g_low = float(g(np.array([low]))[0])
+    for _ in range(200):
+        middle = 0.5 * (low + high)
+        if middle in (low, high):
+            break
+        if (float(g(np.array([middle]))[0]) < 0.0) == (g_low < 0.0):
+            low = middle
+        else:
+            high = middle
+    return 0.5 * (low + high)
+
+
+def _golden_minimum(g: Callable[[np.ndarray], np.ndarray], low: float, high: float) -> float:
+    ratio = (math.sqrt(5.0) - 1.0) / 2.0
+    a, b = low, high
+    c, d = b - ratio * (b - a), a + ratio * (b - a)
+    gc, gd = float(g(np.array([c]))[0]), float(g(np.array([d]))[0])
+    for _ in range(200):
+        if b - a <= 4.0 * np.finfo(float).eps * max(1.0, abs(a), abs(b)):
+            break
+        if gc < gd:
+            b, d, gd = d, c, gc
+            c = b - ratio * (b - a)
+            gc = float(g(np.array([c]))[0])
+        else:
+            a, c, gc = c, d, gd
+            d = a + ratio * (b - a)
+            gd = float(g(np.array([d]))[0])
+    return 0.5 * (a + b)
+
+
+class TangentFactor:
+    """The path's own singular factor at a tangent contact (module docstring).
+
+    Args:
+        arm: The arm.
+        path: The wrist path, parameters (N,) -> points (N, 3).
+        contact: A tangent contact of ``path`` (:func:`find_boundary_contacts`).
+        s4_sign: sigma: the sign of S4 for s > contact.s (the elbow branch after the contact).
+        derivative: dp/ds, parameters (N,) -> (N, 3); central differences of ``path`` if None.
+        band: Half-width (in s) of the interval around the contact where h' is interpolated
+            from four accurate values outside it (there g is at round-off level); chosen from
+            the contact's curvature when None, so that g >= 1e-6 at its edges.
+    """
+
+    def __init__(
+        self,
+        arm: SRSArm,
+        path: WristPath,
+        contact: BoundaryContact,
+        s4_sign: int,
+        *,
+        derivative: WristPath | None = None,
+        band: float | None = None,
+    ) -> None:
+        check_arm(arm)
+        if contact.kind != "tangent":
+            raise InvalidParameterError("contact", contact, "must be a tangent contact")
+        if s4_sign not in (1, -1) or isinstance(s4_sign, bool):
+            raise InvalidParameterError("s4_sign", s4_sign, "must be +1 or -1")
+        self.arm, self.path, self.contact, self.s4_sign = arm, path, contact, int(s4_sign)
+        self._derivative = derivative
+        if band is None:
+            # g ~ c (s - s0)^2: c from g at a coarse step (g is far above round-off there).
+            step = 1e-2
+            points = path(np.array([contact.s - step, contact.s + step]))
+            curvature = float(np.mean(boundary_function(arm, points, contact.boundary))) / step**2
+            if not curvature > 0.0:
+                raise InvalidParameterError("contact", contact, "g does not grow around it")
+            band = math.sqrt(1e-6 / curvature)
+        self.band = check_real(band, "band", minimum=0.0)
+        edge = self.contact.s + self.band * np.array([-2.0, -1.0, 1.0, 2.0])
+        self._edge_nodes, self._edge_slopes = edge, self._root_slope_outside(edge)
+
+    def _velocity(self, s: np.ndarray) -> np.ndarray:
+        if self._derivative is not None:
+            return np.asarray(self._derivative(s), dtype=float)
+        step = 1e-6 * max(1.0, float(np.max(np.abs(s))))
+        return (self.path(s + step) - self.path(s - step)) / (2.0 * step)
+
+    def _root_slope_outside(self, s: np.ndarray) -> np.ndarray:
+        """h'(s) = g'(s) / (2 h(s)) where g is well above round-off, (N,)."""
+        arm, outer = self.arm, self.contact.boundary == "outer"
+        relative = self.path(s) - arm.shoulder
+        slope = 2.0 * np.sum(relative * self._velocity(s), axis=-1) / (arm.d_se * arm.d_ew)
+        g_slope = -slope if outer else slope  # g' = -+ 2 (p - p_S) . p' / (d3 d5)
+        g = boundary_function(arm, relative + arm.shoulder, self.contact.boundary)
+        root = np.sign(s - self.contact.s) * np.sqrt(np.maximum(g, 0.0))
+        return g_slope / (2.0 * root)
+
+    def root_slope(self, s: np.ndarray) -> np.ndarray:
+        """h'(s), (N,): from g' / (2 h) outside the band, a cubic through its values at +-band
+        and +-2 band inside it."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        inside = np.abs(s - self.contact.s) < self.band
+        slope = np.empty_like(s)
+        if np.any(~inside):
+            slope[~inside] = self._root_slope_outside(s[~inside])
+        if np.any(inside):
+            nodes, values = self._edge_nodes, self._edge_slopes
+            slope[inside] = _lagrange(nodes, values, s[inside])
+        return slope
+
+    def elbow_index(self, s: np.ndarray) -> np.ndarray:
+        """S4 along the path, sigma h(s) sqrt((1 +- C4) / 2), (N,)."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        points = self.path(s)
+        g = boundary_function(self.arm, points, self.contact.boundary)
+        root = np.sign(s - self.contact.s) * np.sqrt(np.maximum(g, 0.0))
+        return self.s4_sign * root * self._half_cosine(points)
+
+    def _half_cosine(self, points: np.ndarray) -> np.ndarray:
+        """sqrt((1 + C4) / 2) = |cos(q4/2)| (outer) or sqrt((1 - C4) / 2) (inner)."""
+        other = "inner" if self.contact.boundary == "outer" else "outer"  # 1 +- C4 = g_other / 2
+        return np.sqrt(np.maximum(boundary_function(self.arm, points, other), 0.0) / 4.0)
+
+    def radial_velocity_over_s4(self, s: np.ndarray, s_rate: float | np.ndarray) -> np.ndarray:
+        """r-dot / S4 along the path at path speed ``s_rate`` (ds/dt), m/s, (N,): finite at
+        the contact. The path-factor rule's ``radial_velocity_over_s4``."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        arm, points = self.arm, self.path(s)
+        r = np.linalg.norm(points - arm.shoulder, axis=-1)
+        sign = -1.0 if self.contact.boundary == "outer" else 1.0
+        product = arm.d_se * arm.d_ew
+        return (
+            sign
+            * self.s4_sign
+            * product
+            * self.root_slope(s)
+            * np.asarray(s_rate, dtype=float)
+            / (r * self._half_cosine(points))
+        )
+
+
+def _lagrange(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The polynomial through (nodes, values), evaluated at x."""
+    total = np.zeros_like(x)
+    for i, (node, value) in enumerate(zip(nodes, values, strict=True)):
+        weight = np.ones_like(x)
+        for j, other in enumerate(nodes):
+            if j != i:
+                weight *= (x - other) / (node - other)
+        total += value * weight
+    return total
