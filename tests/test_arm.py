@@ -239,3 +239,31 @@ def test_batch_kinematics_refuse_bad_rows():
     q[2, 1] = np.nan
     with pytest.raises(srsik.exceptions.NonFiniteError, match=r"q\[2\]"):
         arm.wrist_center_batch(q)
+
+
+@pytest.mark.parametrize(
+    "arm", [PLAIN, MAPPED, srsik.SRSArm.kuka_iiwa14()], ids=["plain", "mapped", "iiwa14"]
+)
+def test_wrist_position_ik_puts_the_wrist_there_on_the_asked_branch(arm):
+    for q in random_configurations(60, seed=8):
+        point = arm.wrist_center(q)
+        for elbow_sign in (1, -1):
+            joints = arm.wrist_position_ik(point, elbow_sign)
+            assert np.allclose(arm.wrist_center(joints), point, rtol=0, atol=1e-14)
+            model = arm.to_model(np.concatenate([joints, np.zeros(3)]))
+            assert np.sign(np.sin(model[3])) == elbow_sign and model[2] == pytest.approx(0.0)
+            try:
+                turned = arm.wrist_position_ik(point, elbow_sign, q3=0.4)
+            except InvalidParameterError:
+                continue  # too close to the base axis for that q3
+            assert np.allclose(arm.wrist_center(turned), point, rtol=0, atol=1e-14)
+
+
+def test_wrist_position_ik_refuses_points_out_of_reach():
+    arm = PLAIN
+    with pytest.raises(InvalidParameterError, match="outside"):
+        arm.wrist_position_ik(arm.shoulder + [arm.outer_reach * 1.01, 0.0, 0.0])
+    with pytest.raises(InvalidParameterError, match="elbow_sign"):
+        arm.wrist_position_ik(arm.shoulder + [0.5, 0.0, 0.0], elbow_sign=0)
+    with pytest.raises(InvalidParameterError, match="q3"):
+        arm.wrist_position_ik(arm.shoulder + [0.0, 0.0, 0.5], q3=1.0)  # on the base axis

@@ -13,6 +13,7 @@ import srsik
 from srsik.boundary import (
     BoundaryContact,
     TangentFactor,
+    TangentWristPath,
     boundary_function,
     find_boundary_contacts,
 )
@@ -156,3 +157,58 @@ def test_bad_arguments_are_refused():
         boundary_function(ARM, np.zeros((1, 3)), "middle")
     with pytest.raises(InvalidParameterError, match="samples"):
         find_boundary_contacts(ARM, path, 0.0, 1.0, samples=2)
+
+
+def _curve(arm):
+    """A non-planar wrist curve that touches the outer boundary at s = 0 (r = R (1 - 0.15 s^2
+    + 0.02 s^3) along a twisting direction): not a circle, not in a plane."""
+    reach = arm.outer_reach
+
+    def path(s):
+        s = np.atleast_1d(s)
+        a, b = 0.6 * s, 1.3 * s
+        direction = np.stack([np.cos(a), np.sin(a) * np.cos(b), np.sin(a) * np.sin(b)], axis=1)
+        return arm.shoulder + (reach * (1.0 - 0.15 * s**2 + 0.02 * s**3))[:, None] * direction
+
+    def derivative(s):
+        step = 1e-6
+        return (path(np.atleast_1d(s) + step) - path(np.atleast_1d(s) - step)) / (2.0 * step)
+
+    return path, derivative
+
+
+@pytest.mark.parametrize("case", ["circle-0", "circle-1", "circle-2", "curve"])
+def test_tangent_wrist_paths_are_followed_through_the_boundary_at_full_speed(case):
+    """The path-factor rule with the path's own factor: S4 changes sign, b = 1 throughout and
+    the wrist stays on the time-parameterised path (issue 6: any tangent path, not only the
+    paper's circle)."""
+    if case == "curve":
+        path, derivative = _curve(ARM)
+        s4_sign = 1
+    else:
+        rng = np.random.default_rng(int(case[-1]))
+        u = rng.normal(size=3)
+        w = np.cross(u, rng.normal(size=3))
+        _, path, derivative = _circle(ARM, rng.uniform(0.1, 0.45), u, w)
+        s4_sign = -1
+    command = TangentWristPath(ARM, path, derivative, -1.0, 1.0, duration=4.0, s4_sign=s4_sign)
+    solver = srsik.PositioningSolver(ARM, rule="path_factor")
+    run = srsik.simulate(solver, command.start(), command, 4.0, dt=5e-3, progress=False)
+    assert run.completed
+    s4 = run.measures["s4"]
+    assert np.sign(s4[0]) == -s4_sign and np.sign(s4[-1]) == s4_sign
+    assert np.all(run.scale == 1.0)
+    on_path = path(np.array([command.s(t) for t in run.time]))
+    assert np.linalg.norm(run.wrist_center - on_path, axis=1).max() < 1e-8
+
+
+def test_a_tangent_wrist_path_needs_exactly_one_tangent_contact():
+    _, path, derivative = _circle(ARM, 0.4)
+    with pytest.raises(InvalidParameterError, match="one tangent contact"):
+        TangentWristPath(ARM, path, derivative, 0.5, 1.0, duration=1.0)  # no contact
+
+    def outside(s):
+        return ARM.shoulder + 1.001 * (path(s) - ARM.shoulder)  # crosses the boundary twice
+
+    with pytest.raises(InvalidParameterError, match="one tangent contact"):
+        TangentWristPath(ARM, outside, derivative, -1.0, 1.0, duration=1.0)

@@ -343,6 +343,65 @@ class SRSArm:
         model = np.array([0.0, 0.0, self.d_bs]) + shoulder_rotation(q) @ (self.d_se * _EZ + forearm)
         return self.point_from_model(model)
 
+    def wrist_position_ik(
+        self, point: ArrayLike, elbow_sign: int = 1, q3: float = 0.0
+    ) -> np.ndarray:
+        """Robot joints 1-4 (4,), rad, that put the wrist centre at ``point`` (world, m), with
+        the model q4 on the ``elbow_sign`` branch (sign of S4) and the model q3 given.
+
+        Closed form: q4 from the law of cosines |p - p_S|^2 = d3^2 + d5^2 + 2 d3 d5 C4; q1 the
+        azimuth and q2 the polar angle of p - p_S minus that of the upper-arm-frame wrist
+        direction (d5 S4, 0, d3 + d5 C4) turned by q3.
+
+        Raises:
+            InvalidParameterError: ``point`` outside the workspace |d3 - d5| <= r <= d3 + d5,
+                a q3 whose elbow offset cannot reach it (q3 = 0 always can), or a bad
+                elbow_sign.
+        """
+        if elbow_sign not in (1, -1) or isinstance(elbow_sign, bool):
+            raise InvalidParameterError("elbow_sign", elbow_sign, "must be +1 or -1")
+        point = as_vector(point, "point", (3,))
+        base = self._maps["base"]
+        relative = point - self.shoulder
+        if base is not None:
+            relative = base[:3, :3].T @ relative  # model base frame
+        r = float(np.linalg.norm(relative))
+        d3, d5 = self.d_se, self.d_ew
+        c4 = (r * r - d3 * d3 - d5 * d5) / (2.0 * d3 * d5)
+        if not -1.0 <= c4 <= 1.0:
+            raise InvalidParameterError(
+                "point",
+                point,
+                f"is {r:.6g} m from the shoulder, outside [{self.inner_reach:.6g},"
+                f" {self.outer_reach:.6g}] m",
+            )
+        q4 = elbow_sign * math.acos(c4)
+        q3 = as_scalar(q3, "q3")
+        # The wrist in the upper-arm frame after Rz(q3): (d5 S4 cos q3, d5 S4 sin q3, d3 + d5 C4).
+        lateral, along = d5 * math.sin(q4), d3 + d5 * c4
+        x, y = lateral * math.cos(q3), lateral * math.sin(q3)
+        # Ry(q2) must take (x, y, along) to the plane of the target's azimuth, with its polar
+        # angle: rotate in the xz-plane by the difference of polar angles, y stays.
+        azimuth = math.atan2(relative[1], relative[0])
+        planar = math.hypot(relative[0], relative[1])
+        # After Rz(q1), the target is (rho, 0, z) rotated; solve Ry(q2) (x, y, along) = (u, y, z)
+        # with u^2 + y^2 = planar^2 (u >= 0 branch) and z = relative[2].
+        if abs(y) > planar * (1.0 + 1e-12):
+            raise InvalidParameterError(
+                "q3",
+                q3,
+                f"cannot reach this point (its distance from the base z axis, "
+                f"{planar:.6g} m, is below the elbow's lateral offset {abs(y):.6g} m)",
+            )
+        u = math.sqrt(max(planar * planar - y * y, 0.0))
+        q2 = math.atan2(u, relative[2]) - math.atan2(x, along)
+        q1 = azimuth - math.atan2(y, u)
+        model = np.array([q1, q2, q3, q4])
+        signs = self._maps["signs"]
+        if signs is None:
+            return model
+        return (model - self._maps["offsets"][:4]) * signs[:4]
+
     def fk(self, q: ArrayLike) -> np.ndarray:
         """Flange pose in the world frame, a (4, 4) homogeneous transform (metres)."""
         q = self.to_model(as_vector(q, "q", (7,)))

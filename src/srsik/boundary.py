@@ -31,6 +31,7 @@ import numpy as np
 from srsik._validation import check_arm, check_real
 from srsik.arm import SRSArm
 from srsik.exceptions import InvalidParameterError
+from srsik.paths import CommandSample
 
 #: A wrist path: path parameters (N,) -> wrist centres (N, 3), world frame, metres.
 WristPath = Callable[[np.ndarray], np.ndarray]
@@ -285,3 +286,73 @@ def _lagrange(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarra
                 weight *= (x - other) / (node - other)
         total += value * weight
     return total
+
+
+class TangentWristPath:
+    """A wrist path through one tangent contact, as a command for the path-factor rule.
+
+    The generalisation of :class:`srsik.CircularWristPath` to any path: ``path(s)`` is run from
+    ``s_start`` to ``s_end`` at constant speed in ``duration`` seconds, and
+    ``command(t, q)`` returns the wrist velocity with the path's own factor
+    (:class:`TangentFactor`), so that :class:`srsik.PositioningSolver` with
+    ``rule="path_factor"`` follows it through S4 = 0 at full speed.
+
+    Args:
+        arm: The arm.
+        path, derivative: The wrist path and dp/ds, parameters (N,) -> (N, 3), world frame.
+        s_start, s_end: The path's parameter range; it must contain exactly one contact with
+            a boundary, a tangent one.
+        duration: Seconds from s_start to s_end.
+        s4_sign: The sign of S4 after the contact (the branch the arm moves onto); before it
+            S4 has the other sign (:meth:`start` puts the arm there).
+        samples: Samples of the contact search (:func:`find_boundary_contacts`).
+
+    Raises:
+        InvalidParameterError: a range without exactly one contact, or with a transversal one.
+    """
+
+    def __init__(
+        self,
+        arm: SRSArm,
+        path: WristPath,
+        derivative: WristPath,
+        s_start: float,
+        s_end: float,
+        duration: float,
+        s4_sign: int = -1,
+        *,
+        samples: int = 4001,
+    ) -> None:
+        contacts = find_boundary_contacts(arm, path, s_start, s_end, samples=samples)
+        if len(contacts) != 1 or contacts[0].kind != "tangent":
+            raise InvalidParameterError(
+                "path",
+                path,
+                f"needs exactly one tangent contact on [s_start, s_end], has {contacts}",
+            )
+        self.arm, self.path, self.derivative = arm, path, derivative
+        self.s_start, self.s_end = float(s_start), float(s_end)
+        self.duration = check_real(duration, "duration", minimum=0.0)
+        self.s_rate = (self.s_end - self.s_start) / self.duration
+        self.contact = contacts[0]
+        self.factor = TangentFactor(arm, path, self.contact, s4_sign, derivative=derivative)
+
+    def s(self, t: float) -> float:
+        """Path parameter at time t (s), held at the ends outside [0, duration]."""
+        fraction = min(max(t / self.duration, 0.0), 1.0)
+        return self.s_start + fraction * (self.s_end - self.s_start)
+
+    def start(self) -> np.ndarray:
+        """Robot joints 1-4 (4,) with the wrist at path(s_start), on the branch before the
+        contact (S4 of sign -s4_sign), q3 = 0."""
+        point = self.path(np.array([self.s_start]))[0]
+        return self.arm.wrist_position_ik(point, elbow_sign=-self.factor.s4_sign)
+
+    def __call__(self, t: float, q: np.ndarray) -> CommandSample:
+        """The wrist velocity and its radial factor at time t (zero outside [0, duration])."""
+        if not 0.0 <= t <= self.duration:
+            return CommandSample(np.zeros(3), 0.0)
+        s = np.array([self.s(t)])
+        velocity = self.derivative(s)[0] * self.s_rate
+        ratio = float(self.factor.radial_velocity_over_s4(s, self.s_rate)[0])
+        return CommandSample(velocity, ratio)
