@@ -16,7 +16,7 @@ Typical use::
     solution.qdot, solution.scale
 """
 
-from srsik import boundary, exceptions, metrics, paths
+from srsik import boundary, exceptions, following, metrics, paths
 from srsik.arm import SRSArm
 from srsik.decomposition import Regularization
 from srsik.limits import LimitPolicy, LimitStatus
@@ -67,6 +67,7 @@ __all__ = [
     "classify",
     "elbow_singularity_index",
     "exceptions",
+    "following",
     "from_urdf",
     "internal_singularity_index",
     "boundary",

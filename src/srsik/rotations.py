@@ -54,3 +54,28 @@ def rotation_angle(rotation: np.ndarray) -> float:
         rotation[1, 0] - rotation[0, 1],
     )
     return math.atan2(sine, 0.5 * (float(np.trace(rotation)) - 1.0))
+
+
+def log_so3(rotation: np.ndarray) -> np.ndarray:
+    """Rotation vector theta * axis (3,) of a rotation matrix, the inverse of :func:`exp_so3`;
+    accurate near 0 (the skew part) and near pi (the symmetric part gives the axis)."""
+    angle = rotation_angle(rotation)
+    skew_part = np.array(
+        [
+            rotation[2, 1] - rotation[1, 2],
+            rotation[0, 2] - rotation[2, 0],
+            rotation[1, 0] - rotation[0, 1],
+        ]
+    )
+    if angle < 1e-8:
+        return 0.5 * skew_part
+    if angle < math.pi - 1e-6:
+        return angle / (2.0 * math.sin(angle)) * skew_part
+    # Near pi: R ~ 2 a a^T - I; the axis from the largest diagonal entry, the sign from the skew.
+    symmetric = 0.5 * (rotation + rotation.T)
+    outer = (symmetric - math.cos(angle) * np.eye(3)) / (1.0 - math.cos(angle))
+    column = int(np.argmax(np.diag(outer)))
+    axis = outer[:, column] / math.sqrt(outer[column, column])
+    if skew_part @ axis < 0.0:
+        axis = -axis
+    return angle * axis
