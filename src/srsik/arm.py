@@ -380,12 +380,11 @@ class SRSArm:
         # The wrist in the upper-arm frame after Rz(q3): (d5 S4 cos q3, d5 S4 sin q3, d3 + d5 C4).
         lateral, along = d5 * math.sin(q4), d3 + d5 * c4
         x, y = lateral * math.cos(q3), lateral * math.sin(q3)
-        # Ry(q2) must take (x, y, along) to the plane of the target's azimuth, with its polar
-        # angle: rotate in the xz-plane by the difference of polar angles, y stays.
+        # Ry(q2) turns (x, y, along) in the xz-plane to (u, y, z) with z the target's height and
+        # u^2 + y^2 its squared distance from the base axis (u >= 0); Rz(q1) then turns (u, y)
+        # onto the target's azimuth.
         azimuth = math.atan2(relative[1], relative[0])
         planar = math.hypot(relative[0], relative[1])
-        # After Rz(q1), the target is (rho, 0, z) rotated; solve Ry(q2) (x, y, along) = (u, y, z)
-        # with u^2 + y^2 = planar^2 (u >= 0 branch) and z = relative[2].
         if abs(y) > planar * (1.0 + 1e-12):
             raise InvalidParameterError(
                 "q3",

@@ -216,7 +216,7 @@ class SingularityConsistentSolver(_PaperSolver):
         super().__init__(arm, rule, n, elbow_sign, regularization, limits, backend)
         self._name = f"srsik {self._suffix()}"
         self._step: Callable[..., int] | None = None
-        self._fast_step: Callable[..., int] | None = None  # set by the first compiled solve
+        self._fast_step: Callable[..., int] | None = None  # set by _load_step (SC rule)
         self._batch_parameters = compiled.batch_parameters(self._parameters)
 
     @property
@@ -224,8 +224,11 @@ class SingularityConsistentSolver(_PaperSolver):
         return self._name
 
     def _load_step(self) -> Callable[..., int]:
-        """The compiled step (imports numba on first use)."""
+        """The compiled step (imports numba on first use); for the SC rule also the short path
+        of :meth:`solve`."""
         self._step = compiled.load().solve_step
+        if self.rule != "path_factor":
+            self._fast_step = self._step
         return self._step
 
     def solve(
@@ -278,7 +281,6 @@ class SingularityConsistentSolver(_PaperSolver):
                 ratio = self._path_ratio(radial_velocity_over_s4)
             else:
                 ratio = 0.0
-                self._fast_step = step
             self_motion_rate = as_scalar(self_motion_rate, "self_motion_rate")
             q, twist = as_vector(q, "q", (7,)), as_vector(twist, "twist", (6,))
             results = np.empty(layout.OUTPUT_SIZE)
