@@ -79,3 +79,18 @@ def log_so3(rotation: np.ndarray) -> np.ndarray:
     if skew_part @ axis < 0.0:
         axis = -axis
     return angle * axis
+
+
+def left_jacobian_so3(rotation_vector: np.ndarray) -> np.ndarray:
+    """J_l(phi) (3, 3) with d/dt exp(phi) = [J_l(phi) phi-dot]x exp(phi): the world-frame
+    angular velocity of R = exp(phi) is J_l(phi) phi-dot,
+    J_l = I + (1 - cos t) / t^2 [phi]x + (t - sin t) / t^3 [phi]x^2, t = |phi|."""
+    theta = float(np.linalg.norm(rotation_vector))
+    k = skew(rotation_vector)
+    if theta < 1e-5:  # series to second order: the next term is ~theta^4 / 120
+        return np.eye(3) + 0.5 * k + k @ k / 6.0
+    return (
+        np.eye(3)
+        + (1.0 - math.cos(theta)) / theta**2 * k
+        + (theta - math.sin(theta)) / theta**3 * k @ k
+    )

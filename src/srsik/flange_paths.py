@@ -1,0 +1,317 @@
+"""Geometric flange paths for :class:`srsik.PathFollower` (issue 6).
+
+A flange path is a pose as a function of a path parameter s on [s_start, s_end] with its
+derivative, the *tangent*: a twist per unit s, [dp/ds; omega], world frame, where R' = [omega]x R
+(omega per unit s, so the flange's angular velocity is omega * s-dot). For the paths here s is in
+metres of flange travel (chord length for a spline). Straight segments, circular arcs, splines
+through waypoints and user callables; :class:`CompositePath` chains them.
+
+:class:`WristPath` is the wrist-centre path of a flange path for an arm, w(s) = p(s) - d_wf z(s),
+with its derivative w' = p' - omega x (p - w): what the boundary analysis
+(:mod:`srsik.boundary`) reads, because the elbow singularity depends on the wrist centre alone.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from srsik._validation import as_vector, check_arm, check_real
+from srsik.arm import SRSArm
+from srsik.exceptions import InvalidParameterError
+from srsik.rotations import cross, exp_so3, left_jacobian_so3, log_so3, rotation_angle
+
+if TYPE_CHECKING:
+    from scipy.interpolate import CubicSpline
+
+
+class FlangePath(Protocol):
+    """A flange pose along a path parameter s in [s_start, s_end]."""
+
+    s_start: float
+    s_end: float
+
+    def pose(self, s: float) -> np.ndarray:
+        """Flange pose (4, 4), world frame, m."""
+        ...
+
+    def tangent(self, s: float) -> np.ndarray:
+        """d(pose)/ds as a twist (6,): [dp/ds; omega per unit s], world frame."""
+        ...
+
+
+class StraightPath:
+    """A straight flange segment from ``start_pose`` to ``end_pose`` (4, 4), s in metres along
+    it; the orientation turns at a constant rate about one axis (R(s) = exp(w s / L) R0)."""
+
+    def __init__(self, start_pose: ArrayLike, end_pose: ArrayLike) -> None:
+        self.start = np.array(start_pose, dtype=float)
+        end = np.array(end_pose, dtype=float)
+        self.direction = end[:3, 3] - self.start[:3, 3]
+        length = float(np.linalg.norm(self.direction))
+        if length == 0.0:
+            raise InvalidParameterError("end_pose", end_pose, "must not be at the start")
+        self.s_start, self.s_end = 0.0, length
+        self.direction /= length
+        self.rotation_rate = log_so3(end[:3, :3] @ self.start[:3, :3].T) / length
+
+    def pose(self, s: float) -> np.ndarray:
+        pose = np.eye(4)
+        pose[:3, :3] = exp_so3(self.rotation_rate * s) @ self.start[:3, :3]
+        pose[:3, 3] = self.start[:3, 3] + s * self.direction
+        return pose
+
+    def tangent(self, s: float) -> np.ndarray:
+        return np.concatenate([self.direction, self.rotation_rate])
+
+
+class ArcPath:
+    """A circular flange arc: the start position turned about ``axis`` through ``center`` by
+    up to ``angle`` rad, s in metres along the arc; the orientation is held, or turns with the
+    arc (``rotate=True``)."""
+
+    def __init__(
+        self,
+        start_pose: ArrayLike,
+        center: ArrayLike,
+        axis: ArrayLike,
+        angle: float,
+        *,
+        rotate: bool = False,
+    ) -> None:
+        self.start = np.array(start_pose, dtype=float)
+        self.center = as_vector(center, "center", (3,))
+        axis = as_vector(axis, "axis", (3,))
+        self.axis = axis / np.linalg.norm(axis)
+        lever = self.start[:3, 3] - self.center
+        lever -= (lever @ self.axis) * self.axis
+        self.radius = float(np.linalg.norm(lever))
+        if self.radius == 0.0:
+            raise InvalidParameterError("center", center, "the start lies on the axis")
+        angle = check_real(angle, "angle", minimum=0.0)
+        self.s_start, self.s_end = 0.0, self.radius * angle
+        self.rotate = bool(rotate)
+
+    def pose(self, s: float) -> np.ndarray:
+        turn = exp_so3(self.axis * (s / self.radius))
+        pose = np.eye(4)
+        pose[:3, 3] = self.center + turn @ (self.start[:3, 3] - self.center)
+        pose[:3, :3] = turn @ self.start[:3, :3] if self.rotate else self.start[:3, :3]
+        return pose
+
+    def tangent(self, s: float) -> np.ndarray:
+        rate = self.axis / self.radius  # angular rate of the arc per metre
+        lever = exp_so3(self.axis * (s / self.radius)) @ (self.start[:3, 3] - self.center)
+        velocity = cross(rate, lever)
+        return np.concatenate([velocity, rate if self.rotate else np.zeros(3)])
+
+
+class CallablePath:
+    """A user's path: ``pose(s) -> (4, 4)`` on [s_start, s_end]; its tangent by central
+    differences (step ``step`` in s) unless ``tangent(s) -> (6,)`` is given."""
+
+    def __init__(
+        self,
+        pose: Callable[[float], np.ndarray],
+        s_start: float,
+        s_end: float,
+        tangent: Callable[[float], np.ndarray] | None = None,
+        step: float = 1e-6,
+    ) -> None:
+        self._pose, self._tangent, self.step = pose, tangent, check_real(step, "step", minimum=0)
+        self.s_start = check_real(s_start, "s_start", minimum=-math.inf)
+        self.s_end = check_real(s_end, "s_end", minimum=self.s_start)
+
+    def pose(self, s: float) -> np.ndarray:
+        return np.asarray(self._pose(s), dtype=float)
+
+    def tangent(self, s: float) -> np.ndarray:
+        if self._tangent is not None:
+            return np.asarray(self._tangent(s), dtype=float)
+        ahead, behind = self.pose(s + self.step), self.pose(s - self.step)
+        velocity = (ahead[:3, 3] - behind[:3, 3]) / (2.0 * self.step)
+        rate = log_so3(ahead[:3, :3] @ behind[:3, :3].T) / (2.0 * self.step)
+        return np.concatenate([velocity, rate])
+
+
+class CompositePath:
+    """Flange paths run one after the other: segment k covers its own length of s, starting
+    where segment k-1 ends. Each segment must start at the pose where the previous one ends
+    (``tolerance`` in m and rad). At a joint the tangent is the next segment's (a corner's two
+    one-sided tangents are those just before and at ``corners``)."""
+
+    def __init__(self, segments: Sequence[FlangePath], *, tolerance: float = 1e-9) -> None:
+        self.segments = tuple(segments)
+        if not self.segments:
+            raise InvalidParameterError("segments", segments, "must not be empty")
+        tolerance = check_real(tolerance, "tolerance", minimum=0.0, allow_minimum=True)
+        for k in range(1, len(self.segments)):
+            end = self.segments[k - 1].pose(self.segments[k - 1].s_end)
+            start = self.segments[k].pose(self.segments[k].s_start)
+            gap = pose_distance(end, start)
+            if max(gap) > tolerance:
+                raise InvalidParameterError(
+                    "segments",
+                    segments,
+                    f"segment {k} starts {gap[0]:.3g} m, {gap[1]:.3g} rad from the end of "
+                    f"segment {k - 1}",
+                )
+        lengths = [segment.s_end - segment.s_start for segment in self.segments]
+        self._offsets = np.concatenate([[0.0], np.cumsum(lengths)])
+        self.s_start, self.s_end = 0.0, float(self._offsets[-1])
+
+    @property
+    def corners(self) -> np.ndarray:
+        """Path parameters of the joints between segments, (len(segments) - 1,)."""
+        return self._offsets[1:-1].copy()
+
+    def _locate(self, s: float) -> tuple[FlangePath, float]:
+        k = int(np.searchsorted(self._offsets, s, side="right")) - 1
+        k = min(max(k, 0), len(self.segments) - 1)
+        segment = self.segments[k]
+        return segment, segment.s_start + (s - self._offsets[k])
+
+    def pose(self, s: float) -> np.ndarray:
+        segment, local = self._locate(s)
+        return segment.pose(local)
+
+    def tangent(self, s: float) -> np.ndarray:
+        segment, local = self._locate(s)
+        return segment.tangent(local)
+
+
+class SplinePath:
+    """A C2 flange path through waypoints, s = the cumulative chord length between them (m).
+
+    Positions: a cubic spline (scipy ``CubicSpline``). Orientations: one held along the path,
+    or R(s) = exp(phi(s)) R_0 with phi a cubic spline of the waypoints' rotation vectors
+    phi_i = log(R_i R_0^T) from the first one (continuous angular velocity and acceleration;
+    the angular velocity is J_l(phi) phi', :func:`srsik.rotations.left_jacobian_so3`). Each
+    waypoint must be turned less than pi from the first, and consecutive ones less than pi/2
+    from each other, so that the rotation vectors are unambiguous.
+
+    Args:
+        positions: Waypoint positions (N, 3), world frame, m, N >= 2, no two consecutive equal.
+        orientations: One rotation (3, 3) held along the path, or one per waypoint (N, 3, 3).
+        bc_type: The splines' end conditions (``CubicSpline``'s ``bc_type``; N = 2: natural).
+    """
+
+    def __init__(
+        self, positions: ArrayLike, orientations: ArrayLike, *, bc_type: str = "not-a-knot"
+    ) -> None:
+        from scipy.interpolate import CubicSpline
+
+        points = np.array(positions, dtype=float)
+        if points.ndim != 2 or points.shape[1] != 3 or len(points) < 2:
+            raise InvalidParameterError("positions", positions, "must have shape (N >= 2, 3)")
+        if not np.all(np.isfinite(points)):
+            raise InvalidParameterError("positions", positions, "must be finite")
+        chords = np.linalg.norm(np.diff(points, axis=0), axis=1)
+        if np.any(chords == 0.0):
+            raise InvalidParameterError("positions", positions, "has two equal consecutive points")
+        knots = np.concatenate([[0.0], np.cumsum(chords)])
+        self.knots = knots
+        self.s_start, self.s_end = 0.0, float(knots[-1])
+        end_conditions = bc_type if len(points) > 2 else "natural"
+        self._positions = _Cubic(CubicSpline(knots, points, bc_type=end_conditions))
+        rotations = np.array(orientations, dtype=float)
+        if rotations.shape == (3, 3):
+            rotations = np.repeat(rotations[None], len(points), axis=0)
+        if rotations.shape != (len(points), 3, 3) or not np.all(np.isfinite(rotations)):
+            raise InvalidParameterError(
+                "orientations", orientations, f"must have shape (3, 3) or ({len(points)}, 3, 3)"
+            )
+        for k, rotation in enumerate(rotations):
+            if not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-9) or (
+                np.linalg.det(rotation) < 0.0
+            ):
+                raise InvalidParameterError("orientations", orientations, f"[{k}] is no rotation")
+        self._first = rotations[0]
+        turns = np.array([log_so3(rotation @ self._first.T) for rotation in rotations])
+        pairs = zip(rotations[:-1], rotations[1:], strict=True)
+        steps = [rotation_angle(b @ a.T) for a, b in pairs]
+        if np.max(np.linalg.norm(turns, axis=1)) >= math.pi - 1e-6 or max(steps) >= math.pi / 2:
+            raise InvalidParameterError(
+                "orientations", orientations, "turn pi or more from the first, or pi/2 per step"
+            )
+        self._held = not np.any(turns)
+        self._turns = _Cubic(CubicSpline(knots, turns, bc_type=end_conditions))
+
+    def poses(self, s: np.ndarray) -> np.ndarray:
+        """pose(s) for parameters (N,), (N, 4, 4)."""
+        return np.array([self.pose(x) for x in np.atleast_1d(np.asarray(s, dtype=float))])
+
+    def pose(self, s: float) -> np.ndarray:
+        pose = np.eye(4)
+        pose[:3, 3] = self._positions(s)
+        if self._held:
+            pose[:3, :3] = self._first
+        else:
+            pose[:3, :3] = exp_so3(self._turns(s)) @ self._first
+        return pose
+
+    def tangent(self, s: float) -> np.ndarray:
+        velocity = self._positions(s, 1)
+        if self._held:
+            return np.concatenate([velocity, np.zeros(3)])
+        return np.concatenate([velocity, left_jacobian_so3(self._turns(s)) @ self._turns(s, 1)])
+
+
+class _Cubic:
+    """A ``CubicSpline``'s pieces evaluated directly (Horner), value or first derivative at one
+    s: ~10x faster than calling the spline for a single point, which the follower does a few
+    times per integration stage."""
+
+    def __init__(self, spline: CubicSpline) -> None:
+        self.knots = np.asarray(spline.x, dtype=float)
+        self.coefficients = np.asarray(spline.c, dtype=float)
+
+    def __call__(self, s: float, derivative: int = 0) -> np.ndarray:
+        piece = int(np.searchsorted(self.knots, s, side="right")) - 1
+        piece = min(max(piece, 0), len(self.knots) - 2)
+        x = s - self.knots[piece]
+        c3, c2, c1, c0 = self.coefficients[:, piece]
+        if derivative == 0:
+            return ((c3 * x + c2) * x + c1) * x + c0
+        return (3.0 * c3 * x + 2.0 * c2) * x + c1
+
+
+def pose_distance(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """(|p_a - p_b| in m, angle of R_a R_b^T in rad) of two poses (4, 4)."""
+    return (
+        float(np.linalg.norm(a[:3, 3] - b[:3, 3])),
+        float(np.linalg.norm(log_so3(a[:3, :3] @ b[:3, :3].T))),
+    )
+
+
+class WristPath:
+    """The wrist-centre path w(s) = p(s) - d_wf z(s) of a flange path for ``arm`` (module
+    docstring): ``path(s)`` and ``derivative(s)`` map parameters (N,) to (N, 3), world, m."""
+
+    def __init__(self, arm: SRSArm, path: FlangePath) -> None:
+        check_arm(arm)
+        self.arm, self.flange_path = arm, path
+
+    def __call__(self, s: np.ndarray) -> np.ndarray:
+        values = np.atleast_1d(np.asarray(s, dtype=float))
+        batch = getattr(self.flange_path, "poses", None)
+        if batch is not None and len(values) > 1:
+            poses = batch(values)
+            return np.array([self.arm.wrist_center_from_flange(pose) for pose in poses])
+        return np.array(
+            [self.arm.wrist_center_from_flange(self.flange_path.pose(float(x))) for x in values]
+        ).reshape(len(values), 3)
+
+    def derivative(self, s: np.ndarray) -> np.ndarray:
+        values = np.atleast_1d(np.asarray(s, dtype=float))
+        rows = []
+        for x in values:
+            pose = self.flange_path.pose(float(x))
+            tangent = self.flange_path.tangent(float(x))
+            lever = pose[:3, 3] - self.arm.wrist_center_from_flange(pose)
+            rows.append(tangent[:3] - cross(tangent[3:], lever))
+        return np.array(rows).reshape(len(values), 3)
