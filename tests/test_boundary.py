@@ -212,3 +212,32 @@ def test_a_tangent_wrist_path_needs_exactly_one_tangent_contact():
 
     with pytest.raises(InvalidParameterError, match="one tangent contact"):
         TangentWristPath(ARM, outside, derivative, -1.0, 1.0, duration=1.0)
+
+
+def test_a_corner_on_the_boundary_is_a_turning_contact():
+    """A wrist polyline out to the outer sphere and back in: g has a simple zero on each side
+    of the corner and stays >= 0 (turning); a smooth tangent circle stays "tangent" and a line
+    through the boundary "transversal"."""
+    u = np.array([0.6, 0.3, 0.74]) / np.linalg.norm([0.6, 0.3, 0.74])
+    t = np.cross(u, [0.0, 0.0, 1.0])
+    t /= np.linalg.norm(t)
+    corner = ARM.shoulder + ARM.outer_reach * u
+    start, end = corner - 0.25 * u + 0.1 * t, corner - 0.25 * u - 0.15 * t
+    length = np.linalg.norm(corner - start)
+
+    def polyline(s):
+        s = np.atleast_1d(s)[:, None]
+        first = start + np.minimum(s, length) / length * (corner - start)
+        second = (np.maximum(s, length) - length) / np.linalg.norm(end - corner) * (end - corner)
+        return first + second
+
+    contacts = find_boundary_contacts(ARM, polyline, 0.0, length + np.linalg.norm(end - corner))
+    assert [(c.kind, c.boundary) for c in contacts] == [("turning", "outer")]
+    assert contacts[0].s == pytest.approx(length, abs=1e-9)
+    _, circle, _ = _circle(ARM, 0.3)
+    assert [c.kind for c in find_boundary_contacts(ARM, circle, -1.0, 1.0)] == ["tangent"]
+
+    def line(s):
+        return start + np.outer(np.atleast_1d(s), u)
+
+    assert [c.kind for c in find_boundary_contacts(ARM, line, 0.0, 0.5)] == ["transversal"]

@@ -56,8 +56,11 @@ class BoundaryContact:
 
     Attributes:
         s: Path parameter of the contact.
-        kind: ``"transversal"`` (g changes sign: the path leaves the workspace) or
-            ``"tangent"`` (g touches zero and stays >= 0: the path stays inside).
+        kind: ``"transversal"`` (g changes sign: the path leaves the workspace),
+            ``"tangent"`` (a double zero of g: the path touches the boundary and stays inside)
+            or ``"turning"`` (g reaches zero with a nonzero one-sided slope and stays >= 0:
+            the path arrives transversally at a corner on the boundary and turns back inside;
+            degenerate like a transversal contact, but the path continues).
         boundary: ``"outer"`` (r_s = d3 + d5) or ``"inner"`` (r_s = |d3 - d5|).
     """
 
@@ -82,8 +85,9 @@ def find_boundary_contacts(
     grazes it with values of either sign around 1e-16). A change between +1 and -1 is a
     transversal contact (bisected to the last bit); a local minimum of g, or a run of 0s,
     between +1s whose minimum (golden-section search) is within ``touch`` of 0 is a tangent
-    contact. Contacts closer than the sampling step can be missed; raise ``samples`` for fine
-    paths.
+    contact if g grows quadratically on both sides of it (g at one grid step against g at an
+    eighth of it: 64 for a double zero, 8 for a simple one), a turning one otherwise.
+    Contacts closer than the sampling step can be missed; raise ``samples`` for fine paths.
     """
     check_arm(arm)
     s_start = check_real(s_start, "s_start", minimum=-math.inf)
@@ -123,8 +127,30 @@ def find_boundary_contacts(
                 abs(s - other) > 2.0 * spacing for other in found
             ):
                 found.append(s)
-                contacts.append(BoundaryContact(s, "tangent", boundary))
+                kind = _touch_kind(g, s, spacing, s_start, s_end)
+                contacts.append(BoundaryContact(s, kind, boundary))
     return sorted(contacts, key=lambda contact: contact.s)
+
+
+#: g(s0 + d) / g(s0 + d / 8) is 64 on a side where g grows quadratically (a tangent contact)
+#: and 8 where it grows linearly (a corner); the split is their geometric mean.
+_QUADRATIC_GROWTH = math.sqrt(64.0 * 8.0)
+
+
+def _touch_kind(
+    g: Callable[[np.ndarray], np.ndarray], s: float, spacing: float, s_start: float, s_end: float
+) -> str:
+    """``"tangent"`` if g grows quadratically on both sides of its zero at s, else
+    ``"turning"`` (a corner on the boundary: g has a nonzero one-sided slope)."""
+    for side in (-1.0, 1.0):
+        far = s + side * spacing
+        if not s_start <= far <= s_end:
+            continue  # the contact is at an end of the range: judge it by the other side
+        near = s + side * spacing / 8.0
+        g_far, g_near = (float(value) for value in g(np.array([far, near])))
+        if g_near > 0.0 and g_far / g_near < _QUADRATIC_GROWTH:
+            return "turning"
+    return "tangent"
 
 
 def _zero_runs(side: np.ndarray) -> list[tuple[int, int]]:
@@ -222,24 +248,42 @@ class TangentFactor:
         step = 1e-6 * max(1.0, float(np.max(np.abs(s))))
         return (self.path(s + step) - self.path(s - step)) / (2.0 * step)
 
-    def _root_slope_outside(self, s: np.ndarray) -> np.ndarray:
-        """h'(s) = g'(s) / (2 h(s)) where g is well above round-off, (N,)."""
+    def _root_slope_outside(
+        self,
+        s: np.ndarray,
+        points: np.ndarray | None = None,
+        velocities: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """h'(s) = g'(s) / (2 h(s)) where g is well above round-off, (N,); the path's points
+        and dp/ds at s are evaluated unless given."""
         arm, outer = self.arm, self.contact.boundary == "outer"
-        relative = self.path(s) - arm.shoulder
-        slope = 2.0 * np.sum(relative * self._velocity(s), axis=-1) / (arm.d_se * arm.d_ew)
+        relative = (self.path(s) if points is None else points) - arm.shoulder
+        velocities = self._velocity(s) if velocities is None else velocities
+        slope = 2.0 * np.sum(relative * velocities, axis=-1) / (arm.d_se * arm.d_ew)
         g_slope = -slope if outer else slope  # g' = -+ 2 (p - p_S) . p' / (d3 d5)
         g = boundary_function(arm, relative + arm.shoulder, self.contact.boundary)
         root = np.sign(s - self.contact.s) * np.sqrt(np.maximum(g, 0.0))
         return g_slope / (2.0 * root)
 
-    def root_slope(self, s: np.ndarray) -> np.ndarray:
+    def root_slope(
+        self,
+        s: np.ndarray,
+        points: np.ndarray | None = None,
+        velocities: np.ndarray | None = None,
+    ) -> np.ndarray:
         """h'(s), (N,): from g' / (2 h) outside the band, a cubic through its values at +-band
-        and +-2 band inside it."""
+        and +-2 band inside it. ``points`` and ``velocities`` (N, 3): the path and dp/ds at s,
+        if the caller has them."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
         inside = np.abs(s - self.contact.s) < self.band
         slope = np.empty_like(s)
         if np.any(~inside):
-            slope[~inside] = self._root_slope_outside(s[~inside])
+            given = points is not None and velocities is not None
+            slope[~inside] = self._root_slope_outside(
+                s[~inside],
+                points[~inside] if given else None,  # type: ignore[index]
+                velocities[~inside] if given else None,  # type: ignore[index]
+            )
         if np.any(inside):
             nodes, values = self._edge_nodes, self._edge_slopes
             slope[inside] = _lagrange(nodes, values, s[inside])
@@ -258,11 +302,22 @@ class TangentFactor:
         other = "inner" if self.contact.boundary == "outer" else "outer"  # 1 +- C4 = g_other / 2
         return np.sqrt(np.maximum(boundary_function(self.arm, points, other), 0.0) / 4.0)
 
-    def radial_velocity_over_s4(self, s: np.ndarray, s_rate: float | np.ndarray) -> np.ndarray:
+    def radial_velocity_over_s4(
+        self,
+        s: np.ndarray,
+        s_rate: float | np.ndarray,
+        points: np.ndarray | None = None,
+        velocities: np.ndarray | None = None,
+    ) -> np.ndarray:
         """r-dot / S4 along the path at path speed ``s_rate`` (ds/dt), m/s, (N,): finite at
-        the contact. The path-factor rule's ``radial_velocity_over_s4``."""
+        the contact. The path-factor rule's ``radial_velocity_over_s4``. ``points`` and
+        ``velocities`` (N, 3): the path and dp/ds at s, if the caller has them (saves their
+        evaluation)."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        arm, points = self.arm, self.path(s)
+        arm = self.arm
+        points = self.path(s) if points is None else np.reshape(points, (len(s), 3))
+        if velocities is not None:
+            velocities = np.reshape(velocities, (len(s), 3))
         r = np.linalg.norm(points - arm.shoulder, axis=-1)
         sign = -1.0 if self.contact.boundary == "outer" else 1.0
         product = arm.d_se * arm.d_ew
@@ -270,7 +325,7 @@ class TangentFactor:
             sign
             * self.s4_sign
             * product
-            * self.root_slope(s)
+            * self.root_slope(s, points, velocities)
             * np.asarray(s_rate, dtype=float)
             / (r * self._half_cosine(points))
         )
