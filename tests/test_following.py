@@ -8,9 +8,18 @@ import numpy as np
 import pytest
 
 import srsik
+from srsik import following_cases
 from srsik.exceptions import InvalidParameterError
 from srsik.experiments import boundary_contacts
-from srsik.following import ArcPath, CallablePath, PathFollower, StraightPath, pose_error
+from srsik.flange_paths import WristPath, pose_distance
+from srsik.following import (
+    POLICIES,
+    ArcPath,
+    CallablePath,
+    PathFollower,
+    StraightPath,
+    pose_error,
+)
 from srsik.rotations import exp_so3, log_so3
 
 ARM = srsik.SRSArm.paper()
@@ -120,3 +129,171 @@ def test_the_follower_refuses_bad_arguments():
     with pytest.raises(InvalidParameterError, match="end_pose"):
         StraightPath(START, START)
     assert pose_error(START, START) == pytest.approx(np.zeros(6), abs=1e-15)
+
+
+# ---------------------------------------------------------------- through the boundary
+def _random_unit(rng, size=3):
+    vector = rng.normal(size=size)
+    return vector / np.linalg.norm(vector)
+
+
+def _assert_passes_at_full_speed(follower, run, path, bound=1e-9):
+    """b = 1 at every sample, S4 changes sign, the run reaches the path's end on the path,
+    and the joint rates stay bounded."""
+    assert np.all(run.scale == 1.0)
+    assert np.any(run.path_factor)
+    assert np.sign(run.elbow_index[0]) == -np.sign(run.elbow_index[-1]) != 0.0
+    assert run.s[-1] == pytest.approx(path.s_end, abs=1e-12)
+    assert run.position_error.max() < bound and run.orientation_error.max() < bound
+    assert np.abs(run.qdot).max() < 10.0
+    assert [c.kind for c in follower.contacts] == ["tangent"]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_random_tangent_circles_pass_at_full_speed(seed):
+    """Issue 6: random circle planes, radii and speeds; flange arcs whose wrist circle
+    touches the outer boundary. The path error is the flange pose from the arm's FK against
+    the path's pose at the follower's s."""
+    rng = np.random.default_rng(seed)
+    direction = _random_unit(rng)
+    direction[2] = abs(direction[2]) + 0.3  # away from the shoulder's own singular axis
+    path, q0 = following_cases.tangent_circle(
+        ARM,
+        rng.uniform(0.1, 0.45),
+        direction,
+        _random_unit(rng),
+        tilt=rng.uniform(-1.0, 1.0),
+        angle_before=1.2,
+        angle_after=1.2,
+        elbow_sign=int(rng.choice([-1, 1])),
+    )
+    speed = rng.uniform(0.1, 0.4)
+    follower = PathFollower(srsik.SingularityConsistentSolver(ARM), path, speed)
+    run = follower.run(q0, path.s_end / speed + 0.1, dt=4e-3)
+    _assert_passes_at_full_speed(follower, run, path)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_random_lines_tangent_to_the_inner_boundary_pass_at_full_speed(seed):
+    """Straight lines touching the inner sphere r_s = |d3 - d5| (the folded arm): the outer
+    sphere cannot have a straight wrist line touching it from inside."""
+    rng = np.random.default_rng(10 + seed)
+    direction = _random_unit(rng)
+    direction[2] *= 0.3  # roughly horizontal: the wrist stays off joint 1's axis
+    path, q0 = following_cases.inner_tangent_line(
+        ARM, direction, _random_unit(rng), before=0.2, after=0.2
+    )
+    speed = rng.uniform(0.05, 0.15)
+    follower = PathFollower(srsik.SingularityConsistentSolver(ARM), path, speed)
+    run = follower.run(q0, path.s_end / speed + 0.1, dt=4e-3)
+    # Folded, the wrist is 5 cm from the shoulder: joint rates up to ~7 rad/s, larger RK4
+    # errors than on the outer boundary (measured 4e-9 rad at most).
+    _assert_passes_at_full_speed(follower, run, path, bound=1e-7)
+    assert follower.contacts[0].boundary == "inner"
+
+
+def test_a_spline_tangent_to_the_boundary_passes_at_full_speed():
+    """A C2 spline through waypoints with the tool turning (the wrist path is not the
+    flange path shifted): one tangent contact, passed with b = 1."""
+    waypoints = np.array([[0.35, -0.45, 0.55], [0.5, -0.15, 0.8], [0.45, 0.2, 0.85]])
+    turns = [[0.0, 0.0, 0.0], [0.3, 0.1, -0.2], [0.1, -0.3, 0.3]]
+    path, q0 = following_cases.tangent_spline(ARM, waypoints + ARM.shoulder, turns)
+    wrist = WristPath(ARM, path)
+    grid = np.linspace(path.s_start, path.s_end, 20001)
+    reach = np.linalg.norm(wrist(grid) - ARM.shoulder, axis=1).max()
+    assert reach == pytest.approx(ARM.outer_reach, abs=1e-12)  # touches, from inside
+    follower = PathFollower(srsik.SingularityConsistentSolver(ARM), path, 0.3)
+    run = follower.run(q0, path.s_end / 0.3 + 0.1, dt=4e-3)
+    _assert_passes_at_full_speed(follower, run, path)
+
+
+def test_the_closed_loop_also_acts_inside_a_tangent_window():
+    """From an injected error the path factor still gives b = 1 and the error decays: the
+    correction acts in full on the non-radial directions and fades radially only where S4 is
+    small (at S4 = 0 no joint rate moves the wrist radially)."""
+    path, q0 = following_cases.tangent_circle(
+        ARM, 0.3, [0.6, 0.3, 0.74], [0.3, -1.0, 0.2], angle_before=0.4, angle_after=0.4
+    )
+    follower = PathFollower(srsik.SingularityConsistentSolver(ARM), path, 0.2, gain=10.0)
+    assert follower.windows[0].s_low == -math.inf  # the whole run is inside the window
+    run = follower.run(q0 + np.radians([0.3, -0.3, 0.2, 0.0, 0.3, 0.2, -0.3]), 1.9, dt=2e-3)
+    assert np.all(run.scale == 1.0) and np.all(run.path_factor)
+    assert run.position_error[0] > 1e-3
+    assert run.position_error[-1] < 1e-6 * run.position_error[0]
+    assert run.orientation_error[-1] < 1e-6 * run.orientation_error[0]
+
+
+def test_the_path_runs_forward_on_the_branch_the_arm_starts_on():
+    """A start with S4 < 0 and the solver's default elbow_sign = +1: the follower still runs
+    the path forward (b > 0), where the bare SC solver would run it backwards."""
+    path, q0 = following_cases.exit_line(ARM, [0.5, -0.6, 0.6], elbow_sign=-1)
+    assert math.sin(ARM.to_model(q0)[3]) < 0.0
+    solver = srsik.SingularityConsistentSolver(ARM)
+    run = PathFollower(solver, path, 0.2).run(q0, 0.5, dt=5e-3)
+    assert run.scale[0] == 1.0 and run.s[-1] == pytest.approx(0.1, abs=1e-12)
+
+
+@pytest.fixture(scope="module")
+def corner():
+    return following_cases.corner_path(ARM, [0.6, 0.3, 0.74], [0.0, 0.0, 1.0])
+
+
+def _run_policy(path, q0, policy, duration=4.0):
+    follower = PathFollower(srsik.SingularityConsistentSolver(ARM), path, 0.2, at_boundary=policy)
+    return follower, follower.run(q0, duration, dt=2e-3)
+
+
+def test_at_a_corner_reflect_runs_back(corner):
+    """A turning contact (the wrist path reaches the boundary at a corner and turns back in):
+    "reflect" waits at the corner until the elbow straightens (b = 0, S4 = 0), then s runs
+    back to the start on the other elbow branch."""
+    path, q0 = corner
+    follower, run = _run_policy(path, q0, "reflect")
+    contact = follower.turning[0]
+    assert [c.kind for c in follower.contacts] == ["turning"]
+    assert contact == pytest.approx(path.corners[0], abs=1e-9)
+    assert run.s.max() <= contact and run.s.max() == pytest.approx(contact, abs=1e-7)
+    assert [e.kind for e in run.events] == ["reflect"]
+    assert run.s[-1] == 0.0 and run.scale.min() == -1.0
+    assert np.sign(run.elbow_index[0]) == -np.sign(run.elbow_index[-1])
+    assert run.position_error.max() < 1e-7 and run.position_error[-1] < 1e-12
+
+
+def test_at_a_corner_hold_stops_with_zero_rates(corner):
+    path, q0 = corner
+    follower, run = _run_policy(path, q0, "hold")
+    assert [e.kind for e in run.events] == ["hold"] and run.held_at is not None
+    after = run.time >= run.held_at
+    assert np.ptp(run.q[after], axis=0).max() == 0.0
+    assert np.all(run.qdot[after] == 0.0) and np.all(run.scale[after] == 0.0)
+    assert run.s[-1] == pytest.approx(follower.turning[0], abs=1e-7)
+    assert abs(run.elbow_index[-1]) < 1e-3  # at the boundary (S4 = 0 within a step)
+    assert run.position_error.max() < 1e-7
+
+
+def test_at_a_corner_pass_continues_forward_on_the_other_branch(corner):
+    """ "pass": at the corner the elbow crosses S4 = 0 and the path continues forward, b >= 0
+    throughout, to the end of the path on the other elbow branch."""
+    path, q0 = corner
+    follower, run = _run_policy(path, q0, "pass")
+    assert [e.kind for e in run.events] == ["pass"]
+    assert run.events[0].branch == -1 and run.scale.min() >= 0.0
+    assert np.all(np.diff(run.s) >= 0.0) and run.s[-1] == pytest.approx(path.s_end, abs=1e-12)
+    assert np.sign(run.elbow_index[0]) == 1.0 and np.sign(run.elbow_index[-1]) == -1.0
+    assert run.position_error.max() < 1e-7 and run.position_error[-1] < 1e-12
+    final = ARM.fk(run.q[-1])
+    assert max(pose_distance(final, path.pose(path.s_end))) < 1e-12
+
+
+def test_where_the_path_leaves_the_workspace_pass_holds():
+    """A transversal contact: no path continues inside, so "pass" holds (as "hold" does),
+    and "reflect" runs back."""
+    path, q0 = following_cases.exit_line(ARM, [0.5, -0.6, 0.6])
+    runs = {policy: _run_policy(path, q0, policy, duration=3.0) for policy in POLICIES}
+    assert [c.kind for c in runs["pass"][0].contacts] == ["transversal"]
+    for policy in ("hold", "pass"):
+        run = runs[policy][1]
+        assert [e.kind for e in run.events] == ["hold"]
+        assert run.s[-1] == pytest.approx(0.2, abs=1e-3) and run.position_error.max() < 1e-9
+    reflect = runs["reflect"][1]
+    assert [e.kind for e in reflect.events] == ["reflect"] and reflect.s[-1] == 0.0

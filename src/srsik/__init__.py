@@ -16,9 +16,11 @@ Typical use::
     solution.qdot, solution.scale
 """
 
-from srsik import boundary, exceptions, following, metrics, paths
+from srsik import boundary, exceptions, flange_paths, following, metrics, paths
 from srsik.arm import SRSArm
 from srsik.decomposition import Regularization
+from srsik.flange_paths import ArcPath, CallablePath, CompositePath, SplinePath, StraightPath
+from srsik.following import FollowRun, PathFollower
 from srsik.limits import LimitPolicy, LimitStatus
 from srsik.paths import CircularWristPath, CommandSample, ConstantTwist
 from srsik.simulation import Trajectory, simulate
@@ -44,6 +46,14 @@ from srsik.state import ArmState, arm_state
 from srsik.urdf import NotSRSError, from_urdf, to_urdf
 
 __all__ = [
+    "ArcPath",
+    "CallablePath",
+    "CompositePath",
+    "FollowRun",
+    "PathFollower",
+    "SplinePath",
+    "StraightPath",
+    "flange_paths",
     "ArmState",
     "CircularWristPath",
     "CommandSample",

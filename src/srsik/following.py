@@ -1,145 +1,78 @@
-"""Closed-loop following of a geometric flange path (issue 6, first part).
+"""Closed-loop following of a geometric flange path through the elbow boundary (issue 6).
 
-A :class:`FlangePath` is a pose as a function of a path parameter s (metres of flange travel
-for the paths here) with its derivative. :class:`PathFollower` turns it into joint rates with a
-singularity-consistent solver: the command is the path's tangent at the nominal speed plus a
-proportional correction of the pose error, and the path parameter advances by the scale b the
-solver applies,
+:class:`PathFollower` turns a flange path (:mod:`srsik.flange_paths`) into joint rates. Away
+from the boundary's tangent contacts it uses the singularity-consistent solver: the command is
+the path's tangent at the nominal speed plus a proportional correction of the pose error, and
+the path parameter advances by the scale b the solver applies,
 
     twist = v(s) T(s) + K sign(b) e,      s-dot = b v(s),
 
 so the SC slow-down and reflection act on s, never on the direction (the solver moves the
 flange with b * twist exactly), and the error obeys e-dot = -|b| K e: integration drift does not
-accumulate. ``at_boundary`` chooses what happens where b would turn negative (the path leaves
-the workspace): ``"reflect"`` (the paper's behaviour: s runs back along the path) or ``"hold"``
-(stop there with zero joint rates and say so).
+accumulate (``docs/derivation.md`` section 18).
+
+The follower reads the wrist-centre path of the flange path once (:class:`srsik.flange_paths.
+WristPath`) and classifies its contacts with the elbow boundary (:func:`srsik.boundary.
+find_boundary_contacts`):
+
+* **tangent** (nondegenerate): inside a window of s around the contact, where the path's
+  |S4| is below the SC region's threshold, the follower switches to the path-factor rule with
+  the path's own factor (:class:`srsik.boundary.TangentFactor`): b = 1, full speed, S4 changes
+  sign, and after the window the SC solver continues on the other elbow branch;
+* **transversal** (degenerate: the path leaves the workspace) and **turning** (degenerate: it
+  reaches the boundary at a corner and continues inside): ``at_boundary`` chooses
+  ``"reflect"`` (the paper: b turns negative and s runs back along the path), ``"hold"`` (stop
+  where b reaches 0 with zero joint rates, and report it) or ``"pass"`` (at a turning contact
+  the arm crosses onto the other elbow branch and continues forward along the path; at a
+  transversal one, where no path continues, it holds).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Protocol
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik._validation import as_vector, check_real
+from srsik._validation import as_vector, check_integer, check_real
+from srsik.boundary import (
+    BoundaryContact,
+    TangentFactor,
+    boundary_function,
+    find_boundary_contacts,
+)
 from srsik.exceptions import InvalidParameterError
-from srsik.rotations import cross, exp_so3, log_so3
+from srsik.flange_paths import (
+    ArcPath,
+    CallablePath,
+    CompositePath,
+    FlangePath,
+    SplinePath,
+    StraightPath,
+    WristPath,
+)
+from srsik.rotations import cross, log_so3
+from srsik.scaling import region_threshold
 from srsik.solvers.singularity_consistent import SingularityConsistentSolver
 
-POLICIES = ("reflect", "hold")
+__all__ = [
+    "POLICIES",
+    "ArcPath",
+    "CallablePath",
+    "CompositePath",
+    "FlangePath",
+    "FollowEvent",
+    "FollowRun",
+    "PathFollower",
+    "SplinePath",
+    "StraightPath",
+    "TangentWindow",
+    "pose_error",
+]
 
-
-class FlangePath(Protocol):
-    """A flange pose along a path parameter s in [s_start, s_end]."""
-
-    s_start: float
-    s_end: float
-
-    def pose(self, s: float) -> np.ndarray:
-        """Flange pose (4, 4), world frame, m."""
-        ...
-
-    def tangent(self, s: float) -> np.ndarray:
-        """d(pose)/ds as a twist (6,): [dp/ds; omega per unit s], world frame."""
-        ...
-
-
-class StraightPath:
-    """A straight flange segment from ``start_pose`` to ``end_pose`` (4, 4), s in metres along
-    it; the orientation turns at a constant rate about one axis (R(s) = exp(w s / L) R0)."""
-
-    def __init__(self, start_pose: ArrayLike, end_pose: ArrayLike) -> None:
-        self.start = np.array(start_pose, dtype=float)
-        end = np.array(end_pose, dtype=float)
-        self.direction = end[:3, 3] - self.start[:3, 3]
-        length = float(np.linalg.norm(self.direction))
-        if length == 0.0:
-            raise InvalidParameterError("end_pose", end_pose, "must not be at the start")
-        self.s_start, self.s_end = 0.0, length
-        self.direction /= length
-        self.rotation_rate = log_so3(end[:3, :3] @ self.start[:3, :3].T) / length
-
-    def pose(self, s: float) -> np.ndarray:
-        pose = np.eye(4)
-        pose[:3, :3] = exp_so3(self.rotation_rate * s) @ self.start[:3, :3]
-        pose[:3, 3] = self.start[:3, 3] + s * self.direction
-        return pose
-
-    def tangent(self, s: float) -> np.ndarray:
-        return np.concatenate([self.direction, self.rotation_rate])
-
-
-class ArcPath:
-    """A circular flange arc: the start position turned about ``axis`` through ``center`` by
-    up to ``angle`` rad, s in metres along the arc; the orientation is held, or turns with the
-    arc (``rotate=True``)."""
-
-    def __init__(
-        self,
-        start_pose: ArrayLike,
-        center: ArrayLike,
-        axis: ArrayLike,
-        angle: float,
-        *,
-        rotate: bool = False,
-    ) -> None:
-        self.start = np.array(start_pose, dtype=float)
-        self.center = as_vector(center, "center", (3,))
-        axis = as_vector(axis, "axis", (3,))
-        self.axis = axis / np.linalg.norm(axis)
-        lever = self.start[:3, 3] - self.center
-        lever -= (lever @ self.axis) * self.axis
-        self.radius = float(np.linalg.norm(lever))
-        if self.radius == 0.0:
-            raise InvalidParameterError("center", center, "the start lies on the axis")
-        angle = check_real(angle, "angle", minimum=0.0)
-        self.s_start, self.s_end = 0.0, self.radius * angle
-        self.rotate = bool(rotate)
-
-    def pose(self, s: float) -> np.ndarray:
-        turn = exp_so3(self.axis * (s / self.radius))
-        pose = np.eye(4)
-        pose[:3, 3] = self.center + turn @ (self.start[:3, 3] - self.center)
-        pose[:3, :3] = turn @ self.start[:3, :3] if self.rotate else self.start[:3, :3]
-        return pose
-
-    def tangent(self, s: float) -> np.ndarray:
-        rate = self.axis / self.radius  # angular rate of the arc per metre
-        lever = exp_so3(self.axis * (s / self.radius)) @ (self.start[:3, 3] - self.center)
-        velocity = cross(rate, lever)
-        return np.concatenate([velocity, rate if self.rotate else np.zeros(3)])
-
-
-class CallablePath:
-    """A user's path: ``pose(s) -> (4, 4)`` on [s_start, s_end]; its tangent by central
-    differences (step ``step`` in s) unless ``tangent(s) -> (6,)`` is given."""
-
-    def __init__(
-        self,
-        pose: Callable[[float], np.ndarray],
-        s_start: float,
-        s_end: float,
-        tangent: Callable[[float], np.ndarray] | None = None,
-        step: float = 1e-6,
-    ) -> None:
-        self._pose, self._tangent, self.step = pose, tangent, check_real(step, "step", minimum=0)
-        self.s_start = check_real(s_start, "s_start", minimum=-math.inf)
-        self.s_end = check_real(s_end, "s_end", minimum=self.s_start)
-
-    def pose(self, s: float) -> np.ndarray:
-        return np.asarray(self._pose(s), dtype=float)
-
-    def tangent(self, s: float) -> np.ndarray:
-        if self._tangent is not None:
-            return np.asarray(self._tangent(s), dtype=float)
-        ahead, behind = self.pose(s + self.step), self.pose(s - self.step)
-        velocity = (ahead[:3, 3] - behind[:3, 3]) / (2.0 * self.step)
-        rate = log_so3(ahead[:3, :3] @ behind[:3, :3].T) / (2.0 * self.step)
-        return np.concatenate([velocity, rate])
+POLICIES = ("reflect", "hold", "pass")
 
 
 def pose_error(target: np.ndarray, pose: np.ndarray) -> np.ndarray:
@@ -148,34 +81,91 @@ def pose_error(target: np.ndarray, pose: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class TangentWindow:
+    """Where the follower uses the path's own factor: s_low < s < s_high around a tangent
+    contact (the path's |S4| is below the SC threshold there, and no other contact)."""
+
+    contact: BoundaryContact
+    s_low: float
+    s_high: float
+    factor: TangentFactor  # built with s4_sign = +1; the ratio is linear in the sign
+
+
+@dataclass(frozen=True)
+class FollowEvent:
+    """Something the follower did at the boundary, at ``time`` (s) and path parameter ``s``.
+
+    ``kind``: ``"tangent"`` (entered a tangent window: path factor, full speed),
+    ``"tangent_done"`` (left it, now on elbow branch ``branch``), ``"reflect"`` (b turned
+    negative: s runs back), ``"hold"`` (stopped at the boundary), ``"pass"`` (crossed a turning
+    contact onto elbow branch ``branch``). ``contact``: the contact's s, if one is involved.
+    """
+
+    time: float
+    s: float
+    kind: str
+    branch: int
+    contact: float | None = None
+
+
+@dataclass(frozen=True)
 class FollowRun:
     """A :meth:`PathFollower.run`: samples (N,) at ``time`` (s).
 
     Attributes:
-        q: (N, 7) robot joint angles, rad; s: (N,) path parameter; scale: (N,) the solver's b.
+        q: (N, 7) robot joint angles, rad; qdot: (N, 7) the joint rates applied from each
+            sample, rad/s; s: (N,) path parameter; s_rate: (N,) ds/dt.
+        scale: (N,) the applied scale: the SC solver's b, or +-1 (times any velocity-limit
+            scale) where the path factor acts; 0 while held.
+        elbow_index: (N,) S4 = sin of the model's q4.
+        path_factor: (N,) whether the path factor acted at the sample.
         position_error, orientation_error: (N,) distance (m) and angle (rad) from pose(s).
-        held_at: time (s) the run stopped at the boundary ("hold"), or None.
+        held_at: time (s) the run stopped at the boundary, or None.
+        events: what happened at the boundary, in time order.
     """
 
     time: np.ndarray
     q: np.ndarray
+    qdot: np.ndarray
     s: np.ndarray
+    s_rate: np.ndarray
     scale: np.ndarray
+    elbow_index: np.ndarray
+    path_factor: np.ndarray
     position_error: np.ndarray
     orientation_error: np.ndarray
     held_at: float | None
+    events: tuple[FollowEvent, ...] = ()
+
+
+@dataclass
+class _Mode:
+    """The follower's discrete state, fixed during an integration step."""
+
+    branch: int  # elbow_sign of the SC solver in use: the branch the path runs forward on
+    window: TangentWindow | None = None
+    sigma: int = 1  # sign of S4 after the window's contact (TangentFactor's s4_sign)
+    direction: int = 1  # +1 forward, -1 backward along s inside a window
+    held: bool = False
+    passed: set[float] = field(default_factory=set)  # turning contacts already resolved
+    ends: bool = True  # stop at the path's ends (off inside the sub-step that reaches one)
 
 
 class PathFollower:
-    """Closed-loop following of a flange path with a singularity-consistent solver.
+    """Closed-loop following of a flange path through the elbow boundary (module docstring).
 
     Args:
-        solver: The 7-joint solver (its rule and elbow branch decide b).
+        solver: A singularity-consistent solver; its arm, n, regularization, joint limits and
+            backend are used. The path runs forward on the elbow branch the arm starts on
+            (the solver's elbow_sign only breaks the tie at S4 = 0).
         path: The flange path.
         speed: Nominal path speed ds/dt (m/s for the paths here), a number or a function of s;
             zero past s_end (the follower stops there) and before s_start.
         gain: K of the pose-error feedback, 1/s.
-        at_boundary: ``"reflect"`` or ``"hold"`` (module docstring).
+        at_boundary: ``"reflect"``, ``"hold"`` or ``"pass"`` (module docstring).
+        contact_samples: Samples of the wrist path for the contact search.
+        pass_tolerance: A b sign change within this distance (in s) of a turning contact is
+            that contact (the policy applies to it); elsewhere "pass" holds.
     """
 
     def __init__(
@@ -186,14 +176,78 @@ class PathFollower:
         *,
         gain: float = 10.0,
         at_boundary: str = "reflect",
+        contact_samples: int = 4001,
+        pass_tolerance: float = 1e-3,
     ) -> None:
-        if not isinstance(solver, SingularityConsistentSolver):
-            raise InvalidParameterError("solver", solver, "must be a SingularityConsistentSolver")
+        if not isinstance(solver, SingularityConsistentSolver) or solver.rule != (
+            "singularity_consistent"
+        ):
+            raise InvalidParameterError(
+                "solver", solver, "must be a SingularityConsistentSolver with the SC rule"
+            )
         if at_boundary not in POLICIES:
             raise InvalidParameterError("at_boundary", at_boundary, f"must be one of {POLICIES}")
         self.solver, self.path, self.at_boundary = solver, path, at_boundary
+        self.arm = solver.arm
         self.gain = check_real(gain, "gain", minimum=0.0, allow_minimum=True)
+        self.pass_tolerance = check_real(pass_tolerance, "pass_tolerance", minimum=0.0)
         self._speed = speed if callable(speed) else (lambda s, v=float(speed): v)
+        options = {
+            "n": solver.n,
+            "regularization": solver.regularization,
+            "limits": solver.limits,
+            "backend": solver.backend,
+        }
+        self._sc = {
+            sign: SingularityConsistentSolver(self.arm, elbow_sign=sign, **options)  # type: ignore[arg-type]
+            for sign in (1, -1)
+        }
+        self._path_factor = SingularityConsistentSolver(
+            self.arm,
+            rule="path_factor",
+            **options,  # type: ignore[arg-type]
+        )
+        self.threshold = region_threshold(solver.n)
+        self.wrist_path = WristPath(self.arm, path)
+        samples = check_integer(contact_samples, "contact_samples", 3, 10**7)
+        self.contacts = find_boundary_contacts(
+            self.arm, self.wrist_path, path.s_start, path.s_end, samples=samples
+        )
+        self.windows = self._tangent_windows(samples)
+        self.turning = sorted(c.s for c in self.contacts if c.kind == "turning")
+
+    # ------------------------------------------------------------------ geometry
+    def _tangent_windows(self, samples: int) -> tuple[TangentWindow, ...]:
+        """The window of each tangent contact: the grid interval around it where the path's
+        |S4| = sqrt(g_out g_in) / 2 is below the threshold, one grid step wider on each side,
+        and cut halfway to the neighbouring contacts."""
+        grid = np.linspace(self.path.s_start, self.path.s_end, samples)
+        points = self.wrist_path(grid)
+        g_out = np.maximum(boundary_function(self.arm, points, "outer"), 0.0)
+        g_in = np.maximum(boundary_function(self.arm, points, "inner"), 0.0)
+        inside = np.sqrt(g_out * g_in) / 2.0 < self.threshold
+        windows = []
+        for k, contact in enumerate(self.contacts):
+            if contact.kind != "tangent":
+                continue
+            center = int(np.clip(np.searchsorted(grid, contact.s), 0, samples - 1))
+            low, high = center, center
+            while low > 0 and inside[low - 1]:
+                low -= 1
+            while high < samples - 1 and inside[high + 1]:
+                high += 1
+            # A window that reaches an end of the path extends past it (open intervals).
+            s_low = grid[low - 1] if low > 0 else -math.inf
+            s_high = grid[high + 1] if high < samples - 1 else math.inf
+            if k > 0:
+                s_low = max(s_low, 0.5 * (self.contacts[k - 1].s + contact.s))
+            if k + 1 < len(self.contacts):
+                s_high = min(s_high, 0.5 * (self.contacts[k + 1].s + contact.s))
+            factor = TangentFactor(
+                self.arm, self.wrist_path, contact, 1, derivative=self.wrist_path.derivative
+            )
+            windows.append(TangentWindow(contact, float(s_low), float(s_high), factor))
+        return tuple(windows)
 
     def speed(self, s: float) -> float:
         """The nominal ds/dt at s (0 outside the path; at its ends the follower also stops
@@ -202,48 +256,168 @@ class PathFollower:
             return 0.0
         return float(self._speed(s))
 
-    def rates(self, q: np.ndarray, s: float) -> tuple[np.ndarray, float, float]:
-        """(qdot (7,) rad/s, s-dot, b) at joint angles q and path parameter s."""
-        arm, solver = self.solver.arm, self.solver
-        s_clamped = min(max(s, self.path.s_start), self.path.s_end)
-        error = pose_error(self.path.pose(s_clamped), arm.fk(q))
-        # sign(b) keeps the correction stabilising when the motion runs reflected (b < 0).
-        b, _ = solver.scale(float(arm.to_model(q)[3]))
-        speed = self.speed(s)
-        if (s <= self.path.s_start and b < 0.0) or (s >= self.path.s_end and b > 0.0):
-            speed = 0.0  # at an end of the path, moving out of it: stop there
-        feedback = self.gain * (1.0 if b >= 0.0 else -1.0) * error
-        solution = solver.solve(q, speed * self.path.tangent(s_clamped) + feedback)
-        return solution.qdot, solution.scale * speed, solution.scale
+    def _clamp(self, mode: _Mode, s: float) -> float | None:
+        """The turning contact ahead that s must not run past before the elbow has reached
+        S4 = 0 there (b <= 0): only then does ``at_boundary`` decide (module docstring). In
+        exact arithmetic s and the elbow arrive together; numerically whichever is first would
+        decide the branch, so s waits at the corner."""
+        for contact in self.turning:
+            if contact not in mode.passed and contact >= s - self.pass_tolerance:
+                return contact
+        return None
 
+    # ------------------------------------------------------------------ rates
+    def rates(self, q: np.ndarray, s: float, mode: _Mode) -> tuple[np.ndarray, float, float]:
+        """(qdot (7,) rad/s, s-dot, applied scale) at joint angles q and path parameter s."""
+        arm, path = self.arm, self.path
+        s_eval = min(max(s, path.s_start), path.s_end)
+        clamp = self._clamp(mode, s)
+        if clamp is not None and s_eval >= clamp and mode.window is None:
+            s_eval = math.nextafter(clamp, -math.inf)  # the incoming tangent of the corner
+        target, pose = path.pose(s_eval), arm.fk(q)
+        error = pose_error(target, pose)
+        speed = self.speed(s_eval)
+        if mode.window is None:
+            solver = self._sc[mode.branch]
+            b, _ = solver.scale(float(arm.to_model(q)[3]))
+            if mode.ends and ((s <= path.s_start and b < 0.0) or (s >= path.s_end and b > 0.0)):
+                speed = 0.0  # at an end of the path, moving out of it: stop there
+            # sign(b) keeps the correction stabilising when the motion runs reflected (b < 0).
+            feedback = self.gain * (1.0 if b >= 0.0 else -1.0) * error
+            solution = solver.solve(q, speed * path.tangent(s_eval) + feedback)
+            s_rate = solution.scale * speed
+            if mode.ends and clamp is not None and s >= clamp and s_rate > 0.0:
+                s_rate = 0.0  # at the corner: wait there until the elbow has crossed
+            return solution.qdot, s_rate, solution.scale
+        direction = mode.direction
+        if mode.ends and (
+            (s <= path.s_start and direction < 0) or (s >= path.s_end and direction > 0)
+        ):
+            speed = 0.0
+        s_rate = direction * speed
+        tangent = path.tangent(s_eval)
+        wrist_target = arm.wrist_center_from_flange(target)
+        wrist_velocity = tangent[:3] - cross(tangent[3:], target[:3, 3] - wrist_target)
+        ratio = mode.sigma * float(
+            mode.window.factor.radial_velocity_over_s4(
+                np.array([s_eval]), s_rate, wrist_target, wrist_velocity
+            )[0]
+        )
+        feedback = self.gain * error
+        ratio += self._radial_feedback_over_s4(q, pose, feedback)
+        solution = self._path_factor.solve(
+            q, s_rate * tangent + feedback, radial_velocity_over_s4=ratio
+        )
+        return solution.qdot, solution.scale * s_rate, direction * solution.scale
+
+    def _radial_feedback_over_s4(
+        self, q: np.ndarray, pose: np.ndarray, feedback: np.ndarray
+    ) -> float:
+        """The feedback's radial wrist speed over S4, weighted by min(1, (S4 / eps)^2); pose:
+        the flange pose at q.
+
+        At S4 = 0 no joint rate moves the wrist radially, so the radial part of the correction
+        fades to zero there (S4 v_r / eps^2) and is whole at the window's edge (v_r / S4)."""
+        arm = self.arm
+        wrist, flange = arm.wrist_center_from_flange(pose), pose[:3, 3]
+        radial_direction = (wrist - arm.shoulder) / np.linalg.norm(wrist - arm.shoulder)
+        wrist_velocity = feedback[:3] - cross(feedback[3:], flange - wrist)
+        radial = float(radial_direction @ wrist_velocity)
+        s4 = math.sin(float(arm.to_model(q)[3]))
+        if abs(s4) < self.threshold:
+            return radial * s4 / self.threshold**2
+        return radial / s4
+
+    # ------------------------------------------------------------------ integration
     def _rk4(
-        self, q: np.ndarray, s: float, h: float, k1: tuple[np.ndarray, float]
+        self, q: np.ndarray, s: float, h: float, k1: tuple[np.ndarray, float], mode: _Mode
     ) -> tuple[np.ndarray, float]:
-        k2 = self.rates(q + 0.5 * h * k1[0], s + 0.5 * h * k1[1])[:2]
-        k3 = self.rates(q + 0.5 * h * k2[0], s + 0.5 * h * k2[1])[:2]
-        k4 = self.rates(q + h * k3[0], s + h * k3[1])[:2]
+        k2 = self.rates(q + 0.5 * h * k1[0], s + 0.5 * h * k1[1], mode)[:2]
+        k3 = self.rates(q + 0.5 * h * k2[0], s + 0.5 * h * k2[1], mode)[:2]
+        k4 = self.rates(q + h * k3[0], s + h * k3[1], mode)[:2]
         q = q + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
         s = s + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
         return q, s
 
     def _advance(
-        self, q: np.ndarray, s: float, h: float, k1: tuple[np.ndarray, float]
+        self, q: np.ndarray, s: float, h: float, k1: tuple[np.ndarray, float], mode: _Mode
     ) -> tuple[np.ndarray, float]:
-        """One RK4 step of (q, s); a step that would carry s past an end of the path is split
-        there (the path speed stops at the end, a discontinuity RK4 must not straddle)."""
+        """One RK4 step of (q, s); a step that would carry s past an end of the path (or a
+        corner "pass" waits at) is split there: the path speed stops, a discontinuity RK4
+        must not straddle."""
         start, end = self.path.s_start, self.path.s_end
-        predicted = s + h * k1[1]
-        if k1[1] != 0.0 and not start <= predicted <= end:
+        clamp = self._clamp(mode, s)
+        if clamp is not None:
+            end = min(end, clamp)
+        remaining = h
+        for _ in range(4):
+            predicted = s + remaining * k1[1]
+            if k1[1] == 0.0 or start <= predicted <= end:
+                break
             target = end if predicted > end else start
-            h_event = min(max((target - s) / k1[1], 0.0), h)
-            if h_event > 0.0:
-                q, s = self._rk4(q, s, h_event, k1)
-            s = target
-            if h - h_event > 0.0:
-                q, s = self._rk4(q, s, h - h_event, self.rates(q, s)[:2])
-        else:
-            q, s = self._rk4(q, s, h, k1)
+            h_event = min(max((target - s) / k1[1], 0.0), remaining)
+            if h_event > 0.0:  # up to the end: the speed is the path's until s reaches it
+                q, s = self._rk4(q, s, h_event, k1, replace(mode, ends=False))
+            remaining -= h_event
+            # The linear prediction puts s on the end (to round-off) where b and the speed
+            # are constant; where b changes (a corner, b -> 0) s falls short and stays where
+            # RK4 put it, and the next split goes on from there.
+            if abs(s - target) <= 1e-12 * max(1.0, abs(target)) or not start <= s <= end:
+                s = target
+            if remaining <= 0.0:
+                return q, min(max(s, start), end)
+            k1 = self.rates(q, s, mode)[:2]
+        q, s = self._rk4(q, s, remaining, k1, mode)
         return q, min(max(s, start), end)
+
+    def _update_mode(
+        self, mode: _Mode, q: np.ndarray, s: float, b: float, t: float, events: list[FollowEvent]
+    ) -> tuple[float, bool]:
+        """Mode changes at a sample (between steps): tangent windows, reflect/hold/pass.
+
+        Returns (s, changed): s may snap onto a turning contact that "pass" crosses."""
+        s4 = math.sin(float(self.arm.to_model(q)[3]))
+        if mode.window is not None:
+            window = mode.window
+            if window.s_low < s < window.s_high:
+                return s, False
+            mode.window = None  # leave: the SC solver takes over on the branch we now run on
+            mode.branch = mode.direction * (1 if s4 >= 0.0 else -1)
+            events.append(FollowEvent(t, s, "tangent_done", mode.branch, window.contact.s))
+            return s, True
+        for window in self.windows:
+            if window.s_low < s < window.s_high and b != 0.0:
+                mode.window = window
+                mode.direction = 1 if b > 0.0 else -1
+                side = 1 if s > window.contact.s else -1
+                mode.sigma = side * (1 if s4 >= 0.0 else -1)
+                events.append(FollowEvent(t, s, "tangent", mode.branch, window.contact.s))
+                return s, True
+        if b > 0.0:
+            return s, False
+        near = [c for c in self.turning if c not in mode.passed]
+        near = [c for c in near if abs(c - s) <= self.pass_tolerance]
+        if near:
+            mode.passed.add(near[0])  # the corner is resolved: no more waiting there
+        if near and self.at_boundary == "pass":
+            mode.branch = -mode.branch
+            # Just past the corner, so that the path's outgoing tangent is used (1e-9 of s:
+            # the contact is located to round-off, the step is far below any tracking error).
+            s_after = near[0] + 1e-9 * max(1.0, abs(near[0]))
+            events.append(FollowEvent(t, s_after, "pass", mode.branch, near[0]))
+            return s_after, True
+        if self.at_boundary in ("hold", "pass"):
+            mode.held = True
+            contact = self._nearest_contact(s)
+            events.append(FollowEvent(t, s, "hold", mode.branch, contact))
+            return s, True
+        if b < 0.0 and not (events and events[-1].kind == "reflect"):
+            events.append(FollowEvent(t, s, "reflect", mode.branch, self._nearest_contact(s)))
+        return s, False
+
+    def _nearest_contact(self, s: float) -> float | None:
+        degenerate = [c.s for c in self.contacts if c.kind != "tangent"]
+        return min(degenerate, key=lambda c: abs(c - s)) if degenerate else None
 
     def run(
         self, q0: ArrayLike, duration: float, dt: float = 1e-3, s0: float | None = None
@@ -253,39 +427,53 @@ class PathFollower:
         duration = check_real(duration, "duration", minimum=0.0)
         dt = check_real(dt, "dt", minimum=0.0, maximum=max(duration, 1e-300))
         s = self.path.s_start if s0 is None else float(s0)
+        s4 = math.sin(float(self.arm.to_model(q)[3]))
+        mode = _Mode(branch=self.solver.elbow_sign if s4 == 0.0 else (1 if s4 > 0.0 else -1))
         steps = int(math.ceil(duration / dt - 1e-9))
-        record: dict[str, list] = {"time": [], "q": [], "s": [], "scale": []}
+        names = ("time", "q", "qdot", "s", "s_rate", "scale", "s4", "path_factor")
+        record: dict[str, list] = {name: [] for name in names}
+        events: list[FollowEvent] = []
         held_at = None
         for k in range(steps + 1):
             t = k * dt
-            qdot, s_rate, b = self.rates(q, s)
-            if held_at is None and self.at_boundary == "hold" and b <= 0.0:
-                held_at = t  # the path leaves the workspace here: stop, do not reflect
-            record["time"].append(t)
-            record["q"].append(q.copy())
-            record["s"].append(s)
-            record["scale"].append(0.0 if held_at is not None else b)
+            if not mode.held:
+                qdot, s_rate, b = self.rates(q, s, mode)
+                s_new, changed = self._update_mode(mode, q, s, b, t, events)
+                if mode.held:
+                    held_at = t
+                elif changed:
+                    s = s_new
+                    qdot, s_rate, b = self.rates(q, s, mode)
+            if mode.held:
+                qdot, s_rate, b = np.zeros(7), 0.0, 0.0
+            row = (t, q.copy(), qdot, s, s_rate, b, math.sin(float(self.arm.to_model(q)[3])))
+            for name, value in zip(names, (*row, mode.window is not None), strict=True):
+                record[name].append(value)
             if k == steps:
                 break
-            if held_at is not None:
+            if mode.held:
                 continue  # held: q and s stay
             h = min(dt, duration - t)
-            q, s = self._advance(q, s, h, (qdot, s_rate))
+            q, s = self._advance(q, s, h, (qdot, s_rate), mode)
         qs, ss = np.array(record["q"]), np.array(record["s"])
-        errors = [
-            pose_error(
-                self.path.pose(min(max(x, self.path.s_start), self.path.s_end)),
-                self.solver.arm.fk(row),
-            )
-            for row, x in zip(qs, ss, strict=True)
-        ]
-        errors_array = np.array(errors)
+        poses = self.arm.fk_batch(qs)
+        errors = np.array(
+            [
+                pose_error(self.path.pose(min(max(x, self.path.s_start), self.path.s_end)), pose)
+                for pose, x in zip(poses, ss, strict=True)
+            ]
+        )
         return FollowRun(
             time=np.array(record["time"]),
             q=qs,
+            qdot=np.array(record["qdot"]),
             s=ss,
+            s_rate=np.array(record["s_rate"]),
             scale=np.array(record["scale"]),
-            position_error=np.linalg.norm(errors_array[:, :3], axis=1),
-            orientation_error=np.linalg.norm(errors_array[:, 3:], axis=1),
+            elbow_index=np.array(record["s4"]),
+            path_factor=np.array(record["path_factor"], dtype=bool),
+            position_error=np.linalg.norm(errors[:, :3], axis=1),
+            orientation_error=np.linalg.norm(errors[:, 3:], axis=1),
             held_at=held_at,
+            events=tuple(events),
         )

@@ -8,7 +8,9 @@
 * :func:`snapshots_figure`: the analogue of Fig. 8, the arm in 3D along the path with the outer
   workspace boundary;
 * :func:`wrist_paths_figure`: top view of every method's wrist path for the circle of Fig. 4;
-* :func:`animate`: an animated GIF of every run of an experiment together.
+* :func:`animate`: an animated GIF of every run of an experiment together;
+* :func:`following_figure`: runs of :class:`srsik.PathFollower` on one path (s, b, S4, path
+  errors, joint rates, distance to the boundaries).
 
 All functions build a :class:`matplotlib.figure.Figure` directly (no pyplot state) and write it
 with :func:`save_figure`.
@@ -16,6 +18,7 @@ with :func:`save_figure`.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
@@ -30,6 +33,8 @@ from PIL import Image
 
 from srsik import metrics
 from srsik.arm import SRSArm
+from srsik.boundary import BoundaryContact
+from srsik.following import FollowRun
 from srsik.paths import CircularWristPath, Command, ConstantTwist
 from srsik.scaling import region_threshold
 from srsik.simulation import Trajectory
@@ -455,3 +460,55 @@ def animate(
     path = Path(path)
     _write_gif(images, path, fps)
     return path
+
+
+def following_figure(
+    runs: dict[str, FollowRun],
+    arm: SRSArm,
+    contacts: Sequence[BoundaryContact],
+    *,
+    title: str,
+) -> Figure:
+    """Runs of :class:`srsik.PathFollower` on one path: the path parameter s (contacts
+    dashed), the applied scale b (shaded: where the path's own factor acted), S4, the pose
+    errors, the largest joint rate and the shoulder-wrist distance against both boundaries."""
+    figure = Figure(figsize=(12, 9), layout="constrained")
+    axes = figure.subplots(3, 2, sharex=True).ravel()
+    for (name, run), color, style in zip(runs.items(), COLORS, LINESTYLES, strict=False):
+        t = run.time
+        label = name + (f" (held at {run.held_at:.2f} s)" if run.held_at is not None else "")
+        axes[0].plot(t, run.s, color=color, linestyle=style, label=label)
+        axes[1].plot(t, run.scale, color=color, linestyle=style)
+        if np.any(run.path_factor):
+            axes[1].fill_between(
+                t, -1.05, 1.05, where=run.path_factor, color=color, alpha=0.12, linewidth=0
+            )
+        axes[2].plot(t, run.elbow_index, color=color, linestyle=style)
+        axes[3].semilogy(t, np.maximum(run.position_error, 1e-16), color=color, linestyle=style)
+        axes[3].semilogy(
+            t, np.maximum(run.orientation_error, 1e-16), color=color, linestyle=":", alpha=0.7
+        )
+        axes[4].semilogy(
+            t, np.maximum(np.abs(run.qdot).max(axis=1), 1e-6), color=color, linestyle=style
+        )
+        distance = np.linalg.norm(arm.wrist_center_batch(run.q) - arm.shoulder, axis=1)
+        axes[5].plot(t, distance, color=color, linestyle=style)
+    for contact in contacts:
+        axes[0].axhline(contact.s, color="k", linestyle="--", linewidth=0.6)
+    for reach in (arm.outer_reach, arm.inner_reach):
+        axes[5].axhline(reach, color="k", linestyle="--", linewidth=0.6)
+    axes[0].set_ylabel("path parameter s (m)")
+    axes[0].legend(fontsize=8)
+    axes[1].set_ylabel("applied scale b (shaded: path factor)")
+    axes[1].set_ylim(-1.1, 1.1)
+    axes[2].set_ylabel("elbow index S4")
+    axes[2].axhline(0.0, color="k", linewidth=0.5)
+    axes[3].set_ylabel("path error: m (solid), rad (dotted)")
+    axes[4].set_ylabel("largest joint rate |qdot| (rad/s)")
+    axes[5].set_ylabel("shoulder-wrist distance (m); boundaries dashed")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[4].set_xlabel("time (s)")
+    axes[5].set_xlabel("time (s)")
+    figure.suptitle(title)
+    return figure
