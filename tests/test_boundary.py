@@ -83,6 +83,12 @@ def test_random_tangent_circles_give_the_arm_s_own_ratio(seed):
     away = np.abs(gammas) > 0.1
     assert ratio[away] == pytest.approx(r_dot[away] / s4[away], rel=1e-9)
     assert factor.elbow_index(gammas[away]) == pytest.approx(s4[away], rel=1e-12, abs=1e-12)
+    # The scalar form a control loop calls agrees with the vector form, in the band too.
+    inside = contact.s + factor.band * np.array([-0.9, -0.3, 0.0, 0.5])
+    for gamma in np.concatenate([gammas, inside]):
+        scalar = factor.radial_velocity_over_s4_at(gamma, path(gamma)[0], derivative(gamma)[0], 0.7)
+        vector = factor.radial_velocity_over_s4(np.array([gamma]), 0.7)[0]
+        assert scalar == pytest.approx(vector, rel=1e-12, abs=1e-14)
 
 
 def test_a_line_tangent_to_the_inner_boundary():

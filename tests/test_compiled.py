@@ -417,6 +417,17 @@ def test_compiled_jacobians_and_measures_match_the_arm(name):
         assert np.array_equal(four[:5], values[:5]) and np.isnan(four[5:]).all()
 
 
+@pytest.mark.parametrize("name", sorted(ARMS))
+def test_the_compiled_flange_pose_is_the_arm_s_fk(name):
+    """compiled.flange_pose_function (the path follower's FK) against SRSArm.fk, with the
+    mapped arm's joint map, base pose and tip rotation."""
+    arm = ARMS[name]
+    flange_pose = compiled.flange_pose_function(arm)
+    assert compiled.flange_pose_function(arm, "numpy") == arm.fk
+    for q in _special_configurations(arm, 60, seed=4):
+        assert np.allclose(flange_pose(q), arm.fk(q), rtol=0, atol=1e-15)
+
+
 @pytest.mark.parametrize(
     "make",
     [

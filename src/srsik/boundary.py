@@ -330,6 +330,35 @@ class TangentFactor:
             / (r * self._half_cosine(points))
         )
 
+    def radial_velocity_over_s4_at(
+        self, s: float, point: np.ndarray, velocity: np.ndarray, s_rate: float
+    ) -> float:
+        """:meth:`radial_velocity_over_s4` at one s, from the path's point (3,) and dp/ds (3,)
+        there, in scalar arithmetic (a control loop calls it at every stage)."""
+        arm = self.arm
+        product = arm.d_se * arm.d_ew
+        relative = point - arm.shoulder
+        r2 = float(relative @ relative)
+        outer_g = (arm.outer_reach**2 - r2) / product
+        inner_g = (r2 - arm.inner_reach**2) / product
+        outer = self.contact.boundary == "outer"
+        g, other = (outer_g, inner_g) if outer else (inner_g, outer_g)
+        offset = s - self.contact.s
+        if abs(offset) < self.band:
+            slope = 0.0
+            for i, node in enumerate(self._edge_nodes):
+                weight = 1.0
+                for j, other_node in enumerate(self._edge_nodes):
+                    if j != i:
+                        weight *= (s - other_node) / (node - other_node)
+                slope += float(self._edge_slopes[i]) * weight
+        else:
+            g_slope = 2.0 * float(relative @ velocity) / product * (-1.0 if outer else 1.0)
+            slope = g_slope / (2.0 * math.copysign(math.sqrt(max(g, 0.0)), offset))
+        half_cosine = math.sqrt(max(other, 0.0) / 4.0)
+        sign = -1.0 if outer else 1.0
+        return sign * self.s4_sign * product * slope * s_rate / (math.sqrt(r2) * half_cosine)
+
 
 def _lagrange(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarray:
     """The polynomial through (nodes, values), evaluated at x."""

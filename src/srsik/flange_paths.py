@@ -23,7 +23,14 @@ from numpy.typing import ArrayLike
 from srsik._validation import as_vector, check_arm, check_real
 from srsik.arm import SRSArm
 from srsik.exceptions import InvalidParameterError
-from srsik.rotations import cross, exp_so3, left_jacobian_so3, log_so3, rotation_angle
+from srsik.rotations import (
+    cross,
+    exp_so3,
+    left_jacobian_so3,
+    log_so3,
+    rotation_angle,
+    skew,
+)
 
 if TYPE_CHECKING:
     from scipy.interpolate import CubicSpline
@@ -58,15 +65,29 @@ class StraightPath:
         self.s_start, self.s_end = 0.0, length
         self.direction /= length
         self.rotation_rate = log_so3(end[:3, :3] @ self.start[:3, :3].T) / length
+        self._rate = float(np.linalg.norm(self.rotation_rate))  # rad per metre
+        # exp(w s) R0 = R0 + sin(|w| s) K R0 + (1 - cos(|w| s)) K^2 R0, K = [w / |w|]x.
+        unit = self.rotation_rate / self._rate if self._rate > 0.0 else np.zeros(3)
+        self._turn_sine = skew(unit) @ self.start[:3, :3]
+        self._turn_cosine = skew(unit) @ self._turn_sine
+        self._tangent = np.concatenate([self.direction, self.rotation_rate])
 
     def pose(self, s: float) -> np.ndarray:
         pose = np.eye(4)
-        pose[:3, :3] = exp_so3(self.rotation_rate * s) @ self.start[:3, :3]
+        if self._rate > 0.0:
+            angle = self._rate * s
+            pose[:3, :3] = (
+                self.start[:3, :3]
+                + math.sin(angle) * self._turn_sine
+                + (1.0 - math.cos(angle)) * self._turn_cosine
+            )
+        else:
+            pose[:3, :3] = self.start[:3, :3]
         pose[:3, 3] = self.start[:3, 3] + s * self.direction
         return pose
 
     def tangent(self, s: float) -> np.ndarray:
-        return np.concatenate([self.direction, self.rotation_rate])
+        return self._tangent.copy()
 
 
 class ArcPath:
@@ -95,19 +116,33 @@ class ArcPath:
         angle = check_real(angle, "angle", minimum=0.0)
         self.s_start, self.s_end = 0.0, self.radius * angle
         self.rotate = bool(rotate)
+        # The lever from the centre turned by theta: along + cos(theta) p + sin(theta) axis x p
+        # (Rodrigues' formula, in closed form for one fixed axis).
+        self._along = self.center + (self.start[:3, 3] - self.center) @ self.axis * self.axis
+        self._radial, self._binormal = lever, cross(self.axis, lever)
+        self._skew = skew(self.axis)
+        self._skew2 = self._skew @ self._skew
 
     def pose(self, s: float) -> np.ndarray:
-        turn = exp_so3(self.axis * (s / self.radius))
+        theta = s / self.radius
+        c, sn = math.cos(theta), math.sin(theta)
         pose = np.eye(4)
-        pose[:3, 3] = self.center + turn @ (self.start[:3, 3] - self.center)
-        pose[:3, :3] = turn @ self.start[:3, :3] if self.rotate else self.start[:3, :3]
+        pose[:3, 3] = self._along + c * self._radial + sn * self._binormal
+        if self.rotate:
+            turn = np.eye(3) + sn * self._skew + (1.0 - c) * self._skew2
+            pose[:3, :3] = turn @ self.start[:3, :3]
+        else:
+            pose[:3, :3] = self.start[:3, :3]
         return pose
 
     def tangent(self, s: float) -> np.ndarray:
-        rate = self.axis / self.radius  # angular rate of the arc per metre
-        lever = exp_so3(self.axis * (s / self.radius)) @ (self.start[:3, 3] - self.center)
-        velocity = cross(rate, lever)
-        return np.concatenate([velocity, rate if self.rotate else np.zeros(3)])
+        theta = s / self.radius
+        c, sn = math.cos(theta), math.sin(theta)
+        tangent = np.zeros(6)
+        tangent[:3] = (c * self._binormal - sn * self._radial) / self.radius
+        if self.rotate:
+            tangent[3:] = self.axis / self.radius  # the arc's angular rate per metre
+        return tangent
 
 
 class CallablePath:

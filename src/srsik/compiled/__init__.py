@@ -9,6 +9,7 @@ the two.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from functools import lru_cache
 from importlib.util import find_spec
 from types import ModuleType
@@ -78,6 +79,28 @@ def resolve_backend(backend: object) -> str:
     if problem is not None and problem.startswith("numba does not import"):
         warnings.warn(f"srsik uses its numpy backend: {problem}", RuntimeWarning, stacklevel=3)
     return "numpy"
+
+
+def flange_pose_function(arm: SRSArm, backend: str = "auto") -> Callable[[np.ndarray], np.ndarray]:
+    """A function q (7,) -> the flange pose (4, 4), world frame: ``arm.fk`` without its input
+    checks, compiled (``model_flange_pose``, ~1 us instead of ~45 us) unless ``backend``
+    resolves to numpy. For loops that call FK at every stage (``srsik.PathFollower``)."""
+    if resolve_backend(backend) == "numpy":
+        return arm.fk
+    kernel = load().model_flange_pose
+    parameters = arm_parameters(arm)
+    tip, base = arm.tip_rotation, arm.base_pose
+    tip_matrix = None if tip is None else np.array(tip)
+    base_matrix = None if base is None else np.array(base)
+
+    def flange_pose(q: np.ndarray) -> np.ndarray:
+        pose = np.empty((4, 4))
+        kernel(np.asarray(q, dtype=float), parameters, pose)
+        if tip_matrix is not None:
+            pose[:3, :3] = pose[:3, :3] @ tip_matrix
+        return pose if base_matrix is None else base_matrix @ pose
+
+    return flange_pose
 
 
 def step_parameters(

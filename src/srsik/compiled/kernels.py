@@ -1017,3 +1017,36 @@ def baseline_step(
     out[INEXACT] = 1.0 if math.sqrt(residual) > _EXACTNESS_TOLERANCE * math.sqrt(norm) else 0.0
     out[CLIPPED_MASK] = clipped
     return OK
+
+
+@njit(cache=True)
+def model_flange_pose(q: np.ndarray, p: np.ndarray, pose: np.ndarray) -> None:
+    """SRSArm.fk before the tip and base maps: the flange pose in the model base frame.
+
+    Args:
+        q: robot joint angles (7,), rad; p: the arm's parameters; pose: out, (4, 4).
+    """
+    mapped = p[HAS_JOINT_MAP] != 0.0
+    rotation = np.eye(3)
+    position = np.zeros(3)
+    position[2] = p[D_BS]
+    for i in range(7):
+        c, s = math.cos(_model_angle(q, p, i, mapped)), math.sin(_model_angle(q, p, i, mapped))
+        for k in range(3):  # rotation @ Rz(angle) (odd joints) or rotation @ Ry(angle)
+            x = rotation[k, 0]
+            if i % 2 == 0:
+                y = rotation[k, 1]
+                rotation[k, 0], rotation[k, 1] = c * x + s * y, c * y - s * x
+            else:
+                z = rotation[k, 2]
+                rotation[k, 0], rotation[k, 2] = c * x - s * z, s * x + c * z
+        if i == 2 or i == 3 or i == 6:  # along z after joints 3, 4, 7
+            length = p[D_SE] if i == 2 else (p[D_EW] if i == 3 else p[D_WF])
+            for k in range(3):
+                position[k] += length * rotation[k, 2]
+    for k in range(3):
+        for j in range(3):
+            pose[k, j] = rotation[k, j]
+        pose[k, 3] = position[k]
+        pose[3, k] = 0.0
+    pose[3, 3] = 1.0
