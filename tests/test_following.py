@@ -267,7 +267,7 @@ def test_at_a_corner_hold_stops_with_zero_rates(corner):
     assert np.ptp(run.q[after], axis=0).max() == 0.0
     assert np.all(run.qdot[after] == 0.0) and np.all(run.scale[after] == 0.0)
     assert run.s[-1] == pytest.approx(follower.turning[0], abs=1e-7)
-    assert abs(run.elbow_index[-1]) < 1e-3  # at the boundary (S4 = 0 within a step)
+    assert abs(run.elbow_index[-1]) < 1e-12  # stopped on the boundary: the step is split there
     assert run.position_error.max() < 1e-7
 
 
@@ -297,3 +297,17 @@ def test_where_the_path_leaves_the_workspace_pass_holds():
         assert run.s[-1] == pytest.approx(0.2, abs=1e-3) and run.position_error.max() < 1e-9
     reflect = runs["reflect"][1]
     assert [e.kind for e in reflect.events] == ["reflect"] and reflect.s[-1] == 0.0
+
+
+def test_without_the_path_factor_a_tangent_path_stalls():
+    """The SC scale alone treats the tangent contact as degenerate: b ~ S4 ~ the distance to
+    the contact, so s approaches it exponentially and the elbow never passes S4 = 0."""
+    path, q0 = following_cases.tangent_circle(
+        ARM, 0.3, [0.6, 0.3, 0.74], [0.3, -1.0, 0.2], angle_before=1.0, angle_after=1.0
+    )
+    follower = PathFollower(srsik.SingularityConsistentSolver(ARM), path, 0.3, path_factor=False)
+    assert follower.windows == () and [c.kind for c in follower.contacts] == ["tangent"]
+    run = follower.run(q0, 2.0 * path.s_end / 0.3, dt=5e-3)
+    contact = follower.contacts[0].s
+    assert run.s.max() < contact and run.scale.min() > 0.0 and run.scale[-1] < 0.01
+    assert np.all(run.elbow_index > 0.0) and run.events == ()

@@ -36,7 +36,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import ArrayLike
 
+from srsik import compiled
 from srsik._validation import as_vector, check_integer, check_real
+from srsik.arm import SRSArm
 from srsik.boundary import (
     BoundaryContact,
     TangentFactor,
@@ -73,6 +75,11 @@ __all__ = [
 ]
 
 POLICIES = ("reflect", "hold", "pass")
+
+
+def _s4(arm: SRSArm, q: np.ndarray) -> float:
+    """S4 = sin of the model's q4 at robot joints q."""
+    return math.sin(float(arm.to_model(q)[3]))
 
 
 def pose_error(target: np.ndarray, pose: np.ndarray) -> np.ndarray:
@@ -166,6 +173,8 @@ class PathFollower:
         contact_samples: Samples of the wrist path for the contact search.
         pass_tolerance: A b sign change within this distance (in s) of a turning contact is
             that contact (the policy applies to it); elsewhere "pass" holds.
+        path_factor: Use the path's own factor at tangent contacts (default). False treats
+            them like the SC rule alone does (for comparison: b -> 0 at the contact).
     """
 
     def __init__(
@@ -178,6 +187,7 @@ class PathFollower:
         at_boundary: str = "reflect",
         contact_samples: int = 4001,
         pass_tolerance: float = 1e-3,
+        path_factor: bool = True,
     ) -> None:
         if not isinstance(solver, SingularityConsistentSolver) or solver.rule != (
             "singularity_consistent"
@@ -208,12 +218,13 @@ class PathFollower:
             **options,  # type: ignore[arg-type]
         )
         self.threshold = region_threshold(solver.n)
+        self._flange_pose = compiled.flange_pose_function(self.arm, solver.backend)
         self.wrist_path = WristPath(self.arm, path)
         samples = check_integer(contact_samples, "contact_samples", 3, 10**7)
         self.contacts = find_boundary_contacts(
             self.arm, self.wrist_path, path.s_start, path.s_end, samples=samples
         )
-        self.windows = self._tangent_windows(samples)
+        self.windows = self._tangent_windows(samples) if path_factor else ()
         self.turning = sorted(c.s for c in self.contacts if c.kind == "turning")
 
     # ------------------------------------------------------------------ geometry
@@ -274,7 +285,7 @@ class PathFollower:
         clamp = self._clamp(mode, s)
         if clamp is not None and s_eval >= clamp and mode.window is None:
             s_eval = math.nextafter(clamp, -math.inf)  # the incoming tangent of the corner
-        target, pose = path.pose(s_eval), arm.fk(q)
+        target, pose = path.pose(s_eval), self._flange_pose(q)
         error = pose_error(target, pose)
         speed = self.speed(s_eval)
         if mode.window is None:
@@ -298,10 +309,8 @@ class PathFollower:
         tangent = path.tangent(s_eval)
         wrist_target = arm.wrist_center_from_flange(target)
         wrist_velocity = tangent[:3] - cross(tangent[3:], target[:3, 3] - wrist_target)
-        ratio = mode.sigma * float(
-            mode.window.factor.radial_velocity_over_s4(
-                np.array([s_eval]), s_rate, wrist_target, wrist_velocity
-            )[0]
+        ratio = mode.sigma * mode.window.factor.radial_velocity_over_s4_at(
+            s_eval, wrist_target, wrist_velocity, s_rate
         )
         feedback = self.gain * error
         ratio += self._radial_feedback_over_s4(q, pose, feedback)
@@ -415,6 +424,53 @@ class PathFollower:
             events.append(FollowEvent(t, s, "reflect", mode.branch, self._nearest_contact(s)))
         return s, False
 
+    def _through_crossing(
+        self,
+        q: np.ndarray,
+        s: float,
+        h: float,
+        k1: tuple[np.ndarray, float],
+        mode: _Mode,
+        t: float,
+        events: list[FollowEvent],
+    ) -> tuple[np.ndarray, float]:
+        """A step in which the elbow crosses S4 = 0 (b changes sign), split at the crossing:
+        the policy acts there, not at the next sample (where a step's worth of the reflected
+        motion would already be done). The crossing is bracketed to 1e-12 of the step by
+        regula falsi (Illinois) on S4 of the RK4 step's length, the step's rest runs in the
+        mode that :meth:`_update_mode` sets just past it."""
+        arm = self.arm
+
+        def s4_after(length: float) -> float:
+            return _s4(arm, self._advance(q, s, length, k1, mode)[0])
+
+        low, high = 0.0, h
+        f_low, f_high = _s4(arm, q), s4_after(h)
+        side = 0
+        for _ in range(60):
+            if high - low <= 1e-12 * h:
+                break
+            middle = (low * f_high - high * f_low) / (f_high - f_low)
+            if not low < middle < high:
+                middle = 0.5 * (low + high)
+            f_middle = s4_after(middle)
+            if f_middle * f_low > 0.0:
+                low, f_low = middle, f_middle
+                if side == -1:
+                    f_high *= 0.5
+                side = -1
+            else:
+                high, f_high = middle, f_middle
+                if side == 1:
+                    f_low *= 0.5
+                side = 1
+        q, s = self._advance(q, s, high, k1, mode)  # just past the crossing
+        b = self.rates(q, s, mode)[2]
+        s, _ = self._update_mode(mode, q, s, b, t + high, events)
+        if mode.held or h - high <= 0.0:
+            return q, s
+        return self._advance(q, s, h - high, self.rates(q, s, mode)[:2], mode)
+
     def _nearest_contact(self, s: float) -> float | None:
         degenerate = [c.s for c in self.contacts if c.kind != "tangent"]
         return min(degenerate, key=lambda c: abs(c - s)) if degenerate else None
@@ -439,12 +495,11 @@ class PathFollower:
             if not mode.held:
                 qdot, s_rate, b = self.rates(q, s, mode)
                 s_new, changed = self._update_mode(mode, q, s, b, t, events)
-                if mode.held:
-                    held_at = t
-                elif changed:
+                if changed and not mode.held:
                     s = s_new
                     qdot, s_rate, b = self.rates(q, s, mode)
             if mode.held:
+                held_at = events[-1].time if held_at is None else held_at
                 qdot, s_rate, b = np.zeros(7), 0.0, 0.0
             row = (t, q.copy(), qdot, s, s_rate, b, math.sin(float(self.arm.to_model(q)[3])))
             for name, value in zip(names, (*row, mode.window is not None), strict=True):
@@ -454,7 +509,10 @@ class PathFollower:
             if mode.held:
                 continue  # held: q and s stay
             h = min(dt, duration - t)
-            q, s = self._advance(q, s, h, (qdot, s_rate), mode)
+            q_next, s_next = self._advance(q, s, h, (qdot, s_rate), mode)
+            if mode.window is None and _s4(self.arm, q_next) * _s4(self.arm, q) < 0.0:
+                q_next, s_next = self._through_crossing(q, s, h, (qdot, s_rate), mode, t, events)
+            q, s = q_next, s_next
         qs, ss = np.array(record["q"]), np.array(record["s"])
         poses = self.arm.fk_batch(qs)
         errors = np.array(

@@ -10,7 +10,7 @@ spline, interpolated), so the flange path is the wrist path plus the tool offset
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -24,7 +24,7 @@ from srsik.flange_paths import (
     StraightPath,
     WristPath,
 )
-from srsik.following import FollowRun, PathFollower
+from srsik.following import POLICIES, FollowRun, PathFollower
 from srsik.rotations import exp_so3
 from srsik.solvers.singularity_consistent import SingularityConsistentSolver
 
@@ -40,7 +40,8 @@ class FollowingCase:
         key: Short identifier (file names). title: One line for the report.
         arm: The arm. path: The flange path. q0: (7,) robot joints at path.pose(s_start).
         speed: Nominal ds/dt, m/s. duration: Seconds to run. at_boundary: The follower's policy.
-        dt: Integration step, s.
+        dt: Integration step, s. path_factor: The follower's option (False: the SC scale
+            alone at tangent contacts, for comparison).
     """
 
     key: str
@@ -52,13 +53,21 @@ class FollowingCase:
     duration: float
     at_boundary: str = "reflect"
     dt: float = 2e-3
+    path_factor: bool = True
 
-    def follower(self, n: int = 1) -> PathFollower:
-        """The follower with a singularity-consistent solver of region order n."""
+    def follower(self, n: int = 2) -> PathFollower:
+        """The follower with a singularity-consistent solver of region order n (the solver's
+        default, 2)."""
         solver = SingularityConsistentSolver(self.arm, n=n)
-        return PathFollower(solver, self.path, self.speed, at_boundary=self.at_boundary)
+        return PathFollower(
+            solver,
+            self.path,
+            self.speed,
+            at_boundary=self.at_boundary,
+            path_factor=self.path_factor,
+        )
 
-    def run(self, n: int = 1) -> FollowRun:
+    def run(self, n: int = 2) -> FollowRun:
         return self.follower(n).run(self.q0, self.duration, self.dt)
 
 
@@ -228,11 +237,8 @@ def exit_line(
     return StraightPath(start, end), q0
 
 
-def report_cases() -> list[FollowingCase]:
-    """The cases of the report's path-following section (paper arm)."""
-    arm = SRSArm.paper()
+def _circle_cases(arm: SRSArm, speed: float) -> list[FollowingCase]:
     cases = []
-    speed = 0.2
     for k, (radius, tilt) in enumerate(((0.15, 0.0), (0.3, 0.6), (0.45, -0.9))):
         path, q0 = tangent_circle(
             arm,
@@ -243,70 +249,95 @@ def report_cases() -> list[FollowingCase]:
             angle_before=1.4,
             angle_after=1.4,
         )
-        cases.append(
-            FollowingCase(
-                f"tangent_circle_{k + 1}",
-                f"Wrist circle of radius {radius} m tangent to the outer boundary "
-                f"(plane tilted {math.degrees(tilt):.0f} deg)",
-                arm,
-                path,
-                q0,
-                speed,
-                path.s_end / speed + 0.25,
-            )
+        title = (
+            f"Wrist circle of radius {radius} m tangent to the outer boundary, plane tilted "
+            f"{math.degrees(tilt):.0f} deg"
         )
-    line, q0 = inner_tangent_line(arm, [0.8, -0.5, 0.1], [0.4, 0.7, -0.3])
+        duration = path.s_end / speed + 0.25
+        cases.append(
+            FollowingCase(f"tangent_circle_{k + 1}", title, arm, path, q0, speed, duration)
+        )
+    # The second circle once more with the SC scale alone: b -> 0 at the tangent point.
+    second = cases[1]
     cases.append(
+        replace(
+            second,
+            key="tangent_circle_2_sc_only",
+            title=second.title + ", SC scale alone (no path factor)",
+            path_factor=False,
+        )
+    )
+    return cases
+
+
+def _line_cases(arm: SRSArm, speed: float) -> list[FollowingCase]:
+    line, q0 = inner_tangent_line(arm, [0.8, -0.5, 0.1], [0.4, 0.7, -0.3])
+    title = "Straight line tangent to the inner boundary (folded arm, q4 = pi)"
+    return [
         FollowingCase(
-            "inner_tangent_line",
-            "Straight line tangent to the inner boundary (folded arm, q4 = pi)",
+            "inner_tangent_line", title, arm, line, q0, speed / 2, line.s_end / (speed / 2) + 0.25
+        )
+    ]
+
+
+def _spline_cases(arm: SRSArm, speed: float) -> list[FollowingCase]:
+    waypoints = [[0.35, -0.45, 0.55], [0.5, -0.15, 0.8], [0.45, 0.2, 0.85], [0.25, 0.45, 0.6]]
+    turns = [[0.0, 0.0, 0.0], [0.2, 0.1, 0.0], [0.3, -0.1, 0.2], [0.1, -0.2, 0.4]]
+    spline, q0 = tangent_spline(arm, np.array(waypoints) + arm.shoulder, turns)
+    title = "Spline through four waypoints, the tool turning, tangent to the outer boundary"
+    return [
+        FollowingCase("tangent_spline", title, arm, spline, q0, speed, spline.s_end / speed + 0.25)
+    ]
+
+
+def _corner_cases(arm: SRSArm, speed: float) -> list[FollowingCase]:
+    corner, q0 = corner_path(arm, [0.6, 0.3, 0.74], [0.0, 0.0, 1.0])
+    return [
+        FollowingCase(
+            f"corner_{policy}",
+            f"Corner on the outer boundary (turning contact), at_boundary={policy!r}",
+            arm,
+            corner,
+            q0,
+            speed,
+            4.0,
+            at_boundary=policy,
+        )
+        for policy in POLICIES
+    ]
+
+
+def _exit_cases(arm: SRSArm, speed: float) -> list[FollowingCase]:
+    line, q0 = exit_line(arm, [0.5, -0.6, 0.6])
+    return [
+        FollowingCase(
+            f"exit_{policy}",
+            f"Line leaving the workspace (transversal contact), at_boundary={policy!r}",
             arm,
             line,
             q0,
             speed,
-            line.s_end / speed + 0.25,
+            3.0,
+            at_boundary=policy,
         )
-    )
-    waypoints = [[0.35, -0.45, 0.55], [0.5, -0.15, 0.8], [0.45, 0.2, 0.85], [0.25, 0.45, 0.6]]
-    turns = [[0.0, 0.0, 0.0], [0.2, 0.1, 0.0], [0.3, -0.1, 0.2], [0.1, -0.2, 0.4]]
-    spline, q0 = tangent_spline(arm, np.array(waypoints) + arm.shoulder, turns)
-    cases.append(
-        FollowingCase(
-            "tangent_spline",
-            "Spline through four waypoints, the tool turning, tangent to the outer boundary",
-            arm,
-            spline,
-            q0,
-            speed,
-            spline.s_end / speed + 0.25,
-        )
-    )
-    corner, q0 = corner_path(arm, [0.6, 0.3, 0.74], [0.0, 0.0, 1.0])
-    exit_path, q0_exit = exit_line(arm, [0.5, -0.6, 0.6])
-    for policy in ("reflect", "hold", "pass"):
-        cases.append(
-            FollowingCase(
-                f"corner_{policy}",
-                f"Corner on the outer boundary (turning contact), at_boundary={policy!r}",
-                arm,
-                corner,
-                q0,
-                speed,
-                4.0,
-                at_boundary=policy,
-            )
-        )
-    for policy in ("reflect", "hold", "pass"):
-        cases.append(
-            FollowingCase(
-                f"exit_{policy}",
-                f"Line leaving the workspace (transversal contact), at_boundary={policy!r}",
-                arm,
-                exit_path,
-                q0_exit,
-                speed,
-                3.0,
-                at_boundary=policy,
-            )
-        )
-    return cases
+        for policy in POLICIES
+    ]
+
+
+#: The report's groups of cases (one figure each), in the report's order.
+REPORT_GROUPS = {
+    "tangent_circles": _circle_cases,
+    "inner_tangent_line": _line_cases,
+    "tangent_spline": _spline_cases,
+    "corner": _corner_cases,
+    "exit": _exit_cases,
+}
+
+
+def report_cases(group: str | None = None, speed: float = 0.2) -> list[FollowingCase]:
+    """The cases of the report's path-following section (paper arm), all or one group of
+    :data:`REPORT_GROUPS`; nominal path speed ``speed`` m/s (half of it on the inner line,
+    where the folded arm's joints turn fastest)."""
+    arm = SRSArm.paper()
+    groups = REPORT_GROUPS if group is None else {group: REPORT_GROUPS[group]}
+    return [case for build in groups.values() for case in build(arm, speed)]
