@@ -58,7 +58,7 @@ def test_report_tables_and_embedded_figures(report_folder, capsys):
     assert "| paper |" in markdown and "| srsik SC (n=2) |" in markdown
     assert "![" in markdown and "figures/A_time_series.png" in markdown
     html = (report_folder / "report.html").read_text()
-    assert html.count("data:image/png;base64,") >= 7 and "data:image/gif;base64," in html
+    assert html.count("data:image/png;base64,") >= 12 and "data:image/gif;base64," in html
 
 
 def test_report_text_quotes_the_measured_numbers(report_folder):
@@ -82,3 +82,31 @@ def test_bad_arguments_are_reported_before_any_work(tmp_path, capsys):
     blocker.write_text("not a folder")
     assert main(["reproduce", "--out", str(blocker)]) == 2
     assert "not a folder" in capsys.readouterr().err
+
+
+def test_the_report_has_the_path_following_section(report_folder):
+    """Issue 6: every group's figure, the metrics of every case, and the text's numbers."""
+    metrics = json.loads((report_folder / "metrics.json").read_text())
+    following = metrics["path_following"]
+    assert set(following) == {
+        "tangent_circles",
+        "inner_tangent_line",
+        "tangent_spline",
+        "corner",
+        "exit",
+    }
+    markdown = (report_folder / "report.md").read_text()
+    assert "## Path following beyond the paper" in markdown
+    for group in following.values():
+        assert (report_folder / group["figure"]).stat().st_size > 10_000
+        assert group["figure"] in markdown
+    cases = {key: m for group in following.values() for key, m in group["cases"].items()}
+    tangent = [m for m in cases.values() if m["contacts"][0]["kind"] == "tangent"]
+    with_factor = [m for m in tangent if m["path_factor"]]
+    assert len(with_factor) == 5 and all(m["full_speed"] for m in with_factor)
+    (alone,) = [m for m in tangent if not m["path_factor"]]  # the SC scale alone stalls
+    assert alone["scale_min"] < 0.01 and alone["final_s_m"] < alone["contacts"][0]["s_m"]
+    assert "5 of 5 tangent paths" in markdown
+    assert cases["corner_hold"]["held_at_s"] is not None
+    assert f"held from t = {cases['corner_hold']['held_at_s']:.3f} s" in markdown
+    assert [e["kind"] for e in cases["exit_pass"]["events"]] == ["hold"]

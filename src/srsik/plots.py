@@ -18,7 +18,7 @@ with :func:`save_figure`.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import matplotlib
@@ -465,13 +465,14 @@ def animate(
 def following_figure(
     runs: dict[str, FollowRun],
     arm: SRSArm,
-    contacts: Sequence[BoundaryContact],
+    contacts: Mapping[str, Sequence[BoundaryContact]],
     *,
     title: str,
 ) -> Figure:
-    """Runs of :class:`srsik.PathFollower` on one path: the path parameter s (contacts
-    dashed), the applied scale b (shaded: where the path's own factor acted), S4, the pose
-    errors, the largest joint rate and the shoulder-wrist distance against both boundaries."""
+    """Runs of :class:`srsik.PathFollower` (on one path or several): the path parameter s
+    (each run's boundary contacts, ``contacts[name]``, dashed in its colour), the applied scale
+    b (shaded: where the path's own factor acted), S4, the pose errors, the largest joint rate
+    and the shoulder-wrist distance against both boundaries."""
     figure = Figure(figsize=(12, 9), layout="constrained")
     axes = figure.subplots(3, 2, sharex=True).ravel()
     for (name, run), color, style in zip(runs.items(), COLORS, LINESTYLES, strict=False):
@@ -481,7 +482,7 @@ def following_figure(
         axes[1].plot(t, run.scale, color=color, linestyle=style)
         if np.any(run.path_factor):
             axes[1].fill_between(
-                t, -1.05, 1.05, where=run.path_factor, color=color, alpha=0.12, linewidth=0
+                t, -1.05, 1.05, where=run.path_factor, color=color, alpha=0.08, linewidth=0
             )
         axes[2].plot(t, run.elbow_index, color=color, linestyle=style)
         axes[3].semilogy(t, np.maximum(run.position_error, 1e-16), color=color, linestyle=style)
@@ -493,8 +494,8 @@ def following_figure(
         )
         distance = np.linalg.norm(arm.wrist_center_batch(run.q) - arm.shoulder, axis=1)
         axes[5].plot(t, distance, color=color, linestyle=style)
-    for contact in contacts:
-        axes[0].axhline(contact.s, color="k", linestyle="--", linewidth=0.6)
+        for contact in contacts.get(name, ()):
+            axes[0].axhline(contact.s, color=color, linestyle="--", linewidth=0.6)
     for reach in (arm.outer_reach, arm.inner_reach):
         axes[5].axhline(reach, color="k", linestyle="--", linewidth=0.6)
     axes[0].set_ylabel("path parameter s (m)")

@@ -1,13 +1,15 @@
 """The paper-reproduction report written by ``srsik reproduce``.
 
 It runs both experiments of section V with srsik and the baselines (same integrator, step and
-command), reruns srsik and the pseudoinverse at twice the step as a convergence check, measures
-every number from the trajectories (:mod:`srsik.metrics`), and writes into the output folder:
+command) and the path-following cases beyond the paper (:mod:`srsik.following_cases`), reruns
+srsik and the pseudoinverse at twice the step as a convergence check, measures every number
+from the trajectories (:mod:`srsik.metrics`), and writes into the output folder:
 
 * ``report.md`` and ``report.html`` (figures embedded): the tables "paper vs srsik vs
   baselines" and the explanation of every difference from the paper (:mod:`.narrative`);
 * ``metrics.json``: every number of the report, per experiment and method (s, m, rad, rad/s);
-* ``figures/``: PNG figures and one animated GIF per experiment;
+* ``figures/``: PNG figures and one animated GIF per experiment, one figure per group of
+  path-following cases (:mod:`.following`);
 * ``trajectories/``: every run at the report's step as ``.npz`` (``srsik.Trajectory.load``).
 """
 
@@ -40,9 +42,12 @@ from srsik.experiments import (
     experiment_iiwa_line,
     run_all,
 )
+from srsik.following_cases import REPORT_GROUPS
 from srsik.paths import CircularWristPath, ConstantTwist
 from srsik.report import narrative
 from srsik.report.document import Document
+from srsik.report.following import run_group
+from srsik.report.following import section as following_section
 from srsik.selfcheck import CheckResult, run_selfcheck
 from srsik.simulation import METHODS, Trajectory
 from srsik.solvers import PseudoinverseSolver
@@ -60,6 +65,11 @@ def _slug(name: str) -> str:
 #: the compiled solver and of scipy.optimize). Only their order matters: the pool starts the
 #: longest first, so that the workers end together.
 TASK_COST = {
+    "following_tangent_circles": 2.0,
+    "following_tangent_spline": 2.0,
+    "following_corner": 1.9,
+    "following_exit": 1.3,
+    "following_inner_tangent_line": 1.1,
     "animation": 1.4,
     "selfcheck": 0.8,
     "time_series": 0.8,
@@ -201,7 +211,7 @@ def _analyse(
     jobs: int,
     gif: bool,
     selfcheck_samples: int,
-) -> tuple[dict[str, Any], dict[str, list[tuple[Path, str]]], list[CheckResult]]:
+) -> tuple[dict[str, Any], dict[str, list[tuple[Path, str]]], list[CheckResult], dict[str, Any]]:
     """Everything after the simulations, spread over ``jobs`` worker processes.
 
     One task per experiment's metrics, per figure, for the boundary contacts and for the
@@ -220,6 +230,9 @@ def _analyse(
             tasks.append((TASK_COST[kind], ("figure", e.key, kind), _figure, args))
     boundary = (TASK_COST["boundary_contacts"], ("boundary_contacts",), _boundary_contacts)
     tasks.append((*boundary, (experiments,)))
+    for group in REPORT_GROUPS:
+        cost = TASK_COST[f"following_{group}"]
+        tasks.append((cost, ("following", group), run_group, (group, out / "figures")))
     tasks.append((TASK_COST["selfcheck"], ("selfcheck",), run_selfcheck, (selfcheck_samples,)))
     tasks.sort(key=lambda task: -task[0])  # stable: equal costs keep the report's order
     with ProcessPoolExecutor(max_workers=jobs) as pool:
@@ -233,7 +246,8 @@ def _analyse(
             for e in experiments
         }
         checks = futures[("selfcheck",)].result()
-    return entries, made, checks
+        following = {group: futures[("following", group)].result() for group in REPORT_GROUPS}
+    return entries, made, checks, following
 
 
 def _machine() -> str:
@@ -313,7 +327,7 @@ def write_report(
         "machine": _machine(),
         "experiments": {},
     }
-    entries, made, checks = _analyse(
+    entries, made, checks, following = _analyse(
         experiments,
         by_step,
         dt,
@@ -323,6 +337,13 @@ def write_report(
         selfcheck_samples=selfcheck_samples,
     )
     results["experiments"] = entries
+    results["path_following"] = {
+        group: {
+            "cases": result["cases"],
+            "figure": Path(result["figure"]).relative_to(out).as_posix(),
+        }
+        for group, result in following.items()
+    }
     results["selfcheck"] = [
         {"check": c.name, "worst": c.worst, "bound": c.bound, "samples": c.samples} for c in checks
     ]
@@ -332,7 +353,7 @@ def write_report(
     }
     (out / "metrics.json").write_text(json.dumps(results, indent=2))
 
-    document = _build_document(experiments, results, made, checks, dt)
+    document = _build_document(experiments, results, made, checks, dt, following)
     report = out / "report.md"
     report.write_text(document.markdown(out))
     (out / "report.html").write_text(document.html("srsik: reproduction of section V"))
@@ -345,6 +366,7 @@ def _build_document(
     made: dict[str, list[tuple[Path, str]]],
     checks: list[CheckResult],
     dt: float,
+    following: dict[str, Any],
 ) -> Document:
     doc = Document()
     narrative.preamble(doc, results)
@@ -355,5 +377,6 @@ def _build_document(
     for experiment in (line, circle):
         key = experiment.key
         narrative.iiwa_section(doc, experiment, results["experiments"][key], made[key])
+    following_section(doc, following)
     narrative.closing(doc, checks)
     return doc
