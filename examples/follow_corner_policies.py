@@ -25,8 +25,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 import srsik
 from srsik import following_cases
 
@@ -59,20 +57,8 @@ def main(
         run = follower.run(q0, duration, dt)
         runs[policy], contacts[policy] = run, follower.contacts
 
-        print(f"at_boundary={policy!r}:")
-        for event in run.events:
-            print(f"  event {event.kind!r} at t = {event.time:.3f} s, s = {event.s:.4f} m")
-        held = "never" if run.held_at is None else f"{run.held_at:.3f} s"
-        print(f"  final s = {run.s[-1]:.4f} m (path end {path.s_end:.4f} m); held at: {held}")
-        print(f"  S4 from {run.elbow_index[0]:+.4g} to {run.elbow_index[-1]:+.4g}")
-        print(
-            f"  largest pose error: {run.position_error.max():.1e} m, "
-            f"{run.orientation_error.max():.1e} rad; scale b between "
-            f"{run.scale.min():+.3f} and {run.scale.max():+.3f}"
-        )
-        if run.held_at is not None:
-            after = np.abs(run.qdot[run.time >= run.held_at]).max()
-            print(f"  largest joint rate after the hold: {after:.1e} rad/s")
+        print(f"at_boundary={policy!r}: (path end {path.s_end:.4f} m)")
+        print(run.summary(indent="  "))
     if figure is not None:
         from srsik import plots
 

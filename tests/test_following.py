@@ -266,6 +266,8 @@ def test_at_a_corner_hold_stops_with_zero_rates(corner):
     after = run.time >= run.held_at
     assert np.ptp(run.q[after], axis=0).max() == 0.0
     assert np.all(run.qdot[after] == 0.0) and np.all(run.scale[after] == 0.0)
+    assert "largest joint rate after the hold: 0.0e+00 rad/s" in run.summary()
+    assert f"event 'hold' at t = {run.held_at:.3f} s" in run.summary()
     assert run.s[-1] == pytest.approx(follower.turning[0], abs=1e-7)
     assert abs(run.elbow_index[-1]) < 1e-12  # stopped on the boundary: the step is split there
     assert run.position_error.max() < 1e-7

@@ -144,6 +144,23 @@ class FollowRun:
     held_at: float | None
     events: tuple[FollowEvent, ...] = ()
 
+    def summary(self, indent: str = "") -> str:
+        """The run's boundary events and measured extremes as lines of text (SI units)."""
+        lines = [f"event {e.kind!r} at t = {e.time:.3f} s, s = {e.s:.4f} m" for e in self.events]
+        held = "never" if self.held_at is None else f"{self.held_at:.3f} s"
+        lines += [
+            f"s from {self.s[0]:.4f} to {self.s[-1]:.4f} m; held at: {held}",
+            f"S4 from {self.elbow_index[0]:+.4g} to {self.elbow_index[-1]:+.4g}",
+            f"largest pose error: {self.position_error.max():.1e} m, "
+            f"{self.orientation_error.max():.1e} rad; scale b between "
+            f"{self.scale.min():+.3f} and {self.scale.max():+.3f}",
+            f"largest joint rate: {np.abs(self.qdot).max():.3f} rad/s",
+        ]
+        if self.held_at is not None:
+            after = np.abs(self.qdot[self.time >= self.held_at]).max()
+            lines.append(f"largest joint rate after the hold: {after:.1e} rad/s")
+        return "\n".join(indent + line for line in lines)
+
 
 @dataclass
 class _Mode:

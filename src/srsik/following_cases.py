@@ -76,6 +76,12 @@ def unit(vector: ArrayLike) -> np.ndarray:
     return vector / np.linalg.norm(vector)
 
 
+def perpendicular_unit(vector: ArrayLike, u: np.ndarray) -> np.ndarray:
+    """The unit vector along the part of ``vector`` perpendicular to the unit vector u."""
+    vector = np.asarray(vector, dtype=float)
+    return unit(vector - (vector @ u) * u)
+
+
 def start_configuration(
     arm: SRSArm, wrist_center: np.ndarray, elbow_sign: int, wrist_joints: tuple = WRIST_JOINTS
 ) -> np.ndarray:
@@ -107,7 +113,7 @@ def tangent_circle(
     the tangent away from the radial plane; it runs ``angle_before`` rad up to the contact and
     ``angle_after`` beyond. Returns (path, q0), q0 on the ``elbow_sign`` branch."""
     u = unit(direction)
-    t = unit(np.asarray(tangent, dtype=float) - (np.asarray(tangent, dtype=float) @ u) * u)
+    t = perpendicular_unit(tangent, u)
     inward = exp_so3(t * tilt) @ u  # the circle's centre lies along -inward from the contact
     contact = arm.shoulder + arm.outer_reach * u
     center = contact - radius * inward
@@ -133,7 +139,7 @@ def inner_tangent_line(
     beyond. A straight wrist line cannot touch the *outer* sphere from inside (it would lie
     outside on both sides of the contact); the inner one it can. Returns (path, q0)."""
     u = unit(direction)
-    t = unit(np.asarray(tangent, dtype=float) - (np.asarray(tangent, dtype=float) @ u) * u)
+    t = perpendicular_unit(tangent, u)
     contact = arm.shoulder + arm.inner_reach * u
     wrist_start = contact - before * t
     q0 = start_configuration(arm, wrist_start, elbow_sign)
@@ -207,7 +213,7 @@ def corner_path(
     contact) and back inside: from ``depth`` m in and ``width_in`` m along ``side`` to
     ``depth`` m in and ``width_out`` m the other way. Returns (path, q0)."""
     u = unit(direction)
-    t = unit(np.asarray(side, dtype=float) - (np.asarray(side, dtype=float) @ u) * u)
+    t = perpendicular_unit(side, u)
     corner = arm.shoulder + arm.outer_reach * u
     wrist_start = corner - depth * u + width_in * t
     wrist_end = corner - depth * u - width_out * t

@@ -20,6 +20,7 @@ from srsik import plots
 from srsik.following import FollowRun, PathFollower
 from srsik.following_cases import REPORT_GROUPS, FollowingCase, report_cases
 from srsik.report.document import Document
+from srsik.report.narrative import number
 
 #: Integration step of the report's following runs, s.
 FOLLOW_DT = 4e-3
@@ -105,14 +106,6 @@ def run_group(group: str, folder: Path, dt: float = FOLLOW_DT) -> dict[str, Any]
     return {"cases": entries, "figure": str(path), "caption": CAPTIONS[group]}
 
 
-def _number(value: float | None) -> str:
-    if value is None:
-        return "-"
-    if value != 0.0 and (abs(value) < 1e-3 or abs(value) >= 1e4):
-        return f"{value:.1e}"
-    return f"{value:.3g}"
-
-
 def _events(entry: dict[str, Any]) -> str:
     shown = [e for e in entry["events"] if e["kind"] != "tangent_done"]
     return ", ".join(f"{e['kind']} at {e['time_s']:.2f} s" for e in shown) or "none"
@@ -125,13 +118,13 @@ def _policy_sentence(key: str, m: dict[str, Any]) -> str:
     if m["held_at_s"] is not None:
         what = (
             f"held from t = {m['held_at_s']:.3f} s at s = {m['final_s_m']:.4f} m with S4 = "
-            f"{_number(m['s4_end'])}"
+            f"{number(m['s4_end'])}"
         )
     elif m["final_s_m"] <= 0.0:
         what = f"back at s = 0 on the other branch (S4 = {m['s4_end']:+.3f})"
     else:
         what = f"at s = {m['final_s_m']:.4f} of {m['path_length_m']:.4f} m, S4 = {m['s4_end']:+.3f}"
-    return f"{name}: {at}, {what}, path error <= {_number(m['max_position_error_m'])} m."
+    return f"{name}: {at}, {what}, path error <= {number(m['max_position_error_m'])} m."
 
 
 def section(doc: Document, groups: dict[str, dict[str, Any]]) -> None:
@@ -162,13 +155,13 @@ def section(doc: Document, groups: dict[str, dict[str, Any]]) -> None:
                     key.replace("_", " "),
                     kinds,
                     m["at_boundary"] if any(c["kind"] != "tangent" for c in m["contacts"]) else "-",
-                    f"{_number(m['scale_min'])} .. {_number(m['scale_max'])}",
+                    f"{number(m['scale_min'])} .. {number(m['scale_max'])}",
                     _events(m),
-                    f"{_number(m['final_s_m'])} / {_number(m['path_length_m'])}",
+                    f"{number(m['final_s_m'])} / {number(m['path_length_m'])}",
                     f"{m['s4_start']:+.2f} -> {m['s4_end']:+.2f}",
-                    _number(m["max_position_error_m"]),
-                    _number(m["max_orientation_error_rad"]),
-                    _number(m["max_joint_rate_rad_s"]),
+                    number(m["max_position_error_m"]),
+                    number(m["max_orientation_error_rad"]),
+                    number(m["max_joint_rate_rad_s"]),
                 ]
             )
     doc.table(
@@ -204,13 +197,13 @@ def section(doc: Document, groups: dict[str, dict[str, Any]]) -> None:
         doc.paragraph(
             f"**Tangent contacts.** {len(passed)} of {len(tangent)} tangent paths are passed "
             "with b = 1 at every sample while S4 changes sign, within "
-            f"{_number(worst)} m of the path at every sample."
+            f"{number(worst)} m of the path at every sample."
             + "".join(
                 f" With the SC scale alone ({key.replace('_', ' ')}), b falls to "
-                f"{_number(m['scale_min'])}: s reaches {m['final_s_m']:.5f} of the contact's "
+                f"{number(m['scale_min'])}: s reaches {m['final_s_m']:.5f} of the contact's "
                 f"{m['contacts'][0]['s_m']:.5f} m in {m['duration_s']:.2f} s: b ~ S4 ~ the "
                 "distance to the contact, so s approaches it exponentially and never passes "
-                f"(S4 = {_number(m['s4_end'])} at the end), the stall the path factor removes."
+                f"(S4 = {number(m['s4_end'])} at the end), the stall the path factor removes."
                 for key, m in alone
             )
         )
