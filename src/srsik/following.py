@@ -35,6 +35,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
+from tqdm import tqdm
 
 from srsik import compiled
 from srsik._validation import as_vector, check_integer, check_real
@@ -493,9 +494,16 @@ class PathFollower:
         return min(degenerate, key=lambda c: abs(c - s)) if degenerate else None
 
     def run(
-        self, q0: ArrayLike, duration: float, dt: float = 1e-3, s0: float | None = None
+        self,
+        q0: ArrayLike,
+        duration: float,
+        dt: float = 1e-3,
+        s0: float | None = None,
+        *,
+        progress: bool = True,
     ) -> FollowRun:
-        """Integrate (q, s) with RK4 for ``duration`` s from q0 and s0 (default s_start)."""
+        """Integrate (q, s) with RK4 for ``duration`` s from q0 and s0 (default s_start); a
+        progress bar (tqdm, on stderr) for runs longer than about a second."""
         q = as_vector(q0, "q0", (7,)).copy()
         duration = check_real(duration, "duration", minimum=0.0)
         dt = check_real(dt, "dt", minimum=0.0, maximum=max(duration, 1e-300))
@@ -507,29 +515,43 @@ class PathFollower:
         record: dict[str, list] = {name: [] for name in names}
         events: list[FollowEvent] = []
         held_at = None
-        for k in range(steps + 1):
-            t = k * dt
-            if not mode.held:
-                qdot, s_rate, b = self.rates(q, s, mode)
-                s_new, changed = self._update_mode(mode, q, s, b, t, events)
-                if changed and not mode.held:
-                    s = s_new
+        bar = tqdm(
+            total=steps,
+            desc="PathFollower",
+            unit="step",
+            delay=1.0,
+            mininterval=0.5,
+            disable=not progress,
+            leave=False,
+        )
+        try:
+            for k in range(steps + 1):
+                t = k * dt
+                if not mode.held:
                     qdot, s_rate, b = self.rates(q, s, mode)
-            if mode.held:
-                held_at = events[-1].time if held_at is None else held_at
-                qdot, s_rate, b = np.zeros(7), 0.0, 0.0
-            row = (t, q.copy(), qdot, s, s_rate, b, math.sin(float(self.arm.to_model(q)[3])))
-            for name, value in zip(names, (*row, mode.window is not None), strict=True):
-                record[name].append(value)
-            if k == steps:
-                break
-            if mode.held:
-                continue  # held: q and s stay
-            h = min(dt, duration - t)
-            q_next, s_next = self._advance(q, s, h, (qdot, s_rate), mode)
-            if mode.window is None and _s4(self.arm, q_next) * _s4(self.arm, q) < 0.0:
-                q_next, s_next = self._through_crossing(q, s, h, (qdot, s_rate), mode, t, events)
-            q, s = q_next, s_next
+                    s_new, changed = self._update_mode(mode, q, s, b, t, events)
+                    if changed and not mode.held:
+                        s = s_new
+                        qdot, s_rate, b = self.rates(q, s, mode)
+                if mode.held:
+                    held_at = events[-1].time if held_at is None else held_at
+                    qdot, s_rate, b = np.zeros(7), 0.0, 0.0
+                row = (t, q.copy(), qdot, s, s_rate, b, math.sin(float(self.arm.to_model(q)[3])))
+                for name, value in zip(names, (*row, mode.window is not None), strict=True):
+                    record[name].append(value)
+                if k == steps:
+                    break
+                bar.update()
+                if mode.held:
+                    continue  # held: q and s stay
+                h = min(dt, duration - t)
+                first_stage = (qdot, s_rate)
+                q_next, s_next = self._advance(q, s, h, first_stage, mode)
+                if mode.window is None and _s4(self.arm, q_next) * _s4(self.arm, q) < 0.0:
+                    q_next, s_next = self._through_crossing(q, s, h, first_stage, mode, t, events)
+                q, s = q_next, s_next
+        finally:
+            bar.close()
         qs, ss = np.array(record["q"]), np.array(record["s"])
         poses = self.arm.fk_batch(qs)
         errors = np.array(
