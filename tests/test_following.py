@@ -9,7 +9,7 @@ import pytest
 
 import srsik
 from srsik import following_cases
-from srsik.exceptions import InvalidParameterError
+from srsik.exceptions import InvalidParameterError, ShapeError
 from srsik.experiments import boundary_contacts
 from srsik.flange_paths import WristPath, pose_distance
 from srsik.following import (
@@ -126,6 +126,14 @@ def test_the_follower_refuses_bad_arguments():
         PathFollower(solver, path, 0.1, at_boundary="bounce")
     with pytest.raises(InvalidParameterError, match="solver"):
         PathFollower(srsik.PseudoinverseSolver(ARM), path, 0.1)
+    with pytest.raises(InvalidParameterError, match="speed"):
+        PathFollower(solver, path, -0.1)
+    with pytest.raises(InvalidParameterError, match="speed"):
+        PathFollower(solver, path, lambda s: math.nan).run(Q0, 0.01)
+    with pytest.raises(ShapeError, match="q0"):
+        PathFollower(solver, path, 0.1).run(Q0[:6], 0.01)
+    with pytest.raises(InvalidParameterError, match="dt"):
+        PathFollower(solver, path, 0.1).run(Q0, 0.01, dt=0.1)
     with pytest.raises(InvalidParameterError, match="end_pose"):
         StraightPath(START, START)
     assert pose_error(START, START) == pytest.approx(np.zeros(6), abs=1e-15)

@@ -219,7 +219,11 @@ class PathFollower:
         self.arm = solver.arm
         self.gain = check_real(gain, "gain", minimum=0.0, allow_minimum=True)
         self.pass_tolerance = check_real(pass_tolerance, "pass_tolerance", minimum=0.0)
-        self._speed = speed if callable(speed) else (lambda s, v=float(speed): v)
+        if callable(speed):
+            self._speed = speed
+        else:
+            nominal = check_real(speed, "speed", minimum=0.0, allow_minimum=True)
+            self._speed = lambda s: nominal
         options = {
             "n": solver.n,
             "regularization": solver.regularization,
@@ -283,7 +287,10 @@ class PathFollower:
         where the motion would leave it)."""
         if not self.path.s_start <= s <= self.path.s_end:
             return 0.0
-        return float(self._speed(s))
+        value = float(self._speed(s))
+        if not (math.isfinite(value) and value >= 0.0):
+            raise InvalidParameterError("speed", value, f"must be finite and >= 0 (at s = {s:g})")
+        return value
 
     def _clamp(self, mode: _Mode, s: float) -> float | None:
         """The turning contact ahead that s must not run past before the elbow has reached
