@@ -247,3 +247,69 @@ def test_a_corner_on_the_boundary_is_a_turning_contact():
         return start + np.outer(np.atleast_1d(s), u)
 
     assert [c.kind for c in find_boundary_contacts(ARM, line, 0.0, 0.5)] == ["transversal"]
+
+
+def _flat_contact(order, k):
+    """A wrist path r(s) = R - k s^order along a great circle: a contact of that order at 0."""
+    reach = ARM.outer_reach
+    e1 = np.array([0.6, 0.3, 0.74]) / np.linalg.norm([0.6, 0.3, 0.74])
+    e2 = np.cross(e1, [0.0, 0.0, 1.0])
+    e2 /= np.linalg.norm(e2)
+
+    def path(s):
+        s = np.atleast_1d(s)[:, None]
+        return ARM.shoulder + (reach - k * s**order) * (
+            np.cos(s / reach) * e1 + np.sin(s / reach) * e2
+        )
+
+    return path
+
+
+@pytest.mark.parametrize("order, k", [(2, 0.5), (4, 5.0), (6, 50.0)])
+def test_flat_tangent_contacts_are_one_tangent_contact(order, k):
+    """4th- and 6th-order contacts grow faster than quadratically: tangent, one each (g is at
+    round-off along +-1 mm of the 6th-order one; that run of 0s is one contact)."""
+    path = _flat_contact(order, k)
+    contacts = find_boundary_contacts(ARM, path, -0.3, 0.3)
+    assert [c.kind for c in contacts] == ["tangent"]
+    assert abs(contacts[0].s) < 2e-3
+    factor = TangentFactor(ARM, path, contacts[0], s4_sign=1)
+    assert np.all(np.isfinite(factor.radial_velocity_over_s4(np.linspace(-0.2, 0.2, 41), 1.0)))
+
+
+@pytest.mark.parametrize("samples", [401, 40_001, 400_001])
+def test_the_kind_does_not_depend_on_the_sampling(samples):
+    """The growth test reads g where it is far above round-off, not at a grid step: a tangent
+    circle of radius 0.949 m (almost the outer sphere) stays tangent at any sampling."""
+    _, path, _ = _circle(ARM, 0.949)
+    assert [c.kind for c in find_boundary_contacts(ARM, path, -0.3, 0.3, samples=samples)] == [
+        "tangent"
+    ]
+
+
+def test_a_path_that_ends_on_the_boundary_with_a_radial_speed_is_transversal():
+    """Nothing continues after the contact, so it is not a turning one."""
+    u = np.array([0.5, -0.6, 0.6]) / np.linalg.norm([0.5, -0.6, 0.6])
+
+    def line(s):
+        return ARM.shoulder + np.outer(ARM.outer_reach - 0.2 + np.atleast_1d(s), u)
+
+    contacts = find_boundary_contacts(ARM, line, 0.0, 0.2)
+    assert [(c.kind, round(c.s, 12)) for c in contacts] == [("transversal", 0.2)]
+
+
+def test_a_tangent_contact_next_to_an_exit_still_has_a_factor():
+    """The band is found by search (g >= 1e-6, else 1e-8, 1e-10): a contact 2.5 mm from a
+    transversal one no longer refuses its factor."""
+    reach = ARM.outer_reach
+    e1, e2 = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+
+    def path(s):
+        s = np.atleast_1d(s)[:, None]
+        radius = reach - 5.0 * s**2 + 2000.0 * np.maximum(s, 0.0) ** 3
+        return ARM.shoulder + radius * (np.cos(s / reach) * e1 + np.sin(s / reach) * e2)
+
+    contacts = find_boundary_contacts(ARM, path, -0.05, 0.02)
+    assert [c.kind for c in contacts] == ["tangent", "transversal"]
+    factor = TangentFactor(ARM, path, contacts[0], s4_sign=1)
+    assert 0.0 < factor.band < 2.5e-3

@@ -16,7 +16,7 @@ from srsik.flange_paths import (
     WristPath,
     pose_distance,
 )
-from srsik.rotations import exp_so3, log_so3
+from srsik.rotations import exp_so3, log_so3, rotation_angle
 
 ARM = srsik.SRSArm.paper()
 Q0 = np.radians([70.0, 20.0, 20.0, 50.0, 50.0, 20.0, 0.0])
@@ -112,11 +112,39 @@ def test_bad_paths_are_refused():
         SplinePath([[0, 0, 0], [1, 0, 0]], np.eye(2))
     with pytest.raises(InvalidParameterError, match="no rotation"):
         SplinePath([[0, 0, 0], [1, 0, 0]], [np.eye(3), 2 * np.eye(3)])
-    with pytest.raises(InvalidParameterError, match="pi/2 per step"):
+    with pytest.raises(InvalidParameterError, match="pi/2 or more between"):
         SplinePath([[0, 0, 0], [1, 0, 0]], [np.eye(3), exp_so3(np.array([2.0, 0, 0]))])
+    quarter = [exp_so3(np.array([0.0, 0.0, 0.45 * k * np.pi])) for k in range(5)]
+    with pytest.raises(InvalidParameterError, match="3 pi / 2 or more"):
+        SplinePath(np.outer(np.arange(5.0), [1.0, 0.0, 0.0]), quarter)
     away = START.copy()
     away[:3, 3] += 0.1
     with pytest.raises(InvalidParameterError, match="segment 1 starts"):
         CompositePath([StraightPath(START, away), StraightPath(START, away)])
     with pytest.raises(InvalidParameterError, match="empty"):
         CompositePath([])
+    scaled = START.copy()
+    scaled[:3, :3] *= 1.5
+    with pytest.raises(InvalidParameterError, match="rigid transform"):
+        StraightPath(scaled, away)
+    mirrored = START.copy()
+    mirrored[:3, 0] *= -1.0
+    with pytest.raises(InvalidParameterError, match="rigid transform"):
+        ArcPath(mirrored, [0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 1.0)
+    with pytest.raises(InvalidParameterError, match="axis"):
+        ArcPath(START, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], 1.0)
+
+
+def test_a_spline_turns_the_short_way_past_pi():
+    """Waypoints 0, 0.45 pi, 0.9 pi, -0.9 pi (= 1.1 pi) about z: the last piece turns 0.2 pi,
+    not 1.8 pi the other way (the rotation vectors are unwrapped), and every waypoint is met."""
+    z = np.array([0.0, 0.0, 1.0])
+    rotations = [exp_so3(angle * np.pi * z) for angle in (0.0, 0.45, 0.9, -0.9)]
+    path = SplinePath(np.outer(np.arange(4.0), [1.0, 0.0, 0.0]), rotations)
+    for knot, rotation in zip(path.knots, rotations, strict=True):
+        assert rotation_angle(path.pose(knot)[:3, :3] @ rotation.T) < 1e-12
+    for s in np.linspace(path.knots[2], path.knots[3], 21):
+        turned = path.pose(s)[:3, :3]
+        assert rotation_angle(turned @ rotations[2].T) <= 0.21 * np.pi
+        assert rotation_angle(turned @ rotations[3].T) <= 0.21 * np.pi
+        assert path.tangent(s) == pytest.approx(_differences(path, s), abs=2e-8)

@@ -16,6 +16,7 @@ from srsik.following import (
     POLICIES,
     ArcPath,
     CallablePath,
+    CompositePath,
     PathFollower,
     StraightPath,
     pose_error,
@@ -134,6 +135,13 @@ def test_the_follower_refuses_bad_arguments():
         PathFollower(solver, path, 0.1).run(Q0[:6], 0.01)
     with pytest.raises(InvalidParameterError, match="dt"):
         PathFollower(solver, path, 0.1).run(Q0, 0.01, dt=0.1)
+    with pytest.raises(InvalidParameterError, match="s0"):
+        PathFollower(solver, path, 0.1).run(Q0, 0.01, s0=path.s_end + 0.1)
+    with pytest.raises(InvalidParameterError, match="must return a number"):
+        PathFollower(solver, path, lambda s: None).run(Q0, 0.01)
+    scaled = CallablePath(lambda s: np.diag([1.5, 1.5, 1.5, 1.0]) @ START, 0.0, 1.0)
+    with pytest.raises(InvalidParameterError, match="rigid transform"):
+        PathFollower(solver, scaled, 0.1)
     with pytest.raises(InvalidParameterError, match="end_pose"):
         StraightPath(START, START)
     assert pose_error(START, START) == pytest.approx(np.zeros(6), abs=1e-15)
@@ -321,3 +329,56 @@ def test_without_the_path_factor_a_tangent_path_stalls():
     contact = follower.contacts[0].s
     assert run.s.max() < contact and run.scale.min() > 0.0 and run.scale[-1] < 0.01
     assert np.all(run.elbow_index > 0.0) and run.events == ()
+
+
+def test_a_corner_inside_the_workspace_is_not_straddled():
+    """A joint of a CompositePath away from the boundary: the tangent jumps there, and the
+    step is split at it (RK4 across it left 1.8e-4 m at dt = 4 ms)."""
+    middle, end = START.copy(), START.copy()
+    middle[:3, 3] += [0.1, 0.0, 0.0]
+    end[:3, 3] = middle[:3, 3] + [0.0, 0.1, 0.0]
+    path = CompositePath([StraightPath(START, middle), StraightPath(middle, end)])
+    follower = PathFollower(srsik.SingularityConsistentSolver(ARM), path, 0.2)
+    run = follower.run(Q0, 1.1, dt=4e-3)
+    assert follower.contacts == [] and run.s[-1] == pytest.approx(0.2, abs=1e-12)
+    assert run.position_error.max() < 1e-8 and run.orientation_error.max() < 1e-8
+
+
+def test_a_reflected_motion_runs_back_through_a_tangent_window():
+    """A line tangent to the inner boundary that later leaves the workspace: forwards through
+    the tangent window (b = 1), reflected at the exit, and backwards through the window again
+    (b = -1 there, the path factor acting), each change logged once."""
+    path, q0 = following_cases.inner_tangent_line(
+        ARM, [0.8, -0.5, 0.1], [0.4, 0.7, -0.3], before=0.25, after=1.0
+    )
+    follower = PathFollower(srsik.SingularityConsistentSolver(ARM), path, 0.2)
+    assert [c.kind for c in follower.contacts] == ["tangent", "transversal"]
+    run = follower.run(q0, 13.0, dt=4e-3)
+    kinds = [e.kind for e in run.events]
+    assert kinds == ["tangent", "tangent_done", "reflect", "tangent", "tangent_done"]
+    back = run.path_factor & (run.time > run.events[2].time)
+    assert back.any() and np.all(run.scale[back] == -1.0)
+    assert run.s[-1] == 0.0 and run.position_error.max() < 1e-8
+
+
+def test_a_start_on_a_tangent_contact_with_the_elbow_straight():
+    """q0 with S4 = 0 exactly at the contact: the path factor takes over at once and the arm
+    leaves on the other branch of the solver's elbow_sign, at full speed."""
+    path, q0 = following_cases.tangent_circle(
+        ARM, 0.3, [0.6, 0.3, 0.74], [0.3, -1.0, 0.2], angle_before=0.0, angle_after=1.0
+    )
+    q0[3] = 0.0  # the IK's q4 is sqrt(round-off), 4e-8: straight exactly
+    follower = PathFollower(srsik.SingularityConsistentSolver(ARM), path, 0.2)
+    run = follower.run(q0, path.s_end / 0.2 + 0.1, dt=4e-3)
+    assert run.events[0].kind == "tangent" and run.events[0].time == 0.0
+    assert np.all(run.scale == 1.0) and run.elbow_index[-1] < -0.5
+    assert run.s[-1] == pytest.approx(path.s_end, abs=1e-12)
+    # Straightening the IK's elbow moved the wrist 2e-8 m off the contact; the loop removes it.
+    assert run.position_error.max() == run.position_error[0] < 1e-7
+    assert run.position_error[-1] < 1e-10
+
+
+def test_the_last_sample_is_stamped_at_the_duration():
+    line = StraightPath(START, ARM.fk(Q0 + 0.1))
+    run = PathFollower(srsik.SingularityConsistentSolver(ARM), line, 0.1).run(Q0, 0.0105, 0.002)
+    assert run.time[-1] == 0.0105 and run.s[-1] == pytest.approx(0.1 * 0.0105, rel=1e-12)

@@ -113,7 +113,8 @@ def find_boundary_contacts(
                 )
         # Tangent candidates: interior local minima, and runs of 0s, with +1 on both sides.
         minima = np.flatnonzero((values[1:-1] <= values[:-2]) & (values[1:-1] <= values[2:]))
-        candidates = [(int(i), int(i) + 2) for i in minima]
+        # A minimum inside a run of 0s (round-off along a flat contact) is that run's.
+        candidates = [(int(i), int(i) + 2) for i in minima if side[i + 1] != 0]
         candidates += _zero_runs(side)
         found: list[float] = []
         for low, high in candidates:
@@ -132,25 +133,43 @@ def find_boundary_contacts(
     return sorted(contacts, key=lambda contact: contact.s)
 
 
-#: g(s0 + d) / g(s0 + d / 8) is 64 on a side where g grows quadratically (a tangent contact)
-#: and 8 where it grows linearly (a corner); the split is their geometric mean.
+#: g(s0 + d) / g(s0 + d / 8) is 64 on a side where g grows quadratically (a tangent contact;
+#: 4096 for a flat, 4th-order one) and 8 where it grows linearly (a corner); the split is the
+#: geometric mean of 64 and 8.
 _QUADRATIC_GROWTH = math.sqrt(64.0 * 8.0)
+
+#: The growth test reads g where it is at least this (far above its ~1e-16 round-off, so that
+#: neither round-off nor the contact's own location error, ~1e-8 in s at a double zero, can
+#: decide it).
+_GROWTH_LEVEL = 1e-8
 
 
 def _touch_kind(
     g: Callable[[np.ndarray], np.ndarray], s: float, spacing: float, s_start: float, s_end: float
 ) -> str:
-    """``"tangent"`` if g grows quadratically on both sides of its zero at s, else
-    ``"turning"`` (a corner on the boundary: g has a nonzero one-sided slope)."""
+    """``"tangent"`` if g grows at least quadratically on both sides of its zero at s,
+    ``"turning"`` if it grows linearly on one (a corner on the boundary, the path continuing
+    inside), ``"transversal"`` if the contact ends the range and g grows linearly on its one
+    side (the path arrives with a radial speed and stops there).
+
+    On each side d starts at the grid step and doubles until g(s +- d) >= _GROWTH_LEVEL."""
+    linear_sides, sides = 0, 0
     for side in (-1.0, 1.0):
-        far = s + side * spacing
-        if not s_start <= far <= s_end:
-            continue  # the contact is at an end of the range: judge it by the other side
-        near = s + side * spacing / 8.0
-        g_far, g_near = (float(value) for value in g(np.array([far, near])))
+        room = (s - s_start) if side < 0 else (s_end - s)
+        distance = spacing
+        while distance < room and float(g(np.array([s + side * distance]))[0]) < _GROWTH_LEVEL:
+            distance *= 2.0
+        if distance > room:
+            continue  # the contact is (next to) an end of the range: judge the other side
+        sides += 1
+        g_far, g_near = (
+            float(v) for v in g(np.array([s + side * distance, s + side * distance / 8]))
+        )
         if g_near > 0.0 and g_far / g_near < _QUADRATIC_GROWTH:
-            return "turning"
-    return "tangent"
+            linear_sides += 1
+    if linear_sides == 0:
+        return "tangent"
+    return "turning" if sides == 2 else "transversal"
 
 
 def _zero_runs(side: np.ndarray) -> list[tuple[int, int]]:
@@ -209,8 +228,8 @@ class TangentFactor:
         s4_sign: sigma: the sign of S4 for s > contact.s (the elbow branch after the contact).
         derivative: dp/ds, parameters (N,) -> (N, 3); central differences of ``path`` if None.
         band: Half-width (in s) of the interval around the contact where h' is interpolated
-            from four accurate values outside it (there g is at round-off level); chosen from
-            the contact's curvature when None, so that g >= 1e-6 at its edges.
+            from four accurate values outside it (there g is at round-off level); when None,
+            the smallest with g >= 1e-6 at its edges (1e-8 or 1e-10 next to another contact).
     """
 
     def __init__(
@@ -231,16 +250,40 @@ class TangentFactor:
         self.arm, self.path, self.contact, self.s4_sign = arm, path, contact, int(s4_sign)
         self._derivative = derivative
         if band is None:
-            # g ~ c (s - s0)^2: c from g at a coarse step (g is far above round-off there).
-            step = 1e-2
-            points = path(np.array([contact.s - step, contact.s + step]))
-            curvature = float(np.mean(boundary_function(arm, points, contact.boundary))) / step**2
-            if not curvature > 0.0:
-                raise InvalidParameterError("contact", contact, "g does not grow around it")
-            band = math.sqrt(1e-6 / curvature)
+            band = self._band()
         self.band = check_real(band, "band", minimum=0.0)
         edge = self.contact.s + self.band * np.array([-2.0, -1.0, 1.0, 2.0])
         self._edge_nodes, self._edge_slopes = edge, self._root_slope_outside(edge)
+
+    def _band(self) -> float:
+        """The smallest d with g(s0 +- d) and g(s0 +- 2 d) >= 1e-6 (else 1e-8, 1e-10: a
+        contact with another one close by), found by doubling from 1e-9 and bisecting: any
+        order of contact (g ~ c (s - s0)^2, or flatter)."""
+
+        def g(s: float) -> float:
+            point = self.path(np.array([s]))
+            return float(boundary_function(self.arm, point, self.contact.boundary)[0])
+
+        s0 = self.contact.s
+        for level in (1e-6, 1e-8, 1e-10):
+            distances = []
+            for side in (-1.0, 1.0):
+                low, high = 0.0, 1e-9
+                while high < 0.5 and g(s0 + side * high) < level:
+                    low, high = high, 2.0 * high
+                if high >= 0.5:
+                    break
+                for _ in range(40):
+                    middle = 0.5 * (low + high)
+                    low, high = (middle, high) if g(s0 + side * middle) < level else (low, middle)
+                distances.append(high)
+            if len(distances) == 2:
+                band = max(distances)
+                if all(g(s0 + side * k * band) > 0.0 for side in (-1.0, 1.0) for k in (1, 2)):
+                    return band
+        raise InvalidParameterError(
+            "contact", self.contact, "g does not grow to 1e-10 within 0.5 of s on both sides"
+        )
 
     def _velocity(self, s: np.ndarray) -> np.ndarray:
         if self._derivative is not None:

@@ -36,6 +36,22 @@ if TYPE_CHECKING:
     from scipy.interpolate import CubicSpline
 
 
+def check_pose(pose: ArrayLike, name: str) -> np.ndarray:
+    """``pose`` as a (4, 4) float array if it is a finite rigid transform (rotation to 1e-9,
+    last row [0, 0, 0, 1]); InvalidParameterError naming ``name`` otherwise."""
+    matrix = np.array(pose, dtype=float)
+    if matrix.shape != (4, 4) or not np.all(np.isfinite(matrix)):
+        raise InvalidParameterError(name, pose, "must be a finite (4, 4) transform")
+    rotation = matrix[:3, :3]
+    if (
+        not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-9)
+        or np.linalg.det(rotation) < 0.0
+        or not np.array_equal(matrix[3], [0.0, 0.0, 0.0, 1.0])
+    ):
+        raise InvalidParameterError(name, pose, "is not a rigid transform (rotation, then 0 0 0 1)")
+    return matrix
+
+
 class FlangePath(Protocol):
     """A flange pose along a path parameter s in [s_start, s_end]."""
 
@@ -56,8 +72,8 @@ class StraightPath:
     it; the orientation turns at a constant rate about one axis (R(s) = exp(w s / L) R0)."""
 
     def __init__(self, start_pose: ArrayLike, end_pose: ArrayLike) -> None:
-        self.start = np.array(start_pose, dtype=float)
-        end = np.array(end_pose, dtype=float)
+        self.start = check_pose(start_pose, "start_pose")
+        end = check_pose(end_pose, "end_pose")
         self.direction = end[:3, 3] - self.start[:3, 3]
         length = float(np.linalg.norm(self.direction))
         if length == 0.0:
@@ -104,9 +120,11 @@ class ArcPath:
         *,
         rotate: bool = False,
     ) -> None:
-        self.start = np.array(start_pose, dtype=float)
+        self.start = check_pose(start_pose, "start_pose")
         self.center = as_vector(center, "center", (3,))
         axis = as_vector(axis, "axis", (3,))
+        if not np.linalg.norm(axis) > 0.0:
+            raise InvalidParameterError("axis", axis, "must not be zero")
         self.axis = axis / np.linalg.norm(axis)
         lever = self.start[:3, 3] - self.center
         lever -= (lever @ self.axis) * self.axis
@@ -225,9 +243,11 @@ class SplinePath:
     Positions: a cubic spline (scipy ``CubicSpline``). Orientations: one held along the path,
     or R(s) = exp(phi(s)) R_0 with phi a cubic spline of the waypoints' rotation vectors
     phi_i = log(R_i R_0^T) from the first one (continuous angular velocity and acceleration;
-    the angular velocity is J_l(phi) phi', :func:`srsik.rotations.left_jacobian_so3`). Each
-    waypoint must be turned less than pi from the first, and consecutive ones less than pi/2
-    from each other, so that the rotation vectors are unambiguous.
+    the angular velocity is J_l(phi) phi', :func:`srsik.rotations.left_jacobian_so3`). Of the
+    rotation vectors (theta + 2 pi k) a of each waypoint, phi_i is the one nearest phi_(i-1),
+    so the tool turns the short way between waypoints also past pi. Consecutive waypoints must
+    be turned less than pi/2 from each other, and each less than 3 pi / 2 from the first (J_l
+    is singular at |phi| = 2 pi).
 
     Args:
         positions: Waypoint positions (N, 3), world frame, m, N >= 2, no two consecutive equal.
@@ -266,12 +286,15 @@ class SplinePath:
             ):
                 raise InvalidParameterError("orientations", orientations, f"[{k}] is no rotation")
         self._first = rotations[0]
-        turns = np.array([log_so3(rotation @ self._first.T) for rotation in rotations])
         pairs = zip(rotations[:-1], rotations[1:], strict=True)
-        steps = [rotation_angle(b @ a.T) for a, b in pairs]
-        if np.max(np.linalg.norm(turns, axis=1)) >= math.pi - 1e-6 or max(steps) >= math.pi / 2:
+        if max(rotation_angle(b @ a.T) for a, b in pairs) >= math.pi / 2:
             raise InvalidParameterError(
-                "orientations", orientations, "turn pi or more from the first, or pi/2 per step"
+                "orientations", orientations, "turn pi/2 or more between two waypoints"
+            )
+        turns = _unwrapped_rotation_vectors(rotations)
+        if np.max(np.linalg.norm(turns, axis=1)) >= 1.5 * math.pi:
+            raise InvalidParameterError(
+                "orientations", orientations, "turn 3 pi / 2 or more from the first waypoint"
             )
         self._held = not np.any(turns)
         self._turns = _Cubic(CubicSpline(knots, turns, bc_type=end_conditions))
@@ -294,6 +317,21 @@ class SplinePath:
         if self._held:
             return np.concatenate([velocity, np.zeros(3)])
         return np.concatenate([velocity, left_jacobian_so3(self._turns(s)) @ self._turns(s, 1)])
+
+
+def _unwrapped_rotation_vectors(rotations: np.ndarray) -> np.ndarray:
+    """phi_i with exp(phi_i) R_0 = R_i, each the equivalent (theta + 2 pi k) a nearest
+    phi_(i-1) (phi_0 = 0), (N, 3)."""
+    turns = np.zeros((len(rotations), 3))
+    for i in range(1, len(rotations)):
+        vector = log_so3(rotations[i] @ rotations[0].T)
+        angle = float(np.linalg.norm(vector))
+        if angle > 0.0:
+            axis = vector / angle
+            candidates = [(angle + 2.0 * math.pi * k) * axis for k in (-1, 0, 1)]
+            vector = min(candidates, key=lambda c: float(np.linalg.norm(c - turns[i - 1])))
+        turns[i] = vector
+    return turns
 
 
 class _Cubic:

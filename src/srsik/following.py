@@ -55,6 +55,7 @@ from srsik.flange_paths import (
     SplinePath,
     StraightPath,
     WristPath,
+    check_pose,
 )
 from srsik.rotations import cross, log_so3
 from srsik.scaling import region_threshold
@@ -174,6 +175,8 @@ class _Mode:
     held: bool = False
     passed: set[float] = field(default_factory=set)  # turning contacts already resolved
     ends: bool = True  # stop at the path's ends (off inside the sub-step that reaches one)
+    moving: int = 1  # sign of s-dot in the SC mode at the last sample (-1: reflected)
+    below: float | None = None  # read the tangent just below this joint of the path
 
 
 class PathFollower:
@@ -190,7 +193,8 @@ class PathFollower:
         at_boundary: ``"reflect"``, ``"hold"`` or ``"pass"`` (module docstring).
         contact_samples: Samples of the wrist path for the contact search.
         pass_tolerance: A b sign change within this distance (in s) of a turning contact is
-            that contact (the policy applies to it); elsewhere "pass" holds.
+            that contact (the policy applies to it; a radial tracking error makes the elbow
+            straighten a little before the corner); elsewhere "pass" holds.
         path_factor: Use the path's own factor at tangent contacts (default). False treats
             them like the SC rule alone does (for comparison: b -> 0 at the contact).
     """
@@ -204,7 +208,7 @@ class PathFollower:
         gain: float = 10.0,
         at_boundary: str = "reflect",
         contact_samples: int = 4001,
-        pass_tolerance: float = 1e-3,
+        pass_tolerance: float = 1e-2,
         path_factor: bool = True,
     ) -> None:
         if not isinstance(solver, SingularityConsistentSolver) or solver.rule != (
@@ -241,6 +245,8 @@ class PathFollower:
         )
         self.threshold = region_threshold(solver.n)
         self._flange_pose = compiled.flange_pose_function(self.arm, solver.backend)
+        for end in (path.s_start, path.s_end):
+            check_pose(path.pose(end), f"path.pose({end:g})")
         self.wrist_path = WristPath(self.arm, path)
         samples = check_integer(contact_samples, "contact_samples", 3, 10**7)
         self.contacts = find_boundary_contacts(
@@ -248,6 +254,9 @@ class PathFollower:
         )
         self.windows = self._tangent_windows(samples) if path_factor else ()
         self.turning = sorted(c.s for c in self.contacts if c.kind == "turning")
+        corners = getattr(path, "corners", None)
+        self._corners = np.sort(np.asarray([] if corners is None else corners, dtype=float))
+        self._corner_set = {float(c) for c in self._corners}
 
     # ------------------------------------------------------------------ geometry
     def _tangent_windows(self, samples: int) -> tuple[TangentWindow, ...]:
@@ -287,7 +296,12 @@ class PathFollower:
         where the motion would leave it)."""
         if not self.path.s_start <= s <= self.path.s_end:
             return 0.0
-        value = float(self._speed(s))
+        raw = self._speed(s)
+        try:
+            value = float(raw)
+        except (TypeError, ValueError):
+            message = f"must return a number (at s = {s:g})"
+            raise InvalidParameterError("speed", raw, message) from None
         if not (math.isfinite(value) and value >= 0.0):
             raise InvalidParameterError("speed", value, f"must be finite and >= 0 (at s = {s:g})")
         return value
@@ -310,6 +324,8 @@ class PathFollower:
         clamp = self._clamp(mode, s)
         if clamp is not None and s_eval >= clamp and mode.window is None:
             s_eval = math.nextafter(clamp, -math.inf)  # the incoming tangent of the corner
+        if mode.below is not None:
+            s_eval = min(s_eval, math.nextafter(mode.below, -math.inf))
         target, pose = path.pose(s_eval), self._flange_pose(q)
         error = pose_error(target, pose)
         speed = self.speed(s_eval)
@@ -373,36 +389,61 @@ class PathFollower:
         s = s + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
         return q, s
 
+    def _bounds(self, mode: _Mode, s: float, s_rate: float) -> tuple[float, float]:
+        """How far s may run in one (sub-)step: the path's ends, the turning contact it waits
+        at, and the next joint of a CompositePath in the direction of motion (a jump of the
+        tangent, which RK4 must not straddle either)."""
+        low, high = self.path.s_start, self.path.s_end
+        clamp = self._clamp(mode, s)
+        if clamp is not None:
+            high = min(high, clamp)
+        if s_rate > 0.0:
+            ahead = self._corners[self._corners > s]
+            if ahead.size:
+                high = min(high, float(ahead[0]))
+        elif s_rate < 0.0:
+            behind = self._corners[self._corners < s]
+            if behind.size:
+                low = max(low, float(behind[-1]))
+        return low, high
+
     def _advance(
         self, q: np.ndarray, s: float, h: float, k1: tuple[np.ndarray, float], mode: _Mode
     ) -> tuple[np.ndarray, float]:
-        """One RK4 step of (q, s); a step that would carry s past an end of the path (or a
-        corner "pass" waits at) is split there: the path speed stops, a discontinuity RK4
-        must not straddle."""
-        start, end = self.path.s_start, self.path.s_end
-        clamp = self._clamp(mode, s)
-        if clamp is not None:
-            end = min(end, clamp)
+        """One RK4 step of (q, s), split where s reaches an end of the path, the corner a
+        turning contact makes s wait at, or a joint of a CompositePath (:meth:`_bounds`): the
+        speed stops, or the tangent jumps, there, and RK4 must not straddle either. A sub-step
+        up to a joint, or away from one backwards, reads the tangent just below it."""
         remaining = h
-        for _ in range(4):
+        for _ in range(8):
+            if s in self._corner_set and k1[1] < 0.0:  # backwards from a joint: the segment below
+                k1 = self.rates(q, s, replace(mode, below=s))[:2]
+            low, high = self._bounds(mode, s, k1[1])
             predicted = s + remaining * k1[1]
-            if k1[1] == 0.0 or start <= predicted <= end:
+            if k1[1] == 0.0 or low <= predicted <= high:
                 break
-            target = end if predicted > end else start
+            target = high if predicted > high else low
             h_event = min(max((target - s) / k1[1], 0.0), remaining)
-            if h_event > 0.0:  # up to the end: the speed is the path's until s reaches it
-                q, s = self._rk4(q, s, h_event, k1, replace(mode, ends=False))
+            below = target if target in self._corner_set and k1[1] > 0.0 else None
+            if h_event > 0.0:  # up to the bound: the speed and tangent are those before it
+                q, s = self._rk4(q, s, h_event, k1, replace(mode, ends=False, below=below))
             remaining -= h_event
-            # The linear prediction puts s on the end (to round-off) where b and the speed
+            # The linear prediction puts s on the bound (to round-off) where b and the speed
             # are constant; where b changes (a corner, b -> 0) s falls short and stays where
             # RK4 put it, and the next split goes on from there.
-            if abs(s - target) <= 1e-12 * max(1.0, abs(target)) or not start <= s <= end:
+            if abs(s - target) <= 1e-12 * max(1.0, abs(target)) or not low <= s <= high:
                 s = target
             if remaining <= 0.0:
-                return q, min(max(s, start), end)
+                return q, self._clip(mode, s)
             k1 = self.rates(q, s, mode)[:2]
         q, s = self._rk4(q, s, remaining, k1, mode)
-        return q, min(max(s, start), end)
+        return q, self._clip(mode, s)
+
+    def _clip(self, mode: _Mode, s: float) -> float:
+        """s within the path, and not past the corner a turning contact makes it wait at."""
+        clamp = self._clamp(mode, s)
+        high = self.path.s_end if clamp is None else min(self.path.s_end, clamp)
+        return min(max(s, self.path.s_start), high)
 
     def _update_mode(
         self, mode: _Mode, q: np.ndarray, s: float, b: float, t: float, events: list[FollowEvent]
@@ -410,25 +451,30 @@ class PathFollower:
         """Mode changes at a sample (between steps): tangent windows, reflect/hold/pass.
 
         Returns (s, changed): s may snap onto a turning contact that "pass" crosses."""
-        s4 = math.sin(float(self.arm.to_model(q)[3]))
+        s4 = _s4(self.arm, q)
         if mode.window is not None:
             window = mode.window
             if window.s_low < s < window.s_high:
                 return s, False
             mode.window = None  # leave: the SC solver takes over on the branch we now run on
             mode.branch = mode.direction * (1 if s4 >= 0.0 else -1)
+            mode.moving = mode.direction
             events.append(FollowEvent(t, s, "tangent_done", mode.branch, window.contact.s))
+            for other in self.windows:  # two windows that meet: straight into the next one
+                if other is not window and other.s_low <= s <= other.s_high:
+                    self._enter(mode, other, s, s4, mode.direction, t, events)
             return s, True
         for window in self.windows:
-            if window.s_low < s < window.s_high and b != 0.0:
-                mode.window = window
-                mode.direction = 1 if b > 0.0 else -1
-                side = 1 if s > window.contact.s else -1
-                mode.sigma = side * (1 if s4 >= 0.0 else -1)
-                events.append(FollowEvent(t, s, "tangent", mode.branch, window.contact.s))
+            if window.s_low < s < window.s_high:
+                self._enter(mode, window, s, s4, -1 if b < 0.0 else 1, t, events)
                 return s, True
         if b > 0.0:
+            if mode.moving < 0:  # a reflected motion turns forwards again
+                events.append(FollowEvent(t, s, "reflect", mode.branch, self._nearest_contact(s)))
+            mode.moving = 1
             return s, False
+        if mode.moving < 0:
+            return s, False  # still running back after a reflection
         near = [c for c in self.turning if c not in mode.passed]
         near = [c for c in near if abs(c - s) <= self.pass_tolerance]
         if near:
@@ -445,9 +491,29 @@ class PathFollower:
             contact = self._nearest_contact(s)
             events.append(FollowEvent(t, s, "hold", mode.branch, contact))
             return s, True
-        if b < 0.0 and not (events and events[-1].kind == "reflect"):
+        if b < 0.0:
+            mode.moving = -1
             events.append(FollowEvent(t, s, "reflect", mode.branch, self._nearest_contact(s)))
         return s, False
+
+    def _enter(
+        self,
+        mode: _Mode,
+        window: TangentWindow,
+        s: float,
+        s4: float,
+        direction: int,
+        t: float,
+        events: list[FollowEvent],
+    ) -> None:
+        """Switch to the path factor of ``window``, moving in ``direction`` along s."""
+        mode.window, mode.direction = window, direction
+        side = s - window.contact.s
+        if side != 0.0 and s4 != 0.0:
+            mode.sigma = (1 if side > 0.0 else -1) * (1 if s4 > 0.0 else -1)
+        else:  # at the contact itself: the branch after it is the other one
+            mode.sigma = -mode.branch
+        events.append(FollowEvent(t, s, "tangent", mode.branch, window.contact.s))
 
     def _through_crossing(
         self,
@@ -514,7 +580,11 @@ class PathFollower:
         q = as_vector(q0, "q0", (7,)).copy()
         duration = check_real(duration, "duration", minimum=0.0)
         dt = check_real(dt, "dt", minimum=0.0, maximum=max(duration, 1e-300))
-        s = self.path.s_start if s0 is None else float(s0)
+        s = self.path.s_start if s0 is None else check_real(s0, "s0", minimum=-math.inf)
+        if not self.path.s_start <= s <= self.path.s_end:
+            raise InvalidParameterError(
+                "s0", s0, f"must lie on the path, [{self.path.s_start:g}, {self.path.s_end:g}]"
+            )
         s4 = math.sin(float(self.arm.to_model(q)[3]))
         mode = _Mode(branch=self.solver.elbow_sign if s4 == 0.0 else (1 if s4 > 0.0 else -1))
         steps = int(math.ceil(duration / dt - 1e-9))
@@ -533,7 +603,7 @@ class PathFollower:
         )
         try:
             for k in range(steps + 1):
-                t = k * dt
+                t = min(k * dt, duration)
                 if not mode.held:
                     qdot, s_rate, b = self.rates(q, s, mode)
                     s_new, changed = self._update_mode(mode, q, s, b, t, events)
