@@ -222,7 +222,8 @@ def section(doc: Document, groups: dict[str, dict[str, Any]]) -> None:
         "`pass` exists where the path continues inside the workspace (a turning contact): the "
         "follower flips the branch it runs forward on and continues along the path's next "
         "part; at a transversal contact it holds. At a corner s waits until the elbow is "
-        "straight, so which of these happens never depends on round-off. Measured: "
+        "straight, so that whether the arm reaches S4 = 0 there, and which branch it leaves "
+        "on, does not depend on round-off in the order the two arrive. Measured: "
         + " ".join(_policy_sentence(key, m) for key, m in degenerate.items())
     )
     for result in groups.values():
