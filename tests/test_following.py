@@ -382,3 +382,24 @@ def test_the_last_sample_is_stamped_at_the_duration():
     line = StraightPath(START, ARM.fk(Q0 + 0.1))
     run = PathFollower(srsik.SingularityConsistentSolver(ARM), line, 0.1).run(Q0, 0.0105, 0.002)
     assert run.time[-1] == 0.0105 and run.s[-1] == pytest.approx(0.1 * 0.0105, rel=1e-12)
+
+
+def test_on_the_iiwa_its_velocity_limits_slow_the_path_not_the_direction():
+    """KUKA iiwa 14 with its limits, a tangent circle at 1 m/s: the limit policy's one scale
+    kappa < 1 slows s (s-dot = kappa v), the rates stay within the limits, the path error small
+    and the tangent contact is still passed onto the other branch."""
+    arm = srsik.SRSArm.kuka_iiwa14()
+    path, q0 = following_cases.tangent_circle(
+        arm, 0.25, [0.5, 0.3, 0.8], [0.3, -1.0, 0.2], angle_before=1.0, angle_after=1.0
+    )
+    solver = srsik.SingularityConsistentSolver(arm, limits=srsik.LimitPolicy())
+    follower = PathFollower(solver, path, 1.0)
+    run = follower.run(q0, 1.5, dt=4e-3)
+    assert [c.kind for c in follower.contacts] == ["tangent"]
+    assert run.scale.min() < 0.5 and run.scale.max() == 1.0  # kappa binds on the way
+    assert np.allclose(run.s_rate, run.scale * 1.0 * (run.s < path.s_end), atol=1e-15)
+    assert (np.abs(run.qdot) / arm.max_joint_rates).max() <= 1.0 + 1e-12
+    assert np.all(run.q >= arm.lower_limits) and np.all(run.q <= arm.upper_limits)
+    assert run.s[-1] == pytest.approx(path.s_end, abs=1e-12)
+    assert np.sign(run.elbow_index[0]) == -np.sign(run.elbow_index[-1])
+    assert run.position_error.max() < 1e-7 and run.orientation_error.max() < 1e-7
