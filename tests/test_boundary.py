@@ -313,3 +313,15 @@ def test_a_tangent_contact_next_to_an_exit_still_has_a_factor():
     assert [c.kind for c in contacts] == ["tangent", "transversal"]
     factor = TangentFactor(ARM, path, contacts[0], s4_sign=1)
     assert 0.0 < factor.band < 2.5e-3
+
+
+@pytest.mark.parametrize("beyond", [0.0, 0.1, 0.25, 0.5, 0.75, 1.5])
+def test_a_contact_in_the_last_grid_interval_is_found(beyond):
+    """A tangent circle that ends ``beyond`` grid steps past its contact: the minimum lies at
+    the range's last grid point or inside the last interval, and is still a contact."""
+    _, path, _ = _circle(ARM, 0.3)
+    samples = 4001
+    step = 1.0 / (samples - 1)  # the range is [-0.5 - x, x] with x = beyond * step below
+    end = beyond * step * (1.0 + 0.5 / (samples - 1))
+    contacts = find_boundary_contacts(ARM, path, end - 1.0, end, samples=samples)
+    assert [c.kind for c in contacts] == ["tangent"] and abs(contacts[0].s) < 1e-6

@@ -403,3 +403,66 @@ def test_on_the_iiwa_its_velocity_limits_slow_the_path_not_the_direction():
     assert run.s[-1] == pytest.approx(path.s_end, abs=1e-12)
     assert np.sign(run.elbow_index[0]) == -np.sign(run.elbow_index[-1])
     assert run.position_error.max() < 1e-7 and run.orientation_error.max() < 1e-7
+
+
+def _zigzag(arm, start, step, count, turn, direction, sideways):
+    """A CompositePath of ``count`` short straight segments, zigzagging sideways, the tool
+    turning back and forth."""
+    poses = [start]
+    for k in range(count):
+        pose = poses[-1].copy()
+        pose[:3, 3] += step * np.asarray(direction) + (-1) ** k * np.asarray(sideways)
+        pose[:3, :3] = exp_so3((-1) ** k * turn) @ pose[:3, :3]
+        poses.append(pose)
+    return CompositePath([StraightPath(a, b) for a, b in zip(poses[:-1], poses[1:], strict=True)])
+
+
+def test_many_joints_in_one_step_and_backwards_through_joints():
+    """Steps that cross up to 13 joints (0.3 mm segments at dt = 20 ms), and a reflected motion
+    running back through 15 joints: each crossing is located on the step's own RK4 (regula
+    falsi on the sub-step length), so the errors are integration errors (the first version
+    split by a linear prediction and left 1e-4 m running backwards, 1.7e-3 m at 13 joints)."""
+    q0 = following_cases.start_configuration(ARM, ARM.shoulder + np.array([0.45, 0.1, 0.35]), 1)
+    start = ARM.fk(q0)
+    zigzag = _zigzag(
+        ARM, start, 0.0003, 60, np.array([0.0, 0.0, 0.05]), [0.6, 0.0, 0.0], [0.0, 0.00024, 0.0]
+    )
+    run = PathFollower(srsik.SingularityConsistentSolver(ARM), zigzag, 0.2).run(
+        q0, zigzag.s_end / 0.2 + 0.05, dt=0.02
+    )
+    assert run.s[-1] == pytest.approx(zigzag.s_end, abs=1e-12)
+    assert run.position_error.max() < 1e-7 and run.orientation_error.max() < 1e-6
+    u = np.array([0.5, -0.6, 0.6]) / np.linalg.norm([0.5, -0.6, 0.6])
+    side = following_cases.perpendicular_unit([0.0, 0.0, 1.0], u)
+    q0 = following_cases.start_configuration(ARM, ARM.shoulder + (ARM.outer_reach - 0.2) * u, 1)
+    out = _zigzag(ARM, ARM.fk(q0), 0.013, 26, 0.03 * side, u, 0.004 * side)
+    follower = PathFollower(srsik.SingularityConsistentSolver(ARM), out, 0.2)
+    run = follower.run(q0, 6.0, dt=4e-3)
+    assert [c.kind for c in follower.contacts] == ["transversal"]
+    assert [e.kind for e in run.events] == ["reflect"] and run.s[-1] == 0.0
+    assert run.position_error.max() < 1e-8 and run.orientation_error.max() < 1e-8
+
+
+def test_a_tangent_contact_at_the_end_of_a_path_defined_only_on_its_range():
+    """The band search stays within [s_start, s_end]: a user path that holds its end pose
+    outside its range, ending at (or starting from) its tangent contact, is still followed
+    with the path factor."""
+    for before, after in ((0.8, 0.0), (0.0, 0.8)):
+        arc, q0 = following_cases.tangent_circle(
+            ARM, 0.3, [0.6, 0.3, 0.74], [0.3, -1.0, 0.2], angle_before=before, angle_after=after
+        )
+
+        def clamped(s, arc=arc):
+            return min(max(s, arc.s_start), arc.s_end)
+
+        path = CallablePath(
+            lambda s, arc=arc: arc.pose(clamped(s)),
+            arc.s_start,
+            arc.s_end,
+            tangent=lambda s, arc=arc: arc.tangent(clamped(s)),
+        )
+        follower = PathFollower(srsik.SingularityConsistentSolver(ARM), path, 0.2)
+        assert [c.kind for c in follower.contacts] == ["tangent"] and follower.windows
+        run = follower.run(q0, arc.s_end / 0.2 + 0.1, dt=2e-3)
+        assert np.all(run.scale == 1.0) and run.s[-1] == pytest.approx(arc.s_end, abs=1e-12)
+        assert run.position_error.max() < 1e-8

@@ -115,6 +115,12 @@ def find_boundary_contacts(
         minima = np.flatnonzero((values[1:-1] <= values[:-2]) & (values[1:-1] <= values[2:]))
         # A minimum inside a run of 0s (round-off along a flat contact) is that run's.
         candidates = [(int(i), int(i) + 2) for i in minima if side[i + 1] != 0]
+        # A minimum in the first or last grid interval (a contact next to an end of the range).
+        last = len(values) - 1
+        candidates += [(0, 1)] if values[0] <= values[1] and side[0] != 0 else []
+        candidates += (
+            [(last - 1, last)] if values[last] <= values[last - 1] and side[last] != 0 else []
+        )
         candidates += _zero_runs(side)
         found: list[float] = []
         for low, high in candidates:
@@ -230,6 +236,7 @@ class TangentFactor:
         band: Half-width (in s) of the interval around the contact where h' is interpolated
             from four accurate values outside it (there g is at round-off level); when None,
             the smallest with g >= 1e-6 at its edges (1e-8 or 1e-10 next to another contact).
+        s_range: Where ``path`` is defined; the band is sought within it (default: anywhere).
     """
 
     def __init__(
@@ -241,6 +248,7 @@ class TangentFactor:
         *,
         derivative: WristPath | None = None,
         band: float | None = None,
+        s_range: tuple[float, float] | None = None,
     ) -> None:
         check_arm(arm)
         if contact.kind != "tangent":
@@ -249,40 +257,59 @@ class TangentFactor:
             raise InvalidParameterError("s4_sign", s4_sign, "must be +1 or -1")
         self.arm, self.path, self.contact, self.s4_sign = arm, path, contact, int(s4_sign)
         self._derivative = derivative
+        self.s_range = (-math.inf, math.inf) if s_range is None else s_range
         if band is None:
-            band = self._band()
+            band, edge = self._band()
+        else:
+            edge = self.contact.s + band * np.array([-2.0, -1.0, 1.0, 2.0])
         self.band = check_real(band, "band", minimum=0.0)
-        edge = self.contact.s + self.band * np.array([-2.0, -1.0, 1.0, 2.0])
         self._edge_nodes, self._edge_slopes = edge, self._root_slope_outside(edge)
 
-    def _band(self) -> float:
-        """The smallest d with g(s0 +- d) and g(s0 +- 2 d) >= 1e-6 (else 1e-8, 1e-10: a
-        contact with another one close by), found by doubling from 1e-9 and bisecting: any
-        order of contact (g ~ c (s - s0)^2, or flatter)."""
+    def _band(self) -> tuple[float, np.ndarray]:
+        """(d, the four interpolation nodes): the smallest d with g >= 1e-6 (else 1e-8, 1e-10:
+        a contact with another one close by) at s0 +- d and s0 +- 2 d, found by doubling from
+        1e-9 and bisecting, so any order of contact (g ~ c (s - s0)^2, or flatter). Within
+        ``s_range`` only: a contact with room on one side only (an end of the range, or
+        another contact) gets four nodes there (s0 + d, 2 d, 3 d, 4 d), and the path is never
+        read outside the range."""
 
         def g(s: float) -> float:
             point = self.path(np.array([s]))
             return float(boundary_function(self.arm, point, self.contact.boundary)[0])
 
         s0 = self.contact.s
+        low_end, high_end = self.s_range
+        rooms = {-1.0: min(0.5, s0 - low_end), 1.0: min(0.5, high_end - s0)}
         for level in (1e-6, 1e-8, 1e-10):
-            distances = []
-            for side in (-1.0, 1.0):
-                low, high = 0.0, 1e-9
-                while high < 0.5 and g(s0 + side * high) < level:
-                    low, high = high, 2.0 * high
-                if high >= 0.5:
-                    break
+            distances = {}
+            for side, room in rooms.items():
+                low, high = 0.0, min(1e-9, room)
+                while high < room and g(s0 + side * high) < level:
+                    low, high = high, min(2.0 * high, room)
+                if g(s0 + side * high) < level:
+                    continue  # not within the room on this side
                 for _ in range(40):
                     middle = 0.5 * (low + high)
                     low, high = (middle, high) if g(s0 + side * middle) < level else (low, middle)
-                distances.append(high)
+                distances[side] = high
             if len(distances) == 2:
-                band = max(distances)
-                if all(g(s0 + side * k * band) > 0.0 for side in (-1.0, 1.0) for k in (1, 2)):
-                    return band
+                band = max(distances.values())
+                nodes = s0 + band * np.array([-2.0, -1.0, 1.0, 2.0])
+            elif len(distances) == 1:  # an end of the range (or another contact) on one side
+                ((side, band),) = distances.items()
+                nodes = s0 + side * band * np.array([1.0, 2.0, 3.0, 4.0])
+            else:
+                continue
+            if np.all((nodes >= low_end) & (nodes <= high_end)) and all(
+                g(float(node)) > 0.0 for node in nodes
+            ):
+                return band, nodes
         raise InvalidParameterError(
-            "contact", self.contact, "g does not grow to 1e-10 within 0.5 of s on both sides"
+            "contact",
+            self.contact,
+            "g does not grow to 1e-10 within 0.5 of s around it (a path this short or this "
+            "flat cannot use its factor; PathFollower(..., path_factor=False) follows it with "
+            "the SC scale)",
         )
 
     def _velocity(self, s: np.ndarray) -> np.ndarray:

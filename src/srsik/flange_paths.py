@@ -236,6 +236,26 @@ class CompositePath:
         segment, local = self._locate(s)
         return segment.tangent(local)
 
+    def segment_index(self, s: float, backwards: bool = False) -> int:
+        """The segment s lies in; at a joint, the next one (or the previous one when the
+        motion runs ``backwards``)."""
+        if backwards:
+            k = int(np.searchsorted(self._offsets, s, side="left")) - 1
+        else:
+            k = int(np.searchsorted(self._offsets, s, side="right")) - 1
+        return min(max(k, 0), len(self.segments) - 1)
+
+    def segment_pose(self, k: int, s: float) -> np.ndarray:
+        """Segment k's pose at the composite's s, also beyond the segment's own range (its
+        own continuation: what an integration step that ends on a joint reads)."""
+        segment = self.segments[k]
+        return segment.pose(segment.s_start + (s - self._offsets[k]))
+
+    def segment_tangent(self, k: int, s: float) -> np.ndarray:
+        """Segment k's tangent at the composite's s, also beyond its range."""
+        segment = self.segments[k]
+        return segment.tangent(segment.s_start + (s - self._offsets[k]))
+
 
 class SplinePath:
     """A C2 flange path through waypoints, s = the cumulative chord length between them (m).

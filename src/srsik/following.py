@@ -78,6 +78,9 @@ __all__ = [
 
 POLICIES = ("reflect", "hold", "pass")
 
+#: Events (path ends, a waiting corner, joints of a CompositePath) one step may split at.
+MAX_SPLITS = 64
+
 
 def _s4(arm: SRSArm, q: np.ndarray) -> float:
     """S4 = sin of the model's q4 at robot joints q."""
@@ -176,7 +179,7 @@ class _Mode:
     passed: set[float] = field(default_factory=set)  # turning contacts already resolved
     ends: bool = True  # stop at the path's ends (off inside the sub-step that reaches one)
     moving: int = 1  # sign of s-dot in the SC mode at the last sample (-1: reflected)
-    below: float | None = None  # read the tangent just below this joint of the path
+    segment: int | None = None  # a CompositePath's segment the step reads (continued past it)
 
 
 class PathFollower:
@@ -286,7 +289,12 @@ class PathFollower:
             if k + 1 < len(self.contacts):
                 s_high = min(s_high, 0.5 * (self.contacts[k + 1].s + contact.s))
             factor = TangentFactor(
-                self.arm, self.wrist_path, contact, 1, derivative=self.wrist_path.derivative
+                self.arm,
+                self.wrist_path,
+                contact,
+                1,
+                derivative=self.wrist_path.derivative,
+                s_range=(self.path.s_start, self.path.s_end),
             )
             windows.append(TangentWindow(contact, float(s_low), float(s_high), factor))
         return tuple(windows)
@@ -324,11 +332,15 @@ class PathFollower:
         clamp = self._clamp(mode, s)
         if clamp is not None and s_eval >= clamp and mode.window is None:
             s_eval = math.nextafter(clamp, -math.inf)  # the incoming tangent of the corner
-        if mode.below is not None:
-            s_eval = min(s_eval, math.nextafter(mode.below, -math.inf))
-        target, pose = path.pose(s_eval), self._flange_pose(q)
+        if mode.segment is None:
+            target, tangent = path.pose(s_eval), path.tangent(s_eval)
+        else:  # one segment through the whole step, continued past its joint if need be
+            s_eval = s
+            target = path.segment_pose(mode.segment, s_eval)  # type: ignore[attr-defined]
+            tangent = path.segment_tangent(mode.segment, s_eval)  # type: ignore[attr-defined]
+        pose = self._flange_pose(q)
         error = pose_error(target, pose)
-        speed = self.speed(s_eval)
+        speed = self.speed(min(max(s, path.s_start), path.s_end))  # the profile, on the path
         if mode.window is None:
             solver = self._sc[mode.branch]
             b, _ = solver.scale(float(arm.to_model(q)[3]))
@@ -336,7 +348,7 @@ class PathFollower:
                 speed = 0.0  # at an end of the path, moving out of it: stop there
             # sign(b) keeps the correction stabilising when the motion runs reflected (b < 0).
             feedback = self.gain * (1.0 if b >= 0.0 else -1.0) * error
-            solution = solver.solve(q, speed * path.tangent(s_eval) + feedback)
+            solution = solver.solve(q, speed * tangent + feedback)
             s_rate = solution.scale * speed
             if mode.ends and clamp is not None and s >= clamp and s_rate > 0.0:
                 s_rate = 0.0  # at the corner: wait there until the elbow has crossed
@@ -347,7 +359,6 @@ class PathFollower:
         ):
             speed = 0.0
         s_rate = direction * speed
-        tangent = path.tangent(s_eval)
         wrist_target = arm.wrist_center_from_flange(target)
         wrist_velocity = tangent[:3] - cross(tangent[3:], target[:3, 3] - wrist_target)
         ratio = mode.sigma * mode.window.factor.radial_velocity_over_s4_at(
@@ -412,32 +423,78 @@ class PathFollower:
     ) -> tuple[np.ndarray, float]:
         """One RK4 step of (q, s), split where s reaches an end of the path, the corner a
         turning contact makes s wait at, or a joint of a CompositePath (:meth:`_bounds`): the
-        speed stops, or the tangent jumps, there, and RK4 must not straddle either. A sub-step
-        up to a joint, or away from one backwards, reads the tangent just below it."""
+        speed stops, or the tangent jumps, there, and RK4 must not straddle either.
+
+        Each (sub-)step reads one segment (continued past its joint, so the step's stages are
+        smooth); if s leaves the interval :meth:`_bounds` allows, the time at which it reaches
+        the bound is found by regula falsi on the sub-step's length (exact where b changes
+        within the step, where a linear prediction is not), the state is taken there, and the
+        rest of the step continues from the bound."""
         remaining = h
-        for _ in range(8):
-            if s in self._corner_set and k1[1] < 0.0:  # backwards from a joint: the segment below
-                k1 = self.rates(q, s, replace(mode, below=s))[:2]
+        for _ in range(MAX_SPLITS):
+            pinned = self._pinned(mode, s, k1[1])
+            if pinned.segment is not None and s in self._corner_set:
+                k1 = self.rates(q, s, pinned)[:2]  # at a joint: the segment moved onto
             low, high = self._bounds(mode, s, k1[1])
-            predicted = s + remaining * k1[1]
-            if k1[1] == 0.0 or low <= predicted <= high:
-                break
-            target = high if predicted > high else low
-            h_event = min(max((target - s) / k1[1], 0.0), remaining)
-            below = target if target in self._corner_set and k1[1] > 0.0 else None
-            if h_event > 0.0:  # up to the bound: the speed and tangent are those before it
-                q, s = self._rk4(q, s, h_event, k1, replace(mode, ends=False, below=below))
-            remaining -= h_event
-            # The linear prediction puts s on the bound (to round-off) where b and the speed
-            # are constant; where b changes (a corner, b -> 0) s falls short and stays where
-            # RK4 put it, and the next split goes on from there.
-            if abs(s - target) <= 1e-12 * max(1.0, abs(target)) or not low <= s <= high:
-                s = target
-            if remaining <= 0.0:
+            at_bound = (s <= low and k1[1] <= 0.0) or (s >= high and k1[1] >= 0.0)
+            stepping = pinned if at_bound else replace(pinned, ends=False)
+            q_next, s_next = self._rk4(q, s, remaining, k1, stepping)
+            if at_bound or low <= s_next <= high:
+                return q_next, self._clip(mode, s_next)
+            target = high if s_next > high else low
+            length = self._time_to(q, s, k1, stepping, target, remaining)
+            q, _ = self._rk4(q, s, length, k1, stepping)
+            s, remaining = target, remaining - length
+            if remaining <= 1e-15 * h:
                 return q, self._clip(mode, s)
-            k1 = self.rates(q, s, mode)[:2]
-        q, s = self._rk4(q, s, remaining, k1, mode)
-        return q, self._clip(mode, s)
+            k1 = self.rates(q, s, self._pinned(mode, s, k1[1]))[:2]
+        raise InvalidParameterError(
+            "dt", h, f"makes one step cross more than {MAX_SPLITS} joints of the path"
+        )
+
+    def _pinned(self, mode: _Mode, s: float, s_rate: float) -> _Mode:
+        """``mode`` reading the CompositePath segment s is in (at a joint: the one the motion
+        moves onto); ``mode`` itself for other paths."""
+        if not self._corner_set:
+            return mode
+        index = self.path.segment_index(s, backwards=s_rate < 0.0)  # type: ignore[attr-defined]
+        return replace(mode, segment=index)
+
+    def _time_to(
+        self,
+        q: np.ndarray,
+        s: float,
+        k1: tuple[np.ndarray, float],
+        mode: _Mode,
+        target: float,
+        length: float,
+    ) -> float:
+        """The sub-step length (0, length] at whose end RK4 puts s on ``target``: regula falsi
+        (Illinois) on s(h) - target, to 1e-13 of s or 1e-12 of the step."""
+        low, high = 0.0, length
+        f_low = s - target
+        f_high = self._rk4(q, s, length, k1, mode)[1] - target
+        side = 0
+        for _ in range(60):
+            if high - low <= 1e-12 * length:
+                break
+            middle = (low * f_high - high * f_low) / (f_high - f_low)
+            if not low < middle < high:
+                middle = 0.5 * (low + high)
+            f_middle = self._rk4(q, s, middle, k1, mode)[1] - target
+            if abs(f_middle) <= 1e-13 * max(1.0, abs(target)):
+                return middle
+            if (f_middle > 0.0) == (f_low > 0.0):
+                low, f_low = middle, f_middle
+                if side == -1:
+                    f_high *= 0.5
+                side = -1
+            else:
+                high, f_high = middle, f_middle
+                if side == 1:
+                    f_low *= 0.5
+                side = 1
+        return high
 
     def _clip(self, mode: _Mode, s: float) -> float:
         """s within the path, and not past the corner a turning contact makes it wait at."""
