@@ -82,6 +82,42 @@ POLICIES = ("reflect", "hold", "pass")
 MAX_SPLITS = 64
 
 
+def _root_bracket_end(
+    function: Callable[[float], float],
+    low: float,
+    high: float,
+    f_low: float,
+    f_high: float,
+    *,
+    width: float,
+    tolerance: float | None = None,
+) -> float:
+    """Regula falsi (Illinois) on a sign change of ``function`` in [low, high]: the end of the
+    final bracket on ``f_high``'s side (the first point known past the root) once the bracket
+    is narrower than ``width``, or a point where |function| <= ``tolerance``."""
+    side = 0
+    for _ in range(60):
+        if high - low <= width:
+            break
+        middle = (low * f_high - high * f_low) / (f_high - f_low)
+        if not low < middle < high:
+            middle = 0.5 * (low + high)
+        f_middle = function(middle)
+        if tolerance is not None and abs(f_middle) <= tolerance:
+            return middle
+        if (f_middle > 0.0) == (f_low > 0.0):
+            low, f_low = middle, f_middle
+            if side == -1:
+                f_high *= 0.5  # Illinois: the end that stays is halved
+            side = -1
+        else:
+            high, f_high = middle, f_middle
+            if side == 1:
+                f_low *= 0.5
+            side = 1
+    return high
+
+
 def _s4(arm: SRSArm, q: np.ndarray) -> float:
     """S4 = sin of the model's q4 at robot joints q."""
     return math.sin(float(arm.to_model(q)[3]))
@@ -471,30 +507,15 @@ class PathFollower:
     ) -> float:
         """The sub-step length (0, length] at whose end RK4 puts s on ``target``: regula falsi
         (Illinois) on s(h) - target, to 1e-13 of s or 1e-12 of the step."""
-        low, high = 0.0, length
-        f_low = s - target
-        f_high = self._rk4(q, s, length, k1, mode)[1] - target
-        side = 0
-        for _ in range(60):
-            if high - low <= 1e-12 * length:
-                break
-            middle = (low * f_high - high * f_low) / (f_high - f_low)
-            if not low < middle < high:
-                middle = 0.5 * (low + high)
-            f_middle = self._rk4(q, s, middle, k1, mode)[1] - target
-            if abs(f_middle) <= 1e-13 * max(1.0, abs(target)):
-                return middle
-            if (f_middle > 0.0) == (f_low > 0.0):
-                low, f_low = middle, f_middle
-                if side == -1:
-                    f_high *= 0.5
-                side = -1
-            else:
-                high, f_high = middle, f_middle
-                if side == 1:
-                    f_low *= 0.5
-                side = 1
-        return high
+        return _root_bracket_end(
+            lambda h: self._rk4(q, s, h, k1, mode)[1] - target,
+            0.0,
+            length,
+            s - target,
+            self._rk4(q, s, length, k1, mode)[1] - target,
+            width=1e-12 * length,
+            tolerance=1e-13 * max(1.0, abs(target)),
+        )
 
     def _clip(self, mode: _Mode, s: float) -> float:
         """s within the path, and not past the corner a turning contact makes it wait at."""
@@ -592,26 +613,7 @@ class PathFollower:
         def s4_after(length: float) -> float:
             return _s4(arm, self._advance(q, s, length, k1, mode)[0])
 
-        low, high = 0.0, h
-        f_low, f_high = _s4(arm, q), s4_after(h)
-        side = 0
-        for _ in range(60):
-            if high - low <= 1e-12 * h:
-                break
-            middle = (low * f_high - high * f_low) / (f_high - f_low)
-            if not low < middle < high:
-                middle = 0.5 * (low + high)
-            f_middle = s4_after(middle)
-            if f_middle * f_low > 0.0:
-                low, f_low = middle, f_middle
-                if side == -1:
-                    f_high *= 0.5
-                side = -1
-            else:
-                high, f_high = middle, f_middle
-                if side == 1:
-                    f_low *= 0.5
-                side = 1
+        high = _root_bracket_end(s4_after, 0.0, h, _s4(arm, q), s4_after(h), width=1e-12 * h)
         q, s = self._advance(q, s, high, k1, mode)  # just past the crossing
         b = self.rates(q, s, mode)[2]
         s, _ = self._update_mode(mode, q, s, b, t + high, events)
