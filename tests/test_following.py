@@ -267,7 +267,7 @@ def test_at_a_corner_reflect_runs_back(corner):
     follower, run = _run_policy(path, q0, "reflect")
     contact = follower.turning[0]
     assert [c.kind for c in follower.contacts] == ["turning"]
-    assert contact == pytest.approx(path.corners[0], abs=1e-9)
+    assert contact == path.corners[0]  # the joint itself (the contact is found to 1e-9)
     assert run.s.max() <= contact and run.s.max() == pytest.approx(contact, abs=1e-7)
     assert [e.kind for e in run.events] == ["reflect"]
     assert run.s[-1] == 0.0 and run.scale.min() == -1.0

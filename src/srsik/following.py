@@ -292,10 +292,13 @@ class PathFollower:
             self.arm, self.wrist_path, path.s_start, path.s_end, samples=samples
         )
         self.windows = self._tangent_windows(samples) if path_factor else ()
-        self.turning = sorted(c.s for c in self.contacts if c.kind == "turning")
         corners = getattr(path, "corners", None)
         self._corners = np.sort(np.asarray([] if corners is None else corners, dtype=float))
         self._corner_set = {float(c) for c in self._corners}
+        # A turning contact at a joint of the path is that joint (located to round-off).
+        self.turning = sorted(
+            self._snap_to_joint(float(c.s)) for c in self.contacts if c.kind == "turning"
+        )
 
     # ------------------------------------------------------------------ geometry
     def _tangent_windows(self, samples: int) -> tuple[TangentWindow, ...]:
@@ -490,11 +493,24 @@ class PathFollower:
 
     def _pinned(self, mode: _Mode, s: float, s_rate: float) -> _Mode:
         """``mode`` reading the CompositePath segment s is in (at a joint: the one the motion
-        moves onto); ``mode`` itself for other paths."""
+        moves onto, or the incoming one while s waits there for the elbow); ``mode`` itself
+        for other paths."""
         if not self._corner_set:
             return mode
-        index = self.path.segment_index(s, backwards=s_rate < 0.0)  # type: ignore[attr-defined]
+        clamp = self._clamp(mode, s)
+        waiting = clamp is not None and s >= clamp
+        index = self.path.segment_index(  # type: ignore[attr-defined]
+            s, backwards=s_rate < 0.0 or waiting
+        )
         return replace(mode, segment=index)
+
+    def _snap_to_joint(self, s: float) -> float:
+        """s, or the path's joint within 1e-9 of it."""
+        if self._corners.size:
+            nearest = float(self._corners[np.argmin(np.abs(self._corners - s))])
+            if abs(nearest - s) <= 1e-9 * max(1.0, abs(s)):
+                return nearest
+        return s
 
     def _time_to(
         self,
