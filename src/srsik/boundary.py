@@ -414,14 +414,8 @@ class TangentFactor:
         outer = self.contact.boundary == "outer"
         g, other = (outer_g, inner_g) if outer else (inner_g, outer_g)
         offset = s - self.contact.s
-        if abs(offset) < self.band:
-            slope = 0.0
-            for i, node in enumerate(self._edge_nodes):
-                weight = 1.0
-                for j, other_node in enumerate(self._edge_nodes):
-                    if j != i:
-                        weight *= (s - other_node) / (node - other_node)
-                slope += float(self._edge_slopes[i]) * weight
+        if abs(offset) < self.band:  # the band is tiny: the vector form's cubic is cheap enough
+            slope = float(_lagrange(self._edge_nodes, self._edge_slopes, np.array([s]))[0])
         else:
             g_slope = 2.0 * float(relative @ velocity) / product * (-1.0 if outer else 1.0)
             slope = g_slope / (2.0 * math.copysign(math.sqrt(max(g, 0.0)), offset))
