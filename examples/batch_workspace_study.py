@@ -4,9 +4,10 @@ Samples configurations of the KUKA iiwa 14 inside its joint limits, commands at 
 speed radially away from the shoulder (the motion that meets the elbow singularity), and solves
 them all with one ``solve_batch`` call. It reports how the applied scale b is distributed (1:
 full speed; |b| < 1: inside the singular region or slowed by a joint limit; b < 0: reflected)
-and checks a few rows against single ``solve`` calls. About half the random configurations have
-their elbow on the other branch (S4 < 0 for ``elbow_sign=+1``), where the singularity-consistent
-scale is -1: the commanded motion runs reflected, as after passing the boundary.
+and checks a few rows against single ``solve`` calls. Every row is a start, so by default
+(``elbow_sign=None``) each row moves forwards on the elbow branch it is on; a solver fixed to one
+branch (``elbow_sign=+1``) runs about half of them reflected, the motion that a fixed branch
+would give a robot that starts on the other one.
 
 Run: ``python examples/batch_workspace_study.py [count]``.
 """
@@ -15,13 +16,15 @@ from __future__ import annotations
 
 import sys
 import time
+import warnings
 
 import numpy as np
 
 import srsik
 
 
-def main(count: int = 100_000, seed: int = 0) -> np.ndarray:
+def main(count: int = 100_000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Returns the scales of every row by default and on a fixed branch (+1)."""
     arm = srsik.SRSArm.kuka_iiwa14()
     solver = srsik.SingularityConsistentSolver(arm, n=2)
     rng = np.random.default_rng(seed)
@@ -43,10 +46,17 @@ def main(count: int = 100_000, seed: int = 0) -> np.ndarray:
     print(f"reflected (b < 0): {(scale < 0.0).mean():.1%}")
     print(f"largest joint rate: {np.abs(qdot).max():.3g} rad/s")
     for i in rng.choice(count, 5, replace=False):  # the batch is solve(), row by row
+        solver.start(q[i])  # each row is a start
         single = solver.solve(q[i], twists[i])
         assert np.array_equal(single.qdot, qdot[i]) and single.scale == scale[i]
     print("5 random rows equal single solves")
-    return scale
+
+    fixed = srsik.SingularityConsistentSolver(arm, n=2, elbow_sign=+1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", srsik.exceptions.ReversalWarning)  # expected here
+        _, fixed_scale = fixed.solve_batch(q, twists)
+    print(f"with elbow_sign=+1 for every row: reflected (b < 0) {(fixed_scale < 0.0).mean():.1%}")
+    return scale, fixed_scale
 
 
 if __name__ == "__main__":

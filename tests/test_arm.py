@@ -251,7 +251,11 @@ def test_wrist_position_ik_puts_the_wrist_there_on_the_asked_branch(arm):
             joints = arm.wrist_position_ik(point, elbow_sign)
             assert np.allclose(arm.wrist_center(joints), point, rtol=0, atol=1e-14)
             model = arm.to_model(np.concatenate([joints, np.zeros(3)]))
-            assert np.sign(np.sin(model[3])) == elbow_sign and model[2] == pytest.approx(0.0)
+            assert arm.elbow_branch(joints) == elbow_sign
+            # The branch is the robot's joint 4 bent from the stretched arm: joint_signs[3]
+            # times the sign of the model's S4.
+            assert arm.joint_signs[3] * np.sign(np.sin(model[3])) == elbow_sign
+            assert model[2] == pytest.approx(0.0)
             try:
                 turned = arm.wrist_position_ik(point, elbow_sign, q3=0.4)
             except InvalidParameterError:

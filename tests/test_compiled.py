@@ -33,6 +33,9 @@ from srsik.compiled import layout
 from srsik.exceptions import InvalidParameterError
 from srsik.limits import rate_bounds
 
+# These tests solve at random configurations on a fixed elbow branch, on purpose.
+pytestmark = pytest.mark.filterwarnings("ignore::srsik.exceptions.ReversalWarning")
+
 ARMS = {**GEOMETRIES, "mapped": MAPPED, "iiwa14": srsik.SRSArm.kuka_iiwa14()}
 RULES = ("singularity_consistent", "path_factor")
 
@@ -270,8 +273,9 @@ def test_batch_rows_equal_single_solves(name, rule):
     qdot, scale = fast_solver.solve_batch(
         q, twists, self_motion_rates=rates, radial_velocities_over_s4=ratios
     )
-    for i in range(len(q)):
+    for i in range(len(q)):  # every row is a start: on its own elbow branch
         extra = {} if ratios is None else {"radial_velocity_over_s4": ratios[i]}
+        fast_solver.start(q[i])
         single = fast_solver.solve(q[i], twists[i], self_motion_rate=rates[i], **extra)
         assert np.array_equal(qdot[i], single.qdot) and scale[i] == single.scale
     reference_qdot, reference_scale = reference_solver.solve_batch(
@@ -284,6 +288,8 @@ def test_batch_rows_equal_single_solves(name, rule):
     assert qdot.shape == (len(q), 7) and reference_qdot.shape == (40, 7)
     for i in range(40):  # the batch against the reference, row by row
         extra = {} if ratios is None else {"radial_velocity_over_s4": ratios[i]}
+        reference_solver.start(q[i])
+        fast_solver.start(q[i])
         expected = reference_solver.solve(q[i], twists[i], self_motion_rate=rates[i], **extra)
         got = fast_solver.solve(q[i], twists[i], self_motion_rate=rates[i], **extra)
         assert np.array_equal(got.qdot, qdot[i])
@@ -341,8 +347,10 @@ def test_batch_rows_the_kernel_does_not_solve_are_decided_by_the_reference(monke
 
     def batch_refusing_some_rows(q_, twists_, rates, ratios, p, qdot, scale, status):
         solve_batch(q_, twists_, rates, ratios, p, qdot, scale, status)
-        status[forced] = layout.SELF_MOTION_UNDEFINED
-        qdot[forced], scale[forced] = np.nan, np.nan  # what the kernel writes for such rows
+        # The rows of this call (the batch runs each elbow branch's rows in one call).
+        mine = (q_[:, None, :] == q[forced][None, :, :]).all(axis=2).any(axis=1)
+        status[mine] = layout.SELF_MOTION_UNDEFINED
+        qdot[mine], scale[mine] = np.nan, np.nan  # what the kernel writes for such rows
 
     monkeypatch.setattr(kernels, "solve_batch", batch_refusing_some_rows)
     qdot, scale = fast_solver.solve_batch(q, twists)
@@ -358,7 +366,14 @@ def test_batch_rows_the_kernel_refuses_are_nan_in_the_kernel_output():
     q[1] = 0.0  # the north pole
     qdot, scale, status = np.empty((3, 7)), np.empty(3), np.empty(3, dtype=np.int64)
     compiled.load().solve_batch(
-        q, np.ones((3, 6)), np.zeros(3), np.zeros(3), solver._batch_parameters, qdot, scale, status
+        q,
+        np.ones((3, 6)),
+        np.zeros(3),
+        np.zeros(3),
+        solver._batch_parameter_sets[1],
+        qdot,
+        scale,
+        status,
     )
     assert list(status) == [layout.OK, layout.SELF_MOTION_UNDEFINED, layout.OK]
     assert np.isnan(qdot[1]).all() and np.isnan(scale[1]) and np.isfinite(qdot[[0, 2]]).all()
@@ -392,10 +407,14 @@ def test_importing_srsik_does_not_import_numba():
 
 def test_the_batch_parameters_skip_only_the_diagnostics():
     solver = srsik.SingularityConsistentSolver(ARMS["iiwa14"])
-    step, batch = solver._parameters, solver._batch_parameters
-    differs = np.flatnonzero(step != batch)
-    assert differs.tolist() == [compiled.layout.DIAGNOSTICS]
-    assert not step.flags.writeable and not batch.flags.writeable
+    for sign in (1, -1):
+        step, batch = solver._parameter_sets[sign], solver._batch_parameter_sets[sign]
+        differs = np.flatnonzero(step != batch)
+        assert differs.tolist() == [compiled.layout.DIAGNOSTICS]
+        assert not step.flags.writeable and not batch.flags.writeable
+        assert step[compiled.layout.ELBOW_SIGN] == sign
+    other = np.flatnonzero(solver._parameter_sets[1] != solver._parameter_sets[-1])
+    assert other.tolist() == [compiled.layout.ELBOW_SIGN]
 
 
 @pytest.mark.parametrize("name", sorted(ARMS))

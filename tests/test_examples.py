@@ -52,13 +52,15 @@ def test_mujoco_iiwa_short_run(capsys):
 
 
 def test_batch_workspace_study_short_run(capsys):
-    scale = load("batch_workspace_study").main(count=2_000)
+    scale, fixed_scale = load("batch_workspace_study").main(count=2_000)
     out = capsys.readouterr().out
     assert "2000 configurations solved" in out and "5 random rows equal single solves" in out
-    # |b| <= 1 always; b = 1 outside the singular region on the elbow_sign branch when no limit
-    # binds, -1 on the other branch, so both occur among random configurations.
-    assert np.abs(scale).max() <= 1.0
-    assert (scale == 1.0).any() and (scale == -1.0).any()
+    # |b| <= 1 always. By default every row moves forwards on its own branch (b >= 0); on a
+    # fixed branch b = -1 on the other one, so both signs occur among random configurations.
+    assert np.abs(scale).max() <= 1.0 and np.abs(fixed_scale).max() <= 1.0
+    assert (scale >= 0.0).all() and (scale == 1.0).any()
+    assert (fixed_scale == 1.0).any() and (fixed_scale == -1.0).any()
+    assert 0.3 < (fixed_scale < 0.0).mean() < 0.7
 
 
 def _between(out: str, before: str, after: str) -> list[float]:

@@ -187,6 +187,7 @@ def test_bad_inputs_to_lower_level_functions(call, error, fragment):
         call()
 
 
+@pytest.mark.filterwarnings("ignore::srsik.exceptions.ReversalWarning")
 def test_numpy_integers_are_accepted_as_parameters():
     solver = srsik.SingularityConsistentSolver(ARM, n=np.int64(3), elbow_sign=np.int8(-1))
     assert (solver.n, solver.elbow_sign) == (3, -1)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
@@ -16,14 +18,18 @@ from srsik.simulation import simulate
 @pytest.fixture(scope="module")
 def short_runs():
     runs = {}
-    for experiment in (experiment_a(), experiment_b()):
-        runs[experiment.key] = (
-            experiment,
-            {
-                s.name: simulate(s, experiment.q0, experiment.command, 0.6, 0.02, progress=False)
-                for s in experiment.solvers[:3]
-            },
-        )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", srsik.exceptions.ReversalWarning)  # A's reflected run
+        for experiment in (experiment_a(), experiment_b()):
+            runs[experiment.key] = (
+                experiment,
+                {
+                    s.name: simulate(
+                        s, experiment.q0, experiment.command, 0.6, 0.02, progress=False
+                    )
+                    for s in experiment.solvers[:3]
+                },
+            )
     return runs
 
 

@@ -20,12 +20,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import srsik
 from conftest import GEOMETRIES
 from srsik.exceptions import UnsupportedConfigurationError
+
+# These tests solve at random configurations on a fixed elbow branch, on purpose.
+pytestmark = pytest.mark.filterwarnings("ignore::srsik.exceptions.ReversalWarning")
 
 RATE_ENVELOPE = 5e4
 CONTRACT_TOLERANCE = 1e-9

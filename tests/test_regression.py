@@ -15,14 +15,18 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import srsik
+
+# The stored rates were computed on elbow branch +1 at configurations on both branches.
+pytestmark = pytest.mark.filterwarnings("ignore::srsik.exceptions.ReversalWarning")
 
 DATA = np.load(Path(__file__).parent / "data" / "paper_arm_before_issue4.npz")
 
 
 def test_singularity_consistent_solver_is_unchanged():
-    solver = srsik.SingularityConsistentSolver(srsik.SRSArm.paper(), backend="numpy")
+    solver = srsik.SingularityConsistentSolver(srsik.SRSArm.paper(), elbow_sign=+1, backend="numpy")
     for q, twist, qdot, scale in zip(
         DATA["q"], DATA["twist"], DATA["sc_qdot"], DATA["sc_scale"], strict=True
     ):
@@ -31,7 +35,9 @@ def test_singularity_consistent_solver_is_unchanged():
 
 
 def test_the_compiled_solver_agrees_with_the_stored_rates():
-    solver = srsik.SingularityConsistentSolver(srsik.SRSArm.paper(), backend="compiled")
+    solver = srsik.SingularityConsistentSolver(
+        srsik.SRSArm.paper(), elbow_sign=+1, backend="compiled"
+    )
     qdot, scale = solver.solve_batch(DATA["q"], DATA["twist"])
     size = np.maximum(1.0, np.abs(DATA["sc_qdot"]).max(axis=1, keepdims=True))
     assert (np.abs(qdot - DATA["sc_qdot"]) / size).max() < 1e-12
@@ -40,7 +46,7 @@ def test_the_compiled_solver_agrees_with_the_stored_rates():
 
 def test_positioning_and_baseline_solvers_are_unchanged():
     arm = srsik.SRSArm.paper()
-    positioning = srsik.PositioningSolver(arm, backend="numpy")
+    positioning = srsik.PositioningSolver(arm, elbow_sign=+1, backend="numpy")
     dls = srsik.DampedLeastSquaresSolver(arm, backend="numpy")  # bit-for-bit: the reference
     for q, twist, expected_p, expected_d in zip(
         DATA["q"], DATA["twist"], DATA["positioning_qdot"], DATA["dls_qdot"], strict=True

@@ -53,7 +53,12 @@ def test_scale_is_one_away_from_the_region_on_the_elbow_branch(paper_arm):
         (-1, 0.9, -1.0),
     ]:
         solver = srsik.SingularityConsistentSolver(paper_arm, elbow_sign=elbow_sign)
-        solution = solver.solve(with_q4(Q_A, q4), TWIST_A)
+        if expected < 0.0:  # the arm starts on the other branch: reported
+            with pytest.warns(srsik.exceptions.ReversalWarning, match="against the command"):
+                solution = solver.solve(with_q4(Q_A, q4), TWIST_A)
+        else:
+            solution = solver.solve(with_q4(Q_A, q4), TWIST_A)
+        assert solution.unexpected_reversal == (expected < 0.0)
         assert solution.scale == expected
         assert_close(paper_arm.jacobian(solution.q) @ solution.qdot, expected * TWIST_A)
 
@@ -124,6 +129,7 @@ def test_positioning_sc_equals_scaled_pseudoinverse(arm, q):
 
 
 @pytest.mark.parametrize("elbow_sign", [1, -1])
+@pytest.mark.filterwarnings("ignore::srsik.exceptions.ReversalWarning")  # -1 starts reflected
 def test_positioning_sc_contract_through_s4_zero(arm, elbow_sign):
     solver = srsik.PositioningSolver(arm, rule="singularity_consistent", elbow_sign=elbow_sign)
     velocity = np.array([0.1, 0.2, -0.3])

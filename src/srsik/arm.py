@@ -343,11 +343,27 @@ class SRSArm:
         model = np.array([0.0, 0.0, self.d_bs]) + shoulder_rotation(q) @ (self.d_se * _EZ + forearm)
         return self.point_from_model(model)
 
+    def elbow_branch(self, q: ArrayLike) -> int:
+        """The elbow branch of the robot's joint angles ``q`` ((7,) or (4,), rad): +1 when the
+        robot's joint 4 is bent in its positive direction from the stretched arm, -1 when it is
+        bent the other way, 0 on the boundary itself (S4 = 0 exactly: stretched or folded).
+
+        It is joint_signs[3] * sign(S4) of the model angle q4 = joint_signs[3] theta4 +
+        joint_offsets[3], so the same robot angles give the same branch however the
+        :class:`SRSArm` was built (a preset, a URDF, mirrored joint signs). For a robot whose
+        joint 4 is zero on the stretched arm (every preset) it is the sign of theta4.
+        """
+        q = as_vector(q, "q", (7, 4))
+        s4 = math.sin(self.joint_signs[3] * float(q[3]) + self.joint_offsets[3])
+        if s4 == 0.0:
+            return 0
+        return self.joint_signs[3] * (1 if s4 > 0.0 else -1)
+
     def wrist_position_ik(
         self, point: ArrayLike, elbow_sign: int = 1, q3: float = 0.0
     ) -> np.ndarray:
-        """Robot joints 1-4 (4,), rad, that put the wrist centre at ``point`` (world, m), with
-        the model q4 on the ``elbow_sign`` branch (sign of S4) and the model q3 given.
+        """Robot joints 1-4 (4,), rad, that put the wrist centre at ``point`` (world, m), on
+        the elbow branch ``elbow_sign`` (:meth:`elbow_branch`) and with the model q3 given.
 
         Closed form: q4 from the law of cosines |p - p_S|^2 = d3^2 + d5^2 + 2 d3 d5 C4; q1 the
         azimuth and q2 the polar angle of p - p_S minus that of the upper-arm-frame wrist
@@ -375,7 +391,7 @@ class SRSArm:
                 f"is {r:.6g} m from the shoulder, outside [{self.inner_reach:.6g},"
                 f" {self.outer_reach:.6g}] m",
             )
-        q4 = elbow_sign * math.acos(c4)
+        q4 = elbow_sign * self.joint_signs[3] * math.acos(c4)
         q3 = as_scalar(q3, "q3")
         # The wrist in the upper-arm frame after Rz(q3): (d5 S4 cos q3, d5 S4 sin q3, d3 + d5 C4).
         lateral, along = d5 * math.sin(q4), d3 + d5 * c4

@@ -494,7 +494,8 @@ class TangentWristPath:
         """Robot joints 1-4 (4,) with the wrist at path(s_start), on the branch before the
         contact (S4 of sign -s4_sign), q3 = 0."""
         point = self.path(np.array([self.s_start]))[0]
-        return self.arm.wrist_position_ik(point, elbow_sign=-self.factor.s4_sign)
+        branch = -self.factor.s4_sign * self.arm.joint_signs[3]  # S4's sign -> the branch
+        return self.arm.wrist_position_ik(point, elbow_sign=branch)
 
     def __call__(self, t: float, q: np.ndarray) -> CommandSample:
         """The wrist velocity and its radial factor at time t (zero outside [0, duration])."""

@@ -108,3 +108,10 @@ class UnsupportedConfigurationError(SrsikError):
         self.kind = kind
         self.q = q
         super().__init__(f"unsupported configuration ({kind}): {detail}")
+
+
+class ReversalWarning(UserWarning):
+    """The arm moves against the command (scale < 0) although the elbow has not passed the
+    boundary since the motion started: the solver was given the other elbow branch than the
+    one the arm is on (``elbow_sign``). Issued once per solver start; every such step says so in
+    :attr:`srsik.Solution.unexpected_reversal`."""

@@ -15,6 +15,7 @@ same integrator, step and command.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -25,6 +26,7 @@ import numpy as np
 from srsik import metrics
 from srsik.arm import SRSArm
 from srsik.boundary import find_boundary_contacts
+from srsik.exceptions import ReversalWarning
 from srsik.paths import CircularWristPath, Command, ConstantTwist
 from srsik.simulation import Trajectory, simulate
 from srsik.solvers import (
@@ -192,15 +194,18 @@ class Run:
 
 def _simulate_run(run: Run, progress: bool = False) -> Trajectory:
     experiment = run.experiment
-    return simulate(
-        run.solver,
-        experiment.q0,
-        experiment.command,
-        experiment.duration,
-        run.dt,
-        run.method,
-        progress=progress,
-    )
+    with warnings.catch_warnings():
+        # Experiment A's run on the other elbow branch starts reflected on purpose.
+        warnings.simplefilter("ignore", ReversalWarning)
+        return simulate(
+            run.solver,
+            experiment.q0,
+            experiment.command,
+            experiment.duration,
+            run.dt,
+            run.method,
+            progress=progress,
+        )
 
 
 def run_all(

@@ -207,7 +207,7 @@ class FollowRun:
 class _Mode:
     """The follower's discrete state, fixed during an integration step."""
 
-    branch: int  # elbow_sign of the SC solver in use: the branch the path runs forward on
+    branch: int  # model sign of S4 on the branch the path runs forward on (keys self._sc)
     window: TangentWindow | None = None
     sigma: int = 1  # sign of S4 after the window's contact (TangentFactor's s4_sign)
     direction: int = 1  # +1 forward, -1 backward along s inside a window
@@ -274,7 +274,12 @@ class PathFollower:
             "backend": solver.backend,
         }
         self._sc = {
-            sign: SingularityConsistentSolver(self.arm, elbow_sign=sign, **options)  # type: ignore[arg-type]
+            # Keyed by the model sign of S4 on the branch each follows forwards.
+            sign: SingularityConsistentSolver(
+                self.arm,
+                elbow_sign=sign * self.arm.joint_signs[3],
+                **options,  # type: ignore[arg-type]
+            )
             for sign in (1, -1)
         }
         self._path_factor = SingularityConsistentSolver(
@@ -661,7 +666,10 @@ class PathFollower:
                 "s0", s0, f"must lie on the path, [{self.path.s_start:g}, {self.path.s_end:g}]"
             )
         s4 = math.sin(float(self.arm.to_model(q)[3]))
-        mode = _Mode(branch=self.solver.elbow_sign if s4 == 0.0 else (1 if s4 > 0.0 else -1))
+        tie = (self.solver.elbow_sign or 1) * self.arm.joint_signs[3]  # model sign at S4 = 0
+        mode = _Mode(branch=tie if s4 == 0.0 else (1 if s4 > 0.0 else -1))
+        for solver in self._sc.values():
+            solver.start()
         steps = int(math.ceil(duration / dt - 1e-9))
         names = ("time", "q", "qdot", "s", "s_rate", "scale", "s4", "path_factor")
         record: dict[str, list] = {name: [] for name in names}

@@ -362,6 +362,9 @@ def simulate(
     dt = check_real(dt, "dt", minimum=0.0, maximum=duration)
     max_joint_rate = check_real(max_joint_rate, "max_joint_rate", minimum=0.0)
     q = as_vector(q0, "q0", (4, 7))
+    start = getattr(solver, "start", None)
+    if callable(start):  # a new motion: the SC solvers take the elbow branch of q0
+        start(q)
 
     recorder = _Recorder()
     status, message, stop_rate, stop_time = "completed", "", None, None

@@ -56,6 +56,8 @@ class Solution:
             frame, or the wrist-centre velocity (3,) for positioning-only solvers.
         measures: Singularity measures of the configuration.
         method: Name of the solver.
+        unexpected_reversal: The arm moves against the command with no boundary passage
+            since the start (see the property).
         regularized: What made the solution inexact: the bounded inverses that acted
             ("planar", "shoulder", "wrist"), a damping ("damping"), or a measured residual above
             1e-9 |command| ("inexact", baselines); empty when the solution is exact.
@@ -80,8 +82,10 @@ class Solution:
         "_wrist_sigma_min",
         "_limits",
         "_achieved",
+        "_unexpected_reversal",
     )
     _achieved: np.ndarray
+    _unexpected_reversal: bool
 
     def __init__(
         self,
@@ -153,6 +157,17 @@ class Solution:
     @property
     def limits(self) -> LimitStatus:
         return self._limits
+
+    @property
+    def unexpected_reversal(self) -> bool:
+        """True when this step moves the arm against the command (scale < 0) although the
+        solver has not seen the arm on its elbow branch since the start: no boundary passage
+        explains it (an explicit ``elbow_sign`` other than the start's branch). The paper's
+        reflection after a passage is not reported here."""
+        try:
+            return self._unexpected_reversal
+        except AttributeError:
+            return False
 
     @property
     def exact(self) -> bool:

@@ -20,6 +20,7 @@ by the arm's self-motion and rate bounds, so the direction stays exact.
 from __future__ import annotations
 
 import numbers
+import warnings
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable
 
@@ -46,6 +47,7 @@ from srsik.decomposition import (
 from srsik.exceptions import (
     InvalidInputError,
     InvalidParameterError,
+    ReversalWarning,
     UnsupportedConfigurationError,
 )
 from srsik.limits import DEFAULT_LIMIT_POLICY, LimitPolicy, LimitStatus, apply_limits
@@ -64,12 +66,19 @@ assert layout.OK == 0  # the fast path of SingularityConsistentSolver.solve test
 
 class _PaperSolver(ABC):
     """Parameters shared by the paper's solvers, the applied scale b = elbow_sign b_z, the
-    path-factor rule's radial ratio and the joint-limit post-processing."""
+    path-factor rule's radial ratio, the joint-limit post-processing and the elbow branch.
+
+    The elbow branch is physical (:meth:`SRSArm.elbow_branch`): +1 when the robot's joint 4 is
+    bent in its positive direction from the stretched arm, so it does not depend on how the
+    :class:`SRSArm` was built. With ``elbow_sign=None`` (the default) the solver follows the
+    command forwards on the branch of the first configuration it sees after construction or
+    :meth:`start` (``simulate`` and ``PathFollower.run`` call :meth:`start` with their initial
+    configuration); an explicit +1 / -1 fixes it.
+    """
 
     arm: SRSArm
     rule: str
     n: int
-    elbow_sign: int
     regularization: Regularization
     limits: LimitPolicy | None
     backend: str
@@ -80,7 +89,7 @@ class _PaperSolver(ABC):
         arm: SRSArm,
         rule: str,
         n: int,
-        elbow_sign: int,
+        elbow_sign: int | None,
         regularization: Regularization,
         limits: LimitPolicy | None,
         backend: str,
@@ -88,12 +97,14 @@ class _PaperSolver(ABC):
         check_arm(arm)
         if rule not in RULES:
             raise InvalidParameterError("rule", rule, f"must be one of {RULES}")
-        if (
+        if elbow_sign is not None and (
             isinstance(elbow_sign, bool)
             or not isinstance(elbow_sign, numbers.Integral)
             or elbow_sign not in (1, -1)
         ):
-            raise InvalidParameterError("elbow_sign", elbow_sign, "must be +1 or -1")
+            raise InvalidParameterError(
+                "elbow_sign", elbow_sign, "must be +1, -1 or None (the start's branch)"
+            )
         if not isinstance(regularization, Regularization):
             raise InvalidParameterError(
                 "regularization", regularization, "must be an srsik.Regularization"
@@ -103,19 +114,94 @@ class _PaperSolver(ABC):
         self.arm = arm
         self.rule = rule
         self.n = check_region_order(n)
-        self.elbow_sign = int(elbow_sign)
         self.regularization = regularization
         self.limits = limits
         self.backend = compiled.resolve_backend(backend)
-        # The compiled step's read-only parameters (srsik.compiled.layout).
-        self._parameters = compiled.step_parameters(
-            arm,
-            rule=rule,
-            n=self.n,
-            elbow_sign=self.elbow_sign,
-            regularization=regularization,
-            limits=limits,
-        )
+        self._requested_branch = None if elbow_sign is None else int(elbow_sign)
+        # The compiled step's read-only parameters (srsik.compiled.layout), one array per model
+        # sign of S4 on the followed branch; self._parameters is the one in use.
+        self._joint4_sign = arm.joint_signs[3]
+        self._parameter_sets = {
+            sign: compiled.step_parameters(
+                arm,
+                rule=rule,
+                n=self.n,
+                elbow_sign=sign,
+                regularization=regularization,
+                limits=limits,
+            )
+            for sign in (1, -1)
+        }
+        self._branch: int | None = None
+        self._watching = True  # no configuration on the followed branch seen since the start
+        self._warned = False
+        self._set_branch(self._requested_branch)
+
+    # ------------------------------------------------------------------ the elbow branch
+    @property
+    def elbow_sign(self) -> int | None:
+        """The physical elbow branch (+1 / -1, :meth:`SRSArm.elbow_branch`) on which the
+        command is followed forwards; None until the first configuration is seen when the
+        solver follows the start's branch."""
+        return self._branch
+
+    @property
+    def follows_start(self) -> bool:
+        """True when the branch is taken from the start (``elbow_sign=None``)."""
+        return self._requested_branch is None
+
+    @property
+    def _model_sign(self) -> int:
+        """The sign of the model's S4 on the followed branch (+1 while none is chosen)."""
+        branch = 1 if self._branch is None else self._branch
+        return branch * self._joint4_sign
+
+    def _set_branch(self, branch: int | None) -> None:
+        self._branch = branch
+        self._parameters = self._parameter_sets[self._model_sign]
+
+    def start(self, q: ArrayLike | None = None) -> None:
+        """Begin a new motion (at ``q``, the robot's joint angles, if given).
+
+        A solver built with ``elbow_sign=None`` forgets its branch and takes the one ``q`` is
+        on (or, without ``q``, that of the next configuration it solves at); an explicit
+        elbow_sign is kept. The reversal report (:attr:`Solution.unexpected_reversal`) starts
+        afresh.
+        """
+        self._watching, self._warned = True, False
+        if self._requested_branch is not None:
+            return
+        self._set_branch(None)
+        if q is not None:
+            self._take_branch(as_vector(q, "q", (7, 4)))
+
+    def _take_branch(self, q: np.ndarray) -> None:
+        """Follow the branch of the validated robot angles ``q``; none on the boundary itself
+        (S4 = 0 exactly), where the next configuration off it decides."""
+        branch = self.arm.elbow_branch(q)
+        if branch:
+            self._set_branch(branch)
+
+    def _observe(self, solution: Solution) -> Solution:
+        """Report a motion against the command before the arm was seen on its branch: the
+        elbow has not passed the boundary, so the reversal is not the paper's reflection."""
+        s4 = solution.measures.s4
+        if s4 * self._model_sign > 0.0:
+            self._watching = False  # on the branch: a later reversal follows a passage
+        elif solution.scale < 0.0:
+            solution._unexpected_reversal = True
+            if not self._warned:
+                self._warned = True
+                branch = -self._model_sign * self._joint4_sign
+                warnings.warn(
+                    f"{self.name}: the arm moves against the command (scale "
+                    f"{solution.scale:+.3g}) without having passed the elbow boundary: it is "
+                    f"on elbow branch {branch:+d} and elbow_sign is {-branch:+d}; leave "
+                    "elbow_sign=None to follow the start's branch",
+                    ReversalWarning,
+                    stacklevel=3,
+                )
+        return solution
 
     def scale(self, q4: float) -> tuple[float, float]:
         """(b, b / S4) at model elbow angle ``q4`` (radians): the SC rule's scale and its
@@ -123,9 +209,10 @@ class _PaperSolver(ABC):
         q4 = as_scalar(q4, "q4")
         return self._scale(np.sin(q4), np.cos(q4))
 
-    def _scale(self, s4: float, c4: float) -> tuple[float, float]:
+    def _scale(self, s4: float, c4: float, sign: int | None = None) -> tuple[float, float]:
         b_z, b_z_over_s4 = sc_factors(float(s4), float(c4), self.n)
-        return self.elbow_sign * b_z, self.elbow_sign * b_z_over_s4
+        sign = self._model_sign if sign is None else sign
+        return sign * b_z, sign * b_z_over_s4
 
     def _path_ratio(self, radial_velocity_over_s4: float | None) -> float | None:
         """The path-factor rule's ratio (required there, refused otherwise)."""
@@ -142,7 +229,9 @@ class _PaperSolver(ABC):
     def _suffix(self) -> str:
         if self.rule == "path_factor":
             return "path factor"
-        branch = "" if self.elbow_sign == 1 else ", elbow_sign=-1"
+        branch = (
+            "" if self._requested_branch is None else f", elbow_sign={self._requested_branch:+d}"
+        )
         return f"SC (n={self.n}{branch})"
 
     @property
@@ -193,9 +282,14 @@ class SingularityConsistentSolver(_PaperSolver):
     Args:
         arm: The arm model.
         n: Order of the SC region (eq. 17); the region is |S4| <= sin(pi / 2^(n+1)).
-        elbow_sign: The elbow branch on which the command is followed forwards: +1 for S4 > 0,
-            -1 for S4 < 0. The applied scale is elbow_sign * b_z(q4): 1 away from the singular
-            region on that branch, -1 on the other (motion reflected, ERRATA item 10).
+        elbow_sign: The elbow branch on which the command is followed forwards, physical
+            (:meth:`SRSArm.elbow_branch`: +1 when the robot's joint 4 is bent positively from
+            the stretched arm). None (default): the branch the arm is on at the start (the
+            first configuration solved at, or :meth:`start`), so the first motion goes
+            forwards. The applied scale is b_z(q4) signed for this branch: 1 away from the
+            singular region on it, -1 on the other (motion reflected once the elbow has passed
+            the boundary; a reversal without a passage is reported by
+            :attr:`Solution.unexpected_reversal` and a :class:`ReversalWarning`).
         regularization: Thresholds of the bounded inverses near the ERRATA-5 sets.
         rule: ``"singularity_consistent"`` (default) or ``"path_factor"`` (see the module).
         limits: How to respect the arm's joint limits (default policy), or None to ignore them.
@@ -207,7 +301,7 @@ class SingularityConsistentSolver(_PaperSolver):
         self,
         arm: SRSArm,
         n: int = 2,
-        elbow_sign: int = 1,
+        elbow_sign: int | None = None,
         regularization: Regularization = DEFAULT_REGULARIZATION,
         rule: str = "singularity_consistent",
         limits: LimitPolicy | None = DEFAULT_LIMIT_POLICY,
@@ -217,7 +311,10 @@ class SingularityConsistentSolver(_PaperSolver):
         self._name = f"srsik {self._suffix()}"
         self._step: Callable[..., int] | None = None
         self._fast_step: Callable[..., int] | None = None  # set by _load_step (SC rule)
-        self._batch_parameters = compiled.batch_parameters(self._parameters)
+        self._batch_parameter_sets = {
+            sign: compiled.batch_parameters(parameters)
+            for sign, parameters in self._parameter_sets.items()
+        }
 
     @property
     def name(self) -> str:
@@ -225,11 +322,19 @@ class SingularityConsistentSolver(_PaperSolver):
 
     def _load_step(self) -> Callable[..., int]:
         """The compiled step (imports numba on first use); for the SC rule also the short path
-        of :meth:`solve`."""
+        of :meth:`solve`, taken once the branch is known."""
         self._step = compiled.load().solve_step
-        if self.rule != "path_factor":
-            self._fast_step = self._step
+        self._update_fast_step()
         return self._step
+
+    def _update_fast_step(self) -> None:
+        known = self._branch is not None or self.rule == "path_factor"
+        self._fast_step = self._step if known and self.rule != "path_factor" else None
+
+    def _set_branch(self, branch: int | None) -> None:
+        super()._set_branch(branch)
+        if getattr(self, "_step", None) is not None:
+            self._update_fast_step()
 
     def solve(
         self,
@@ -264,6 +369,8 @@ class SingularityConsistentSolver(_PaperSolver):
             except Exception:  # no matching compiled signature (a list, ints, an ndarray
                 status = -1  # subclass...): the general path converts and checks
             if not status:  # layout.OK
+                if self._watching:
+                    return self._observe(CompiledSolution(results, self))
                 return CompiledSolution(results, self)
         return self._solve(q, twist, self_motion_rate, radial_velocity_over_s4)
 
@@ -275,6 +382,8 @@ class SingularityConsistentSolver(_PaperSolver):
         radial_velocity_over_s4: float | None,
     ) -> Solution:
         """:meth:`solve` for any input: converted and checked, compiled where possible."""
+        if self._branch is None and self.rule != "path_factor":
+            self._take_branch(as_vector(q, "q", (7,)))
         if self.backend == "compiled":
             step = self._step or self._load_step()
             if self.rule == "path_factor" or radial_velocity_over_s4 is not None:
@@ -286,9 +395,16 @@ class SingularityConsistentSolver(_PaperSolver):
             results = np.empty(layout.OUTPUT_SIZE)
             status = step(q, twist, self_motion_rate, ratio, self._parameters, results)
             if status == layout.OK:
-                return CompiledSolution(results, self)
+                return self._observed(CompiledSolution(results, self))
             # Non-finite input or an unsupported configuration: the reference raises the error.
-        return self._solve_reference(q, twist, self_motion_rate, radial_velocity_over_s4)
+        return self._observed(
+            self._solve_reference(q, twist, self_motion_rate, radial_velocity_over_s4)
+        )
+
+    def _observed(self, solution: Solution) -> Solution:
+        if self._watching and self.rule != "path_factor":
+            return self._observe(solution)
+        return solution
 
     def solve_batch(
         self,
@@ -331,15 +447,34 @@ class SingularityConsistentSolver(_PaperSolver):
             "radial_velocities_over_s4",
             count,
         )
+        signs = self._row_signs(q)
         qdot, scale = np.empty((count, 7)), np.empty(count)
         if compiled_backend:
             status = np.empty(count, dtype=np.int64)
-            compiled.load().solve_batch(
-                q, twists, rates, ratios, self._batch_parameters, qdot, scale, status
-            )
+            kernel = compiled.load().solve_batch
+            groups = [int(sign) for sign in np.unique(signs)]
+            for sign in groups:
+                parameters = self._batch_parameter_sets[sign]
+                if len(groups) == 1:
+                    kernel(q, twists, rates, ratios, parameters, qdot, scale, status)
+                    break
+                rows_ = np.flatnonzero(signs == sign)
+                part_qdot, part_scale = np.empty((rows_.size, 7)), np.empty(rows_.size)
+                part_status = np.empty(rows_.size, dtype=np.int64)
+                kernel(
+                    q[rows_],
+                    twists[rows_],
+                    rates[rows_],
+                    ratios[rows_],
+                    parameters,
+                    part_qdot,
+                    part_scale,
+                    part_status,
+                )
+                qdot[rows_], scale[rows_], status[rows_] = part_qdot, part_scale, part_status
             failed = np.flatnonzero(status != layout.OK)
             if failed.size == 0:
-                return qdot, scale
+                return self._checked_batch(q, qdot, scale, signs)
             # The reference decides every row the kernel did not solve: it raises (naming the
             # first such row), or solves a row refused only by round-off at a tolerance.
             rows: Iterable[int] = (int(row) for row in failed)
@@ -355,6 +490,7 @@ class SingularityConsistentSolver(_PaperSolver):
                     twists[row],
                     float(rates[row]),
                     float(ratios[row]) if path_factor else None,
+                    model_sign=int(signs[row]),
                 )
             except UnsupportedConfigurationError as error:
                 kind, configuration, detail = error._arguments
@@ -362,6 +498,40 @@ class SingularityConsistentSolver(_PaperSolver):
                     kind, configuration, f"row {row}: {detail}"
                 ) from None
             qdot[row], scale[row] = solution.qdot, solution.scale
+        return self._checked_batch(q, qdot, scale, signs)
+
+    def _row_signs(self, q: np.ndarray) -> np.ndarray:
+        """The model sign of S4 on the branch each row follows: its own with
+        ``elbow_sign=None`` (every row is a start; +1 physical on the boundary), else the
+        solver's."""
+        count = q.shape[0]
+        if self.rule == "path_factor" or not self.follows_start:
+            return np.full(count, self._model_sign if self.rule != "path_factor" else 1)
+        s4 = self._row_s4(q)
+        return np.where(s4 < 0.0, -1, 1) * np.where(s4 == 0.0, self._joint4_sign, 1)
+
+    def _row_s4(self, q: np.ndarray) -> np.ndarray:
+        """Model S4 of rows of robot angles (N, 7)."""
+        return np.sin(q[:, 3] * self._joint4_sign + self.arm.joint_offsets[3])
+
+    def _checked_batch(
+        self, q: np.ndarray, qdot: np.ndarray, scale: np.ndarray, signs: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Warn (once per solver start) when rows move against the command off their branch."""
+        if self.rule == "path_factor" or self.follows_start or self._warned or not q.shape[0]:
+            return qdot, scale
+        s4 = self._row_s4(q)
+        against = int(np.count_nonzero((scale < 0.0) & (s4 * signs < 0.0)))
+        if against:
+            self._warned = True
+            warnings.warn(
+                f"{self.name}: {against} of {q.shape[0]} rows move against their command "
+                f"(scale < 0): they are on elbow branch {-self._branch:+d} "  # type: ignore[operator]
+                f"and elbow_sign is {self._branch:+d}; leave elbow_sign=None to follow each "
+                "row's own branch",
+                ReversalWarning,
+                stacklevel=3,
+            )
         return qdot, scale
 
     def _solve_reference(
@@ -370,15 +540,17 @@ class SingularityConsistentSolver(_PaperSolver):
         twist: ArrayLike,
         self_motion_rate: float,
         radial_velocity_over_s4: float | None,
+        model_sign: int | None = None,
     ) -> Solution:
-        """The numpy implementation of :meth:`solve` (the reference)."""
+        """The numpy implementation of :meth:`solve` (the reference); ``model_sign`` replaces
+        the followed branch's model sign of S4 (a batch row's own)."""
         state = self._state(q, (7,))
         twist = as_vector(twist, "twist", (6,))
         self_motion_rate = as_scalar(self_motion_rate, "self_motion_rate")
         ratio = self._path_ratio(radial_velocity_over_s4)
         model_twist = self.arm.vector_to_model(twist)
         if ratio is None:
-            b, b_over_s4 = self._scale(state.sin[3], state.cos[3])
+            b, b_over_s4 = self._scale(state.sin[3], state.cos[3], model_sign)
         else:
             b, b_over_s4 = 1.0, 0.0
             model_twist, twist = self._followed_twist(state, model_twist, ratio)
@@ -432,7 +604,7 @@ class PositioningSolver(_PaperSolver):
         arm: SRSArm,
         rule: str = "singularity_consistent",
         n: int = 2,
-        elbow_sign: int = 1,
+        elbow_sign: int | None = None,
         regularization: Regularization = DEFAULT_REGULARIZATION,
         limits: LimitPolicy | None = DEFAULT_LIMIT_POLICY,
         backend: str = "auto",
@@ -469,6 +641,24 @@ class PositioningSolver(_PaperSolver):
             InvalidInputError: bad inputs, or a missing / superfluous radial_velocity_over_s4.
             UnsupportedConfigurationError: on the north pole or internal shoulder singularity.
         """
+        if self.rule == "path_factor":
+            return self._solve_any(
+                q, wrist_velocity, radial_velocity_over_s4, self_motion_coefficient
+            )
+        if self._branch is None:
+            self._take_branch(as_vector(q, "q", (4, 7)))
+        solution = self._solve_any(
+            q, wrist_velocity, radial_velocity_over_s4, self_motion_coefficient
+        )
+        return self._observe(solution) if self._watching else solution
+
+    def _solve_any(
+        self,
+        q: ArrayLike,
+        wrist_velocity: ArrayLike,
+        radial_velocity_over_s4: float | None,
+        self_motion_coefficient: float,
+    ) -> Solution:
         if self.backend == "compiled":
             solution = self._solve_compiled(
                 q, wrist_velocity, radial_velocity_over_s4, self_motion_coefficient
