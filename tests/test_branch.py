@@ -40,9 +40,7 @@ def _pybullet_iiwa() -> srsik.SRSArm:
 
 def _arms() -> dict[str, srsik.SRSArm]:
     arms = {name: make() for name, make in PRESETS.items()}
-    arms["lwr4 from its URDF"] = srsik.from_urdf(
-        srsik.to_urdf(arms["lwr4"]), "base_link", "flange"
-    )
+    arms["lwr4 from its URDF"] = srsik.from_urdf(srsik.to_urdf(arms["lwr4"]), "base_link", "flange")
     return arms
 
 
