@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import srsik
-from srsik.exceptions import InvalidParameterError
+from srsik.exceptions import InvalidParameterError, ToolOffsetWarning
 from srsik.urdf import NotSRSError
 
 pybullet_data = pytest.importorskip("pybullet_data")
@@ -177,12 +177,20 @@ def test_offsets_base_pose_and_tip_rotation_are_derived():
         assert np.abs(arm.jacobian(q) - jac).max() < 1e-12
 
 
-def test_a_tool_point_off_the_last_axis_is_refused():
-    """SRSArm puts the tool point on axis 7; a lateral tool offset is not silently dropped."""
+def test_a_tool_point_off_the_last_axis_becomes_the_tool():
+    """A lateral tool offset is not silently dropped: it becomes the arm's tool, and says so."""
     urdf = _bent_urdf().replace('xyz="0 0 0.1" rpy="0 0 1.2"', 'xyz="0.02 0 0.1" rpy="0 0 1.2"')
-    with pytest.raises(NotSRSError, match="the tip lies on the last joint axis") as info:
-        srsik.from_urdf(urdf, "l0", "tool")
-    assert info.value.measured == pytest.approx(0.02, rel=1e-9)
+    with pytest.warns(ToolOffsetWarning, match="0.02 m off the last joint axis") as record:
+        arm = srsik.from_urdf(urdf, "l0", "tool")
+    assert record[0].message.distance == pytest.approx(0.02, rel=1e-9)
+    assert arm.d_wf == pytest.approx(0.1, abs=1e-12)
+    assert np.linalg.norm(np.array(arm.tool_pose)[:3, 3]) == pytest.approx(0.02, rel=1e-9)
+    model = pin.buildModelFromXML(urdf)
+    data, frame = model.createData(), model.getFrameId("tool")
+    for q in np.random.default_rng(6).uniform(-3, 3, (20, 7)):
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        assert np.abs(arm.fk(q) - data.oMf[frame].homogeneous).max() < 1e-12
 
 
 def test_a_joint_without_limits_keeps_the_others():

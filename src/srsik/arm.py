@@ -14,7 +14,13 @@ carries and every public method applies:
 
 * the robot's joint angles theta map to the model's q = joint_signs * theta + joint_offsets;
 * ``base_pose`` places the model base frame in the world (4x4, world_T_base);
-* ``tip_rotation`` rotates the model's flange frame into the robot's flange frame (3x3).
+* ``tip_rotation`` rotates the model's flange frame into the robot's flange frame (3x3);
+* ``tool_pose`` places a tool centre point (TCP) in the robot's flange frame (4x4,
+  flange_T_tcp), anywhere, also off axis 7 (:meth:`SRSArm.with_tool`).
+
+With a tool, ``fk`` and ``jacobian`` are those of the TCP, and the solvers, ``simulate`` and
+``PathFollower`` take TCP twists and TCP paths; ``flange_pose`` still gives the flange. The
+singularity analysis is that of the wrist centre and does not depend on the tool.
 
 So ``fk``, ``jacobian``, ``wrist_center``, ``elbow``, the solvers and the simulation take the
 robot's joint angles and return world-frame quantities. The singularity measures (S4, S6, ...)
@@ -25,7 +31,7 @@ mapping is the identity and is skipped, so the paper's results are bit-for-bit u
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -66,6 +72,15 @@ def _check_rotation(rotation: np.ndarray, parameter: str, value: object) -> None
         raise InvalidParameterError(parameter, value, "must be a rotation (orthonormal, det +1)")
 
 
+def _rigid(value: object, parameter: str) -> np.ndarray:
+    """A finite (4, 4) rigid transform (rotation block, last row 0 0 0 1), or the error."""
+    pose = _matrix(value, parameter, (4, 4))
+    _check_rotation(pose[:3, :3], parameter, value)
+    if not np.allclose(pose[3], [0.0, 0.0, 0.0, 1.0]):
+        raise InvalidParameterError(parameter, value, "last row must be 0 0 0 1")
+    return pose
+
+
 @dataclass(frozen=True)
 class SRSArm:
     """Immutable model of a 7-DOF S-R-S arm.
@@ -84,6 +99,8 @@ class SRSArm:
         base_pose: world_T_base, (4, 4) rigid transform; None for the identity.
         tip_rotation: rotation from the model's flange frame to the robot's flange frame,
             (3, 3); None for the identity.
+        tool_pose: flange_T_tcp, the tool centre point's pose in the robot's flange frame,
+            (4, 4) rigid transform, metres; None for no tool (the TCP is the flange).
         name: A label for reports.
     """
 
@@ -97,6 +114,7 @@ class SRSArm:
     velocity_limits: tuple[float, ...] | None = None
     base_pose: tuple[tuple[float, ...], ...] | None = None
     tip_rotation: tuple[tuple[float, ...], ...] | None = None
+    tool_pose: tuple[tuple[float, ...], ...] | None = None
     name: str = field(default="S-R-S arm", compare=False)
     _maps: dict = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
 
@@ -137,15 +155,23 @@ class SRSArm:
                 )
             set_(self, "velocity_limits", tuple(float(v) for v in speeds))
         if self.base_pose is not None:
-            pose = _matrix(self.base_pose, "base_pose", (4, 4))
-            _check_rotation(pose[:3, :3], "base_pose", self.base_pose)
-            if not np.allclose(pose[3], [0.0, 0.0, 0.0, 1.0]):
-                raise InvalidParameterError("base_pose", self.base_pose, "last row must be 0 0 0 1")
+            pose = _rigid(self.base_pose, "base_pose")
             set_(self, "base_pose", tuple(tuple(row) for row in pose.tolist()))
         if self.tip_rotation is not None:
             rotation = _matrix(self.tip_rotation, "tip_rotation", (3, 3))
             _check_rotation(rotation, "tip_rotation", self.tip_rotation)
             set_(self, "tip_rotation", tuple(tuple(row) for row in rotation.tolist()))
+        tool = tool_offset = tool_inverse = None
+        if self.tool_pose is not None:
+            tool = _rigid(self.tool_pose, "tool_pose")
+            set_(self, "tool_pose", tuple(tuple(row) for row in tool.tolist()))
+            tool_inverse = np.eye(4)
+            tool_inverse[:3, :3] = tool[:3, :3].T
+            tool_inverse[:3, 3] = -tool[:3, :3].T @ tool[:3, 3]
+            # The TCP's offset from the flange in the model's flange frame (tip rotation applied).
+            tool_offset = tool[:3, 3].copy()
+            if self.tip_rotation is not None:
+                tool_offset = np.array(self.tip_rotation) @ tool_offset
         # Cached arrays for the mapping (None where it is the identity: skipped entirely).
         identity_joints = signs == (1,) * _SEVEN and offsets == (0.0,) * _SEVEN
         table = None if self.position_limits is None else np.array(self.position_limits)
@@ -154,11 +180,14 @@ class SRSArm:
             offsets=None if identity_joints else np.array(self.joint_offsets),
             base=None if self.base_pose is None else np.array(self.base_pose),
             tip=None if self.tip_rotation is None else np.array(self.tip_rotation),
+            tool=tool,
+            tool_inverse=tool_inverse,
+            tool_offset=tool_offset,
             lower=None if table is None else table[:, 0].copy(),
             upper=None if table is None else table[:, 1].copy(),
             rates=None if self.velocity_limits is None else np.array(self.velocity_limits),
         )
-        for key in ("lower", "upper", "rates"):
+        for key in ("lower", "upper", "rates", "tool", "tool_inverse", "tool_offset"):
             if self._maps[key] is not None:
                 self._maps[key].flags.writeable = False
 
@@ -251,6 +280,21 @@ class SRSArm:
             name="KUKA LWR 4+",
         )
 
+    def with_tool(self, tool_pose: ArrayLike | None) -> SRSArm:
+        """This arm with a tool centre point at ``tool_pose`` = flange_T_tcp ((4, 4) rigid
+        transform in the robot's flange frame, metres; it replaces any tool already set; None
+        removes it).
+
+        The returned arm's ``fk``, ``jacobian``, solvers, ``simulate`` and ``PathFollower``
+        work at the TCP; its wrist centre and singularity measures are those of this arm.
+
+        Raises:
+            InvalidParameterError: ``tool_pose`` is not a finite rigid transform.
+        """
+        if tool_pose is None:
+            return replace(self, tool_pose=None)
+        return replace(self, tool_pose=_rigid(tool_pose, "tool_pose"))
+
     # ------------------------------------------------------------ joint convention
     def to_model(self, q: np.ndarray) -> np.ndarray:
         """Model angles q = joint_signs * theta + joint_offsets of robot angles theta ((7,) or
@@ -287,6 +331,12 @@ class SRSArm:
         return point if base is None else base[:3, :3] @ point + base[:3, 3]
 
     # ----------------------------------------------------------------- derived geometry
+    def tool_lever(self, flange_rotation: np.ndarray) -> np.ndarray | None:
+        """p_tcp - p_f in the model base frame, (3,), m, for the model flange rotation
+        (``ArmState.flange_rotation``, (3, 3)); None without a tool."""
+        offset = self._maps["tool_offset"]
+        return None if offset is None else flange_rotation @ offset
+
     @property
     def shoulder(self) -> np.ndarray:
         """Shoulder centre in the world frame, shape (3,), metres."""
@@ -313,6 +363,19 @@ class SRSArm:
         tip = self._maps["tip"]
         axis = pose[:3, 2] if tip is None else (pose[:3, :3] @ tip.T)[:, 2]
         return pose[:3, 3] - self.d_wf * axis
+
+    def flange_from_tcp(self, pose: ArrayLike) -> np.ndarray:
+        """The flange pose T_f = T_tcp T_tool^-1 (4, 4, world, metres) of a TCP pose (what
+        :meth:`fk` returns, (4, 4)); the pose itself without a tool."""
+        pose = np.asarray(pose, dtype=float)
+        inverse = self._maps["tool_inverse"]
+        return pose if inverse is None else pose @ inverse
+
+    def wrist_center_from_tcp(self, pose: ArrayLike) -> np.ndarray:
+        """Wrist centre (world, metres) of a TCP pose (what :meth:`fk` returns, (4, 4)):
+        that of the flange pose T_tcp T_tool^-1, w = p_f - d_wf z_f. Every path of the TCP
+        gets its wrist-centre path from here."""
+        return self.wrist_center_from_flange(self.flange_from_tcp(pose))
 
     # ------------------------------------------------------------ forward kinematics
     def _chain(self, q: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -402,6 +465,13 @@ class SRSArm:
         return (model - self._maps["offsets"][:4]) * signs[:4]
 
     def fk(self, q: ArrayLike) -> np.ndarray:
+        """TCP pose in the world frame, a (4, 4) homogeneous transform (metres): the flange
+        pose (:meth:`flange_pose`) times the tool pose, the flange pose without a tool."""
+        pose = self.flange_pose(q)
+        tool = self._maps["tool"]
+        return pose if tool is None else pose @ tool
+
+    def flange_pose(self, q: ArrayLike) -> np.ndarray:
         """Flange pose in the world frame, a (4, 4) homogeneous transform (metres)."""
         q = self.to_model(as_vector(q, "q", (7,)))
         rotations = self._chain(q)
@@ -465,7 +535,13 @@ class SRSArm:
         return self._points_to_world(self._model_points_batch(chain)[2])
 
     def fk_batch(self, q: ArrayLike) -> np.ndarray:
-        """:meth:`fk` for rows of joint angles (N, 7), rad: flange poses (N, 4, 4), world, m."""
+        """:meth:`fk` for rows of joint angles (N, 7), rad: TCP poses (N, 4, 4), world, m."""
+        poses = self.flange_pose_batch(q)
+        tool = self._maps["tool"]
+        return poses if tool is None else poses @ tool
+
+    def flange_pose_batch(self, q: ArrayLike) -> np.ndarray:
+        """:meth:`flange_pose` for rows of joint angles (N, 7), rad: (N, 4, 4), world, m."""
         chain = self._model_chain_batch(self._rows_to_model(q, (7,)))
         poses = np.zeros((chain.shape[1], 4, 4))
         poses[:, 3, 3] = 1.0
@@ -498,9 +574,13 @@ class SRSArm:
         return jac if base is None else base[:3, :3] @ jac
 
     def jacobian_batch(self, q: ArrayLike) -> np.ndarray:
-        """:meth:`jacobian` for rows of joint angles (N, 7), rad: (N, 6, 7), world frame."""
+        """:meth:`jacobian` for rows of joint angles (N, 7), rad: (N, 6, 7), world frame (of
+        the TCP with a tool)."""
         chain = self._model_chain_batch(self._rows_to_model(q, (7,)))
         shoulder, elbow, wrist, flange = self._model_points_batch(chain)
+        offset = self._maps["tool_offset"]
+        if offset is not None:  # the TCP, model base frame
+            flange = flange + chain[6] @ offset
         count = chain.shape[1]
         identity = np.broadcast_to(np.eye(3), (count, 3, 3))
         origins = (shoulder,) * 3 + (elbow,) + (wrist,) * 3
@@ -520,12 +600,16 @@ class SRSArm:
 
     # -------------------------------------------------------------------- Jacobians
     def _model_jacobian(self, q: np.ndarray) -> np.ndarray:
-        """Geometric Jacobian of the flange origin for model angles, model base frame."""
+        """Geometric Jacobian of the flange origin (the TCP with a tool) for model angles,
+        model base frame."""
         rotations = self._chain(q)
         shoulder = np.array([0.0, 0.0, self.d_bs])
         elbow = shoulder + self.d_se * rotations[2][:, 2]
         wrist = elbow + self.d_ew * rotations[3][:, 2]
         flange = wrist + self.d_wf * rotations[6][:, 2]
+        offset = self._maps["tool_offset"]
+        if offset is not None:  # the TCP: v_tcp = v_f + omega x (p_tcp - p_f)
+            flange = flange + rotations[6] @ offset
         # Joint i rotates about z of frame i-1 (odd joints) or y (even joints); axes pass
         # through the shoulder (1-3), the elbow (4) or the wrist centre (5-7).
         previous = (np.eye(3),) + rotations[:6]
@@ -551,7 +635,8 @@ class SRSArm:
         """Geometric Jacobian of the flange origin, shape (6, 7), rows [linear; angular].
 
         Both blocks are expressed in the world frame: ``J @ qdot = [v_flange; omega_flange]``
-        with v in m/s and omega in rad/s for the robot's joint rates qdot in rad/s.
+        with v in m/s and omega in rad/s for the robot's joint rates qdot in rad/s. With a
+        tool it is the TCP's: the linear rows give the velocity of the TCP point.
         """
         q = as_vector(q, "q", (7,))
         return self._to_world_jacobian(self._model_jacobian(self.to_model(q)))

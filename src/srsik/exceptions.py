@@ -108,3 +108,27 @@ class UnsupportedConfigurationError(SrsikError):
         self.kind = kind
         self.q = q
         super().__init__(f"unsupported configuration ({kind}): {detail}")
+
+
+class ToolOffsetWarning(UserWarning):
+    """``srsik.from_urdf`` read a tip link off the last joint axis as a tool centre point.
+
+    The arm's flange is the tip's foot on axis 7 and the tip is its ``tool_pose`` (an offset in
+    the tip's frame), so ``arm.fk`` gives the tip pose and the solvers take the tip's twist.
+
+    Attributes:
+        tip_link: The tip link's name.
+        distance: The tip's distance from the last joint axis, m.
+        d_wf: The resulting wrist-centre-to-flange length, m.
+        offset: The tool's translation in the flange frame, (3,) m.
+    """
+
+    def __init__(
+        self, tip_link: str, distance: float, d_wf: float, offset: tuple[float, ...]
+    ) -> None:
+        self.tip_link, self.distance, self.d_wf, self.offset = tip_link, distance, d_wf, offset
+        super().__init__(
+            f"tip_link {tip_link!r} lies {distance:.6g} m off the last joint axis: it becomes the "
+            f"arm's tool (tool_pose, offset {[round(x, 9) for x in offset]} m in the flange "
+            f"frame); the flange is its foot on that axis, d_wf = {d_wf:.6g} m"
+        )

@@ -9,6 +9,8 @@ through waypoints and user callables; :class:`CompositePath` chains them.
 :class:`WristPath` is the wrist-centre path of a flange path for an arm, w(s) = p(s) - d_wf z(s),
 with its derivative w' = p' - omega x (p - w): what the boundary analysis
 (:mod:`srsik.boundary`) reads, because the elbow singularity depends on the wrist centre alone.
+For an arm with a tool (``SRSArm.with_tool``) a path is the TCP's, and its wrist-centre path
+is that of the flange poses T_f = T_tcp T_tool^-1 (``SRSArm.wrist_center_from_tcp``).
 """
 
 from __future__ import annotations
@@ -383,7 +385,8 @@ def pose_distance(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
 
 class WristPath:
     """The wrist-centre path w(s) = p(s) - d_wf z(s) of a flange path for ``arm`` (module
-    docstring): ``path(s)`` and ``derivative(s)`` map parameters (N,) to (N, 3), world, m."""
+    docstring; of the flange poses T(s) T_tool^-1 for a TCP path with a tool): ``path(s)``
+    and ``derivative(s)`` map parameters (N,) to (N, 3), world, m."""
 
     def __init__(self, arm: SRSArm, path: FlangePath) -> None:
         check_arm(arm)
@@ -394,9 +397,9 @@ class WristPath:
         batch = getattr(self.flange_path, "poses", None)
         if batch is not None and len(values) > 1:
             poses = batch(values)
-            return np.array([self.arm.wrist_center_from_flange(pose) for pose in poses])
+            return np.array([self.arm.wrist_center_from_tcp(pose) for pose in poses])
         return np.array(
-            [self.arm.wrist_center_from_flange(self.flange_path.pose(float(x))) for x in values]
+            [self.arm.wrist_center_from_tcp(self.flange_path.pose(float(x))) for x in values]
         ).reshape(len(values), 3)
 
     def derivative(self, s: np.ndarray) -> np.ndarray:
@@ -405,6 +408,6 @@ class WristPath:
         for x in values:
             pose = self.flange_path.pose(float(x))
             tangent = self.flange_path.tangent(float(x))
-            lever = pose[:3, 3] - self.arm.wrist_center_from_flange(pose)
+            lever = pose[:3, 3] - self.arm.wrist_center_from_tcp(pose)
             rows.append(tangent[:3] - cross(tangent[3:], lever))
         return np.array(rows).reshape(len(values), 3)

@@ -225,7 +225,7 @@ class PathFollower:
         solver: A singularity-consistent solver; its arm, n, regularization, joint limits and
             backend are used. The path runs forward on the elbow branch the arm starts on
             (the solver's elbow_sign only breaks the tie at S4 = 0).
-        path: The flange path.
+        path: The flange path (the TCP's, when the arm has a tool: ``SRSArm.with_tool``).
         speed: Nominal path speed ds/dt (m/s for the paths here), a number or a function of s;
             zero past s_end (the follower stops there) and before s_start.
         gain: K of the pose-error feedback, 1/s.
@@ -398,7 +398,7 @@ class PathFollower:
         ):
             speed = 0.0
         s_rate = direction * speed
-        wrist_target = arm.wrist_center_from_flange(target)
+        wrist_target = arm.wrist_center_from_tcp(target)
         wrist_velocity = tangent[:3] - cross(tangent[3:], target[:3, 3] - wrist_target)
         ratio = mode.sigma * mode.window.factor.radial_velocity_over_s4_at(
             s_eval, wrist_target, wrist_velocity, s_rate
@@ -414,12 +414,12 @@ class PathFollower:
         self, q: np.ndarray, pose: np.ndarray, feedback: np.ndarray
     ) -> float:
         """The feedback's radial wrist speed over S4, weighted by min(1, (S4 / eps)^2); pose:
-        the flange pose at q.
+        the flange (TCP) pose at q.
 
         At S4 = 0 no joint rate moves the wrist radially, so the radial part of the correction
         fades to zero there (S4 v_r / eps^2) and is whole at the window's edge (v_r / S4)."""
         arm = self.arm
-        wrist, flange = arm.wrist_center_from_flange(pose), pose[:3, 3]
+        wrist, flange = arm.wrist_center_from_tcp(pose), pose[:3, 3]
         radial_direction = (wrist - arm.shoulder) / np.linalg.norm(wrist - arm.shoulder)
         wrist_velocity = feedback[:3] - cross(feedback[3:], flange - wrist)
         radial = float(radial_direction @ wrist_velocity)

@@ -70,10 +70,11 @@ class ConstantTwist:
     def wrist_centers(self, arm: SRSArm, start_pose: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Wrist centres (N, 3) on the commanded curve at path parameters ``s`` (N,), world
         frame, m: the flange moved by v s and the wrist-flange lever turned by exp([omega] s)
-        (Rodrigues), so a solver-independent wrist path (e.g. for srsik.boundary)."""
+        (Rodrigues), so a solver-independent wrist path (e.g. for srsik.boundary). With a tool
+        the twist and ``start_pose`` are the TCP's and the lever is wrist-TCP."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
         velocity, omega = self.twist[:3], self.twist[3:]
-        lever0 = start_pose[:3, 3] - arm.wrist_center_from_flange(start_pose)  # wrist -> flange
+        lever0 = start_pose[:3, 3] - arm.wrist_center_from_tcp(start_pose)  # wrist -> TCP
         rate = float(np.linalg.norm(omega))
         unit = omega / rate if rate > 0.0 else np.zeros(3)
         angle = rate * s[:, None]

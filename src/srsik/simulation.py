@@ -54,7 +54,8 @@ class Trajectory:
         exact: (N,) whether the solver's solution was exact (no bounded inverse or damping).
         measures: name -> (N,) singularity measures (see ``MEASURE_FIELDS``).
         wrist_center: (N, 3) m, base frame.
-        flange_pose: (N, 4, 4) base frame, or None for a positioning-only run.
+        flange_pose: (N, 4, 4) base frame, or None for a positioning-only run (``arm.fk``:
+            the TCP's with a tool, as ``command`` and ``achieved`` are the TCP's twists).
         solver_name, method, dt: how the run was made.
         status: ``"completed"``, ``"diverged"`` (a joint rate above the limit) or
             ``"unsupported"`` (the solver refused a configuration).

@@ -12,7 +12,9 @@ chain is S-R-S when
   forearm at the same point E (no offset along the elbow axis); E is the foot of S on axis 4,
   so the upper arm is perpendicular to it by construction;
 * axes 3 and 5 lie along the upper arm and the forearm, axis 7 along the tool direction;
-* the tip lies on the last joint axis, away from the wrist centre.
+* the flange lies on the last joint axis, away from the wrist centre: the tip itself, or, for
+  a tip off that axis (an offset tool), the tip's foot on it, with the tip as the arm's tool
+  (``SRSArm.tool_pose``, a pure offset in the tip's frame; :class:`ToolOffsetWarning` says so).
 
 Each condition is measured (metres or radians; "meet in one point" as the largest distance
 between two of the axis lines) and compared with ``tolerance``; a failure names the condition
@@ -29,6 +31,7 @@ from __future__ import annotations
 
 import io
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import escape, quoteattr
@@ -36,7 +39,7 @@ from xml.sax.saxutils import escape, quoteattr
 import numpy as np
 
 from srsik.arm import SRSArm
-from srsik.exceptions import InvalidParameterError, SrsikError
+from srsik.exceptions import InvalidParameterError, SrsikError, ToolOffsetWarning
 from srsik.rotations import rot_y, rot_z
 
 
@@ -203,7 +206,11 @@ def from_urdf(
 
     Args:
         source: A URDF file path, or the URDF XML text.
-        base_link, tip_link: The chain's first and last links; the tip is the flange frame.
+        base_link, tip_link: The chain's first and last links. A tip on the last joint axis
+            is the flange frame. A tip off it is a tool centre point: the flange is the tip's
+            foot on axis 7 (with the tip's orientation) and the arm's ``tool_pose`` the tip's
+            offset from there, so ``fk`` still gives the tip pose; a
+            :class:`ToolOffsetWarning` says so.
         tolerance: How far (m, or rad for angles) the chain may miss each S-R-S condition. With
             a larger value a nearly S-R-S chain is accepted as the idealised arm.
         name: Label of the arm (default: the URDF's robot name).
@@ -251,16 +258,20 @@ def from_urdf(
     upper_arm = (elbow_point - shoulder) / d_se
     forearm = (wrist - elbow_point) / d_ew
     tip = tip_pose[:3, 3]
-    d_wf = float(np.linalg.norm(tip - wrist))
+    # A tip off axis 7 is a tool: the flange is its foot on the axis (docs/notes/tool.md).
+    off_axis = _distance_to_line(tip, joints[6])
+    has_tool = off_axis > tolerance
+    flange = _foot(tip, joints[6]) if has_tool else tip
+    d_wf = float(np.linalg.norm(flange - wrist))
     if d_wf <= tolerance:
+        where = "tip's foot on the last joint axis" if has_tool else "tip"
         raise InvalidParameterError(
             "tip_link",
             tip_link,
-            "the tip is at the wrist centre (d_wf = 0), which the model does not support; "
-            "choose a tip link away from it along the last axis",
+            f"the {where} is at the wrist centre (d_wf = 0), which the model does not "
+            "support; choose a tip link away from it along the last axis",
         )
-    tool = (tip - wrist) / d_wf
-    require("the tip lies on the last joint axis", _distance_to_line(tip, joints[6]))
+    tool = (flange - wrist) / d_wf
 
     # ---- model base frame: z along axis 1 towards the shoulder, origin on axis 1 ----------
     axis_1 = joints[0].axis
@@ -309,6 +320,14 @@ def from_urdf(
     base_pose = np.eye(4)
     base_pose[:3, :3], base_pose[:3, 3] = frame, origin
     tip_rotation = rotation.T @ tip_pose[:3, :3]
+    tool_pose = None
+    if has_tool:  # the tip's offset from the flange, in the tip's (= flange's) frame
+        tool_pose = np.eye(4)
+        tool_pose[:3, 3] = tip_pose[:3, :3].T @ (tip - flange)
+        warnings.warn(
+            ToolOffsetWarning(tip_link, off_axis, d_wf, tuple(float(x) for x in tool_pose[:3, 3])),
+            stacklevel=2,
+        )
     # Per joint: a joint without limits (continuous, or no <limit>) gets +-inf / inf.
     limits = None
     if any(j.lower is not None or j.upper is not None for j in joints):
@@ -336,6 +355,7 @@ def from_urdf(
         tip_rotation=None
         if np.allclose(tip_rotation, np.eye(3), atol=1e-15)
         else _rows(tip_rotation),
+        tool_pose=None if tool_pose is None else _rows(tool_pose),
         name=name or robot.name,
     )
     _check_against_urdf(arm, joints, tip_pose, tolerance)
@@ -452,6 +472,7 @@ def to_urdf(
     base_link: str = "base_link",
     tip_link: str = "flange",
     unlimited_range: float | None = None,
+    tcp_link: str = "tcp",
 ) -> str:
     """A URDF (XML text; no meshes, no inertia) of ``arm``: its kinematics and limits.
 
@@ -460,7 +481,10 @@ def to_urdf(
     reproduces the arm: the pose of ``tip_link`` in the ``base_link`` frame is ``arm.fk(q)``
     (the base pose is the fixed joint ``base_joint``, the tip rotation ``flange_joint``), and
     its Jacobian (about the flange origin, in the base-link frame) ``arm.jacobian(q)``.
-    ``from_urdf(to_urdf(arm), base_link, tip_link)`` gives an equivalent arm.
+    ``from_urdf(to_urdf(arm), base_link, tip_link)`` gives an equivalent arm. An arm with a
+    tool gets a fixed joint ``tcp_joint`` from ``tip_link`` to ``tcp_link`` (the tool pose):
+    then ``tip_link`` is at ``arm.flange_pose(q)`` and ``tcp_link`` at ``arm.fk(q)``, with
+    ``arm.jacobian(q)`` about it.
 
     Position limits become the joints' ``lower``/``upper`` and velocity limits their
     ``velocity`` (0: none, as read back by :func:`from_urdf`); ``effort`` is written as 0
@@ -471,6 +495,7 @@ def to_urdf(
         arm: The arm to export.
         name: The robot name (default: ``arm.name``).
         base_link, tip_link: Names of the world (base-link) link and of the flange link.
+        tcp_link: Name of the TCP link (written only when the arm has a tool).
         unlimited_range: If given, joints without position limits are written as revolute
             joints with limits +-unlimited_range (rad), for tools that give a continuous joint
             two coordinates (Pinocchio's cos/sin); a one-sided limit needs it.
@@ -487,6 +512,10 @@ def to_urdf(
     ):
         raise InvalidParameterError("unlimited_range", unlimited_range, "must be finite and > 0")
     joints = _export_joints(arm, base_link, tip_link)
+    if arm.tool_pose is not None:
+        tool = np.array(arm.tool_pose)
+        offset = (float(tool[0, 3]), float(tool[1, 3]), float(tool[2, 3]))
+        joints.append(_ExportedJoint("tcp_joint", tip_link, tcp_link, offset, tool[:3, :3]))
     links = [base_link] + [joint.child for joint in joints]
     lines = [
         '<?xml version="1.0"?>',

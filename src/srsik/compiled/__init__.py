@@ -83,21 +83,25 @@ def resolve_backend(backend: object) -> str:
 
 def flange_pose_function(arm: SRSArm, backend: str = "auto") -> Callable[[np.ndarray], np.ndarray]:
     """A function q (7,) -> the flange pose (4, 4), world frame: ``arm.fk`` without its input
-    checks, compiled (``model_flange_pose``, ~1 us instead of ~45 us) unless ``backend``
-    resolves to numpy. For loops that call FK at every stage (``srsik.PathFollower``)."""
+    checks (so the TCP pose when the arm has a tool), compiled (``model_flange_pose``, ~1 us
+    instead of ~45 us) unless ``backend`` resolves to numpy. For loops that call FK at every
+    stage (``srsik.PathFollower``)."""
     if resolve_backend(backend) == "numpy":
         return arm.fk
     kernel = load().model_flange_pose
     parameters = arm_parameters(arm)
-    tip, base = arm.tip_rotation, arm.base_pose
+    tip, base, tool = arm.tip_rotation, arm.base_pose, arm.tool_pose
     tip_matrix = None if tip is None else np.array(tip)
     base_matrix = None if base is None else np.array(base)
+    tool_matrix = None if tool is None else np.array(tool)
 
     def flange_pose(q: np.ndarray) -> np.ndarray:
         pose = np.empty((4, 4))
         kernel(np.asarray(q, dtype=float), parameters, pose)
         if tip_matrix is not None:
             pose[:3, :3] = pose[:3, :3] @ tip_matrix
+        if tool_matrix is not None:
+            pose = pose @ tool_matrix
         return pose if base_matrix is None else base_matrix @ pose
 
     return flange_pose
@@ -169,6 +173,12 @@ def _arm_parameters(arm: SRSArm) -> np.ndarray:
     if arm.velocity_limits is not None:
         p[layout.HAS_VELOCITY_LIMITS] = 1.0
         p[layout.MAX_RATES : layout.MAX_RATES + 7] = arm.velocity_limits
+    if arm.tool_pose is not None:
+        p[layout.HAS_TOOL] = 1.0
+        offset = np.array(arm.tool_pose)[:3, 3]
+        if arm.tip_rotation is not None:
+            offset = np.array(arm.tip_rotation) @ offset
+        p[layout.TOOL_OFFSET : layout.TOOL_OFFSET + 3] = offset
     return p
 
 

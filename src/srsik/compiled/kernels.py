@@ -38,6 +38,7 @@ from srsik.compiled.layout import (
     HAS_BASE,
     HAS_JOINT_MAP,
     HAS_POSITION_LIMITS,
+    HAS_TOOL,
     HAS_VELOCITY_LIMITS,
     INEXACT,
     JOINT_OFFSETS,
@@ -80,6 +81,7 @@ from srsik.compiled.layout import (
     SHOULDER_ACTIVE,
     SHOULDER_INDEX,
     SHOULDER_THRESHOLD,
+    TOOL_OFFSET,
     UPPER_LIMITS,
     VELOCITY_SCALE,
     WRIST_ACTIVE,
@@ -479,7 +481,8 @@ def solve_step(
     """One SingularityConsistentSolver.solve (eqs. 6-23 and the limits) into ``out``.
 
     Args:
-        q: robot joint angles (7,), rad; twist: flange [v; omega] (6,), world frame.
+        q: robot joint angles (7,), rad; twist: flange [v; omega] (6,), world frame (the
+            TCP's, v about the TCP point, when the arm has a tool).
         self_motion_rate: rad/s along the unit null vector; radial_velocity_over_s4: the
             path-factor rule's ratio (ignored by the SC rule).
         p: parameters (``srsik.compiled.layout``); out: results (OUTPUT_SIZE,).
@@ -515,6 +518,17 @@ def solve_step(
     lever0 = d_wf * (r00 * u0 + r01 * u1 + r02 * u2)
     lever1 = d_wf * (r10 * u0 + r11 * u1 + r12 * u2)
     lever2 = d_wf * (r20 * u0 + r21 * u1 + r22 * u2)
+    if p[HAS_TOOL] != 0.0:  # the lever to the TCP: + R123 Ry(q4) Rz(q5) Ry(q6) Rz(q7) offset
+        m7 = _model_angle(q, p, 6, mapped)
+        s7, c7 = math.sin(m7), math.cos(m7)
+        a0, a1, a2 = p[TOOL_OFFSET], p[TOOL_OFFSET + 1], p[TOOL_OFFSET + 2]
+        a0, a1 = c7 * a0 - s7 * a1, s7 * a0 + c7 * a1  # Rz(q7)
+        a0, a2 = c6 * a0 + s6 * a2, c6 * a2 - s6 * a0  # Ry(q6)
+        a0, a1 = c5 * a0 - s5 * a1, s5 * a0 + c5 * a1  # Rz(q5)
+        a0, a2 = c4 * a0 + s4 * a2, c4 * a2 - s4 * a0  # Ry(q4)
+        lever0 += r00 * a0 + r01 * a1 + r02 * a2
+        lever1 += r10 * a0 + r11 * a1 + r12 * a2
+        lever2 += r20 * a0 + r21 * a1 + r22 * a2
 
     # --- the twist in the model base frame (SRSArm.vector_to_model) -------------------
     v0, v1, v2, w0, w1, w2 = twist[0], twist[1], twist[2], twist[3], twist[4], twist[5]
@@ -726,7 +740,7 @@ def flange_jacobians(
 
     Args:
         q: robot joint angles, (7,) or (4,) (joints 1-4), rad; p: the arm's parameters.
-        jacobian: out, (6, 7) flange Jacobian [linear; angular], world frame (left untouched
+        jacobian: out, (6, 7) flange (TCP) Jacobian [linear; angular], world frame (untouched
             for a (4,) q); wrist_jacobian: out, (3, 4) wrist-centre Jacobian J_v, world frame.
 
     Returns:
@@ -761,6 +775,13 @@ def flange_jacobians(
             length = d3 if i == 2 else (d5 if i == 3 else p[D_WF])
             for k in range(3):
                 points[row, k] = points[row - 1, k] + length * rotation[k, 2]
+            if i == 6 and p[HAS_TOOL] != 0.0:  # the TCP: + R_7 offset
+                for k in range(3):
+                    points[3, k] += (
+                        rotation[k, 0] * p[TOOL_OFFSET]
+                        + rotation[k, 1] * p[TOOL_OFFSET + 1]
+                        + rotation[k, 2] * p[TOOL_OFFSET + 2]
+                    )
     has_base = p[HAS_BASE] != 0.0
     b = p[BASE_ROTATION : BASE_ROTATION + 9]
     for i in range(4):

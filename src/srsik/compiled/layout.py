@@ -29,7 +29,9 @@ DIAGNOSTICS = 63  # 1: keep J-bar_omega for its sigma_min (WRIST_MATRIX; solve, 
 # srsik.limits.avoidance_rate's gradient of H per joint, 2 (q - middle) / half^2: precomputed
 # middle and 2 / half^2 (0 for a joint without a finite range).
 LIMIT_MIDDLES, LIMIT_WEIGHTS = 64, 71  # 7 entries each
-PARAMETER_SIZE = 78
+HAS_TOOL = 78  # 1 when the arm has a tool (SRSArm.tool_pose)
+TOOL_OFFSET = 79  # 3 entries: p_tcp - p_f in the model's flange frame (tip rotation applied)
+PARAMETER_SIZE = 82
 
 RULE_SINGULARITY_CONSISTENT, RULE_PATH_FACTOR = 0.0, 1.0
 
@@ -43,7 +45,7 @@ S4, R_S, S2, C3, SHOULDER_INDEX, S6, C5 = 12, 13, 14, 15, 16, 17, 18  # Singular
 WRIST_SIGMA_MIN = 19
 PLANAR_ACTIVE, SHOULDER_ACTIVE, WRIST_ACTIVE = 20, 21, 22  # 1.0 where a bounded inverse acted
 Q_COPY = 23  # 7 entries: the configuration solved at
-COMMAND = 30  # 6 entries: the twist followed (world frame)
+COMMAND = 30  # 6 entries: the twist followed (world frame; of the TCP with a tool)
 # Scratch space of the joint-limit step (no heap allocation per step): 8 vectors of 7.
 LIMIT_LOWER, LIMIT_UPPER, LIMIT_TASK, LIMIT_NULL = 36, 43, 50, 57
 LIMIT_FIRST, LIMIT_SECOND, LIMIT_SLOPE, LIMIT_MOVING = 64, 71, 78, 85

@@ -243,7 +243,8 @@ class SingularityConsistentSolver(_PaperSolver):
 
         Args:
             q: The robot's joint angles, (7,), radians.
-            twist: Flange [v; omega] in the world frame, (6,), m/s and rad/s.
+            twist: Flange [v; omega] in the world frame, (6,), m/s and rad/s; with a tool
+                (``SRSArm.with_tool``) the TCP's, v the velocity of the TCP point.
             self_motion_rate: Extra joint-space speed (rad/s) along the arm's unit self-motion
                 (elbow swivel about the shoulder-wrist line); it does not move the flange.
             radial_velocity_over_s4: Path-factor rule only (required there): the path's radial
@@ -377,11 +378,17 @@ class SingularityConsistentSolver(_PaperSolver):
         self_motion_rate = as_scalar(self_motion_rate, "self_motion_rate")
         ratio = self._path_ratio(radial_velocity_over_s4)
         model_twist = self.arm.vector_to_model(twist)
+        assert state.flange_rotation is not None
+        lever = self.arm.tool_lever(state.flange_rotation)
+        if lever is not None:  # the flange twist of the TCP twist: v_f = v - omega x lever
+            model_twist = np.concatenate(
+                [model_twist[:3] - np.cross(model_twist[3:], lever), model_twist[3:]]
+            )
         if ratio is None:
             b, b_over_s4 = self._scale(state.sin[3], state.cos[3])
         else:
             b, b_over_s4 = 1.0, 0.0
-            model_twist, twist = self._followed_twist(state, model_twist, ratio)
+            model_twist, twist = self._followed_twist(state, model_twist, ratio, lever)
         rates = _complete_rates(
             state, model_twist, b, b_over_s4, self_motion_rate, self.regularization, ratio
         )
@@ -393,11 +400,16 @@ class SingularityConsistentSolver(_PaperSolver):
         )
 
     def _followed_twist(
-        self, state: ArmState, model_twist: np.ndarray, ratio: float
+        self,
+        state: ArmState,
+        model_twist: np.ndarray,
+        ratio: float,
+        tool_lever: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """The twist the path-factor rule follows: the wrist's radial speed is S4 * ratio.
 
-        Returns it in the model base frame and in the world frame.
+        Returns the flange twist in the model base frame and, in the world frame, the twist of
+        the TCP (at ``tool_lever`` = p_tcp - p_f, model base frame, from the flange).
         """
         assert state.flange_position is not None
         velocity, angular = model_twist[:3], model_twist[3:]
@@ -406,7 +418,11 @@ class SingularityConsistentSolver(_PaperSolver):
         wrist_velocity = velocity - np.cross(angular, lever)
         correction = (state.sin[3] * ratio - wrist_velocity @ e_z) * e_z
         followed = np.concatenate([velocity + correction, angular])
-        world = self.arm.vector_from_model(followed)
+        if tool_lever is None:
+            world = self.arm.vector_from_model(followed)
+        else:
+            tcp_velocity = followed[:3] + np.cross(angular, tool_lever)
+            world = self.arm.vector_from_model(np.concatenate([tcp_velocity, angular]))
         world.flags.writeable = False
         return followed, world
 
