@@ -27,13 +27,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import srsik
-from conftest import GEOMETRIES, MAPPED
+from conftest import GEOMETRIES, MAPPED, _rigid
 from srsik import compiled
 from srsik.compiled import layout
 from srsik.exceptions import InvalidParameterError
 from srsik.limits import rate_bounds
 
-ARMS = {**GEOMETRIES, "mapped": MAPPED, "iiwa14": srsik.SRSArm.kuka_iiwa14()}
+ARMS = {
+    **GEOMETRIES,
+    "mapped": MAPPED,
+    "iiwa14": srsik.SRSArm.kuka_iiwa14(),
+    # A tool centre point off axis 7 (the kernel's lever to the TCP).
+    "tool": MAPPED.with_tool(_rigid(0.9, [1.0, -2.0, 0.5], [0.1, 0.0, 0.15])),
+}
 RULES = ("singularity_consistent", "path_factor")
 
 
