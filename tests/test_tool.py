@@ -406,6 +406,8 @@ def test_to_urdf_writes_the_tool_as_a_tcp_link():
     text = srsik.to_urdf(arm, unlimited_range=2 * math.pi)
     assert 'name="tcp_joint" type="fixed"' in text
     assert "tcp_joint" not in srsik.to_urdf(MAPPED, unlimited_range=2 * math.pi)
+    with pytest.raises(InvalidParameterError, match="tcp_link='link3': must differ"):
+        srsik.to_urdf(arm, tcp_link="link3")
     model = pin.buildModelFromXML(text)
     data = model.createData()
     tcp, flange = model.getFrameId("tcp"), model.getFrameId("flange")

@@ -293,7 +293,8 @@ class SRSArm:
         """
         if tool_pose is None:
             return replace(self, tool_pose=None)
-        return replace(self, tool_pose=_rigid(tool_pose, "tool_pose"))
+        rows = _rigid(tool_pose, "tool_pose").tolist()
+        return replace(self, tool_pose=tuple(tuple(row) for row in rows))
 
     # ------------------------------------------------------------ joint convention
     def to_model(self, q: np.ndarray) -> np.ndarray:

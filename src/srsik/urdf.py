@@ -501,8 +501,8 @@ def to_urdf(
             two coordinates (Pinocchio's cos/sin); a one-sided limit needs it.
 
     Raises:
-        InvalidParameterError: a bad ``unlimited_range``, or a joint with a one-sided limit
-            and no ``unlimited_range``.
+        InvalidParameterError: a bad ``unlimited_range``, a joint with a one-sided limit
+            and no ``unlimited_range``, or a ``tcp_link`` named as another link.
     """
     if unlimited_range is not None and not (
         isinstance(unlimited_range, (int, float))
@@ -513,6 +513,8 @@ def to_urdf(
         raise InvalidParameterError("unlimited_range", unlimited_range, "must be finite and > 0")
     joints = _export_joints(arm, base_link, tip_link)
     if arm.tool_pose is not None:
+        if tcp_link in {base_link} | {joint.child for joint in joints}:
+            raise InvalidParameterError("tcp_link", tcp_link, "must differ from the other links")
         tool = np.array(arm.tool_pose)
         offset = (float(tool[0, 3]), float(tool[1, 3]), float(tool[2, 3]))
         joints.append(_ExportedJoint("tcp_joint", tip_link, tcp_link, offset, tool[:3, :3]))
@@ -524,6 +526,8 @@ def to_urdf(
         f"       {escape(tip_link)} is the srsik flange frame. effort: unknown (0); velocity 0:",
         "       no velocity limit. -->",
     ]
+    if arm.tool_pose is not None:
+        lines.append(f"  <!-- {escape(tcp_link)}: the tool centre point (the arm's tool_pose). -->")
     lines += [f"  <link name={quoteattr(link)}/>" for link in links]
     for joint in joints:
         kind, limit = "fixed", None

@@ -53,7 +53,8 @@ class Solution:
         scale: The factor b actually applied: the solver aims at ``scale * command``
             (|scale| <= 1; negative after the elbow has passed S4 = 0, the paper's reflection).
         command: The command the solver worked on: the flange twist [v; omega] (6,) in the base
-            frame, or the wrist-centre velocity (3,) for positioning-only solvers.
+            frame (the TCP's for an arm with a tool), or the wrist-centre velocity (3,) for
+            positioning-only solvers.
         measures: Singularity measures of the configuration.
         method: Name of the solver.
         regularized: What made the solution inexact: the bounded inverses that acted
@@ -161,7 +162,8 @@ class Solution:
 
     @property
     def achieved(self) -> np.ndarray:
-        """What the joint rates produce: J(q) qdot (flange twist) or J_v qdot (wrist velocity).
+        """What the joint rates produce: J(q) qdot (flange twist, the TCP's with a tool) or
+        J_v qdot (wrist velocity).
 
         Computed from the arm's Jacobian on first access, independently of the solver.
         """
