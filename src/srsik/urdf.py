@@ -258,7 +258,7 @@ def from_urdf(
     upper_arm = (elbow_point - shoulder) / d_se
     forearm = (wrist - elbow_point) / d_ew
     tip = tip_pose[:3, 3]
-    # A tip off axis 7 is a tool: the flange is its foot on the axis (docs/notes/tool.md).
+    # A tip off axis 7 is a tool: the flange is its foot on the axis, the tip the arm's TCP.
     off_axis = _distance_to_line(tip, joints[6])
     has_tool = off_axis > tolerance
     flange = _foot(tip, joints[6]) if has_tool else tip
@@ -478,13 +478,14 @@ def to_urdf(
 
     The URDF's joints ``joint1`` ... ``joint7`` take the arm's joint angles (its robot
     convention: joint signs and offsets included) and the chain ``base_link`` -> ``tip_link``
-    reproduces the arm: the pose of ``tip_link`` in the ``base_link`` frame is ``arm.fk(q)``
-    (the base pose is the fixed joint ``base_joint``, the tip rotation ``flange_joint``), and
-    its Jacobian (about the flange origin, in the base-link frame) ``arm.jacobian(q)``.
-    ``from_urdf(to_urdf(arm), base_link, tip_link)`` gives an equivalent arm. An arm with a
-    tool gets a fixed joint ``tcp_joint`` from ``tip_link`` to ``tcp_link`` (the tool pose):
-    then ``tip_link`` is at ``arm.flange_pose(q)`` and ``tcp_link`` at ``arm.fk(q)``, with
-    ``arm.jacobian(q)`` about it.
+    reproduces the arm: the pose of ``tip_link`` in the ``base_link`` frame is
+    ``arm.flange_pose(q)`` (the base pose is the fixed joint ``base_joint``, the tip rotation
+    ``flange_joint``). Without a tool that is ``arm.fk(q)`` and its Jacobian (about the flange
+    origin, in the base-link frame) ``arm.jacobian(q)``; an arm with a tool gets a fixed joint
+    ``tcp_joint`` from ``tip_link`` to ``tcp_link`` (the tool pose), whose pose is
+    ``arm.fk(q)`` and Jacobian ``arm.jacobian(q)``.
+    ``from_urdf(to_urdf(arm), base_link, tip_link)`` gives an equivalent arm (without its
+    tool; with ``tcp_link`` as the tip, one with the tool, see :func:`from_urdf`).
 
     Position limits become the joints' ``lower``/``upper`` and velocity limits their
     ``velocity`` (0: none, as read back by :func:`from_urdf`); ``effort`` is written as 0
