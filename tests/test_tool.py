@@ -61,6 +61,9 @@ def test_with_tool_keeps_the_arm_and_validates_the_transform():
         MAPPED.with_tool(np.full((4, 4), np.nan))
     with pytest.raises(InvalidParameterError, match="(?s)^tool_pose=.*finite \\(4, 4\\)"):
         MAPPED.with_tool(np.eye(3))
+    for value in ("abc", [[1.0, 2.0], [3.0]], np.eye(4, dtype=complex), np.eye(4, dtype=bool)):
+        with pytest.raises(InvalidParameterError, match="(?s)^tool_pose=.*must be a real"):
+            MAPPED.with_tool(value)
     shear = TOOL.copy()
     shear[3, 0] = 0.5
     with pytest.raises(InvalidParameterError, match="(?s)^tool_pose=.*last row"):

@@ -58,7 +58,13 @@ def _tuple7(value: object, parameter: str, default: tuple) -> tuple:
 
 
 def _matrix(value: object, parameter: str, shape: tuple[int, int]) -> np.ndarray:
-    matrix = np.asarray(value, dtype=float)
+    try:
+        raw = np.asarray(value)
+        if raw.dtype.kind not in "iuf":
+            raise TypeError(raw.dtype)
+        matrix = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):  # strings, ragged rows, complex or object entries
+        raise InvalidParameterError(parameter, value, f"must be a real {shape} matrix") from None
     if matrix.shape != shape or not np.all(np.isfinite(matrix)):
         raise InvalidParameterError(parameter, value, f"must be a finite {shape} matrix")
     return matrix
