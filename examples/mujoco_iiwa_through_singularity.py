@@ -1,13 +1,14 @@
 """Drive a KUKA iiwa in MuJoCo through the elbow singularity with srsik, and measure it there.
 
 The iiwa is pybullet's ``kuka_iiwa/model.urdf`` (an iiwa 14 R820), loaded twice: by srsik
-(``srsik.from_urdf``, joint limits included) and by MuJoCo, which compiles the same URDF into
-its own model. srsik integrates the joint rates for a flange motion straight out of the
-workspace along the shoulder-wrist line: the arm stretches to full extension (the elbow
-singularity, S4 = 0), pauses there and runs back along the same line (the SC reflection).
-The joint angles are played back in MuJoCo (kinematic playback: qpos set, ``mj_kinematics``),
-and the flange is measured in MuJoCo's kinematics: its distance from the commanded line, the
-angle between its motion and the line, and the drift of its (commanded constant) orientation.
+(``srsik.from_urdf``, with the URDF's position limits and KUKA's velocity limits, the URDF's 10
+rad/s being a placeholder) and by MuJoCo, which compiles the same URDF into its own model.
+srsik integrates the joint rates for a flange motion straight out of the workspace along the
+shoulder-wrist line: the arm stretches to full extension (the elbow singularity, S4 = 0),
+pauses there and runs back along the same line (the SC reflection). The joint angles are played
+back in MuJoCo (kinematic playback: qpos set, ``mj_kinematics``), and the flange is measured in
+MuJoCo's kinematics: its distance from the commanded line, the angle between its motion and the
+line, and the drift of its (commanded constant) orientation.
 
 Run:  python examples/mujoco_iiwa_through_singularity.py
 Needs: pip install 'srsik[urdf,mujoco]' pybullet   (pybullet only for its URDF file)
@@ -33,7 +34,9 @@ def main(duration: float = 6.0, dt: float = 2e-3, speed: float = 0.15) -> dict[s
     import mujoco
 
     path = iiwa_urdf()
-    arm = srsik.from_urdf(path, "lbr_iiwa_link_0", "lbr_iiwa_link_7")
+    # The URDF writes 10 rad/s for every joint (a placeholder); KUKA's figures replace it.
+    kuka_rates = srsik.SRSArm.kuka_iiwa14().velocity_limits
+    arm = srsik.from_urdf(path, "lbr_iiwa_link_0", "lbr_iiwa_link_7", velocity_limits=kuka_rates)
     model = mujoco.MjModel.from_xml_path(path)
     data = mujoco.MjData(model)
     flange_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "lbr_iiwa_link_7")

@@ -1,7 +1,8 @@
 """URDF import: a real iiwa URDF against Pinocchio, the preset, and the S-R-S checks.
 
 The iiwa URDF is the one pybullet ships (pybullet_data/kuka_iiwa/model.urdf): an iiwa 14 R820
-whose last link frame sits 0.081 m past the wrist centre.
+whose last link frame sits 0.081 m past the wrist centre, with 10 rad/s written as every joint's
+velocity limit (a placeholder: KUKA gives 1.31-2.36 rad/s), so the tests pass KUKA's figures.
 """
 
 from __future__ import annotations
@@ -9,12 +10,19 @@ from __future__ import annotations
 import math
 import os
 import re
+import warnings
 
 import numpy as np
 import pytest
 
 import srsik
-from srsik.exceptions import InvalidParameterError
+from srsik.exceptions import (
+    IdealisationWarning,
+    InvalidParameterError,
+    PlaceholderVelocityWarning,
+    RobotDescriptionError,
+    SrsikError,
+)
 from srsik.urdf import NotSRSError
 
 pybullet_data = pytest.importorskip("pybullet_data")
@@ -30,11 +38,12 @@ def iiwa_text() -> str:
 
 
 BASE, TIP = "lbr_iiwa_link_0", "lbr_iiwa_link_7"
+KUKA_RATES = srsik.SRSArm.kuka_iiwa14().velocity_limits  # KUKA's figures, rad/s
 
 
 @pytest.fixture(scope="module")
 def iiwa():
-    return srsik.from_urdf(IIWA_URDF, BASE, TIP)
+    return srsik.from_urdf(IIWA_URDF, BASE, TIP, velocity_limits=KUKA_RATES)
 
 
 @pytest.fixture(scope="module")
@@ -46,6 +55,23 @@ def reference():
 def random_angles(arm, count, seed):
     rng = np.random.default_rng(seed)
     return rng.uniform(arm.lower_limits, arm.upper_limits, (count, 7))
+
+
+def pinocchio_differences(arm, urdf: str, tip: str, angles) -> tuple[float, float]:
+    """Largest flange position (m) and orientation (rad) difference between ``arm`` and
+    Pinocchio's kinematics of the URDF text over ``angles``."""
+    model = pin.buildModelFromXML(urdf)
+    data, frame = model.createData(), model.getFrameId(tip)
+    position = orientation = 0.0
+    for q in angles:
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        pose = arm.fk(q)
+        placement = data.oMf[frame]
+        position = max(position, float(np.linalg.norm(pose[:3, 3] - placement.translation)))
+        turn = pin.log3(pose[:3, :3].T @ placement.rotation)
+        orientation = max(orientation, float(np.linalg.norm(turn)))
+    return position, orientation
 
 
 def test_geometry_and_convention_of_the_iiwa_urdf(iiwa):
@@ -106,15 +132,23 @@ def test_a_nearly_srs_chain_is_refused_with_the_measured_offset(reference):
     with pytest.raises(NotSRSError, match="shoulder axes 1-3 meet in one point") as info:
         srsik.from_urdf(urdf, BASE, TIP)
     assert info.value.measured == pytest.approx(3e-4, rel=1e-3)  # axes 2 and 3 miss by 0.3 mm
-    assert "pass a larger tolerance" in str(info.value)
-    accepted = srsik.from_urdf(urdf, BASE, TIP, tolerance=1e-3)
-    # The idealised arm then differs from the URDF by about the offset, no more.
-    model = pin.buildModelFromXML(urdf)
-    data, frame = model.createData(), model.getFrameId(TIP)
-    for q in random_angles(accepted, 20, seed=4):
-        pin.forwardKinematics(model, data, q)
-        pin.updateFramePlacements(model, data)
-        assert np.linalg.norm(accepted.fk(q)[:3, 3] - data.oMf[frame].translation) < 1e-3
+    assert "pass a larger tolerance (length_tolerance=)" in str(info.value)
+    with pytest.warns(IdealisationWarning, match="differs from the description by up to") as record:
+        accepted = srsik.from_urdf(
+            urdf, BASE, TIP, length_tolerance=1e-3, angle_tolerance=1e-3, velocity_limits=KUKA_RATES
+        )
+    (report,) = record
+    assert ("shoulder axes 1-3 meet in one point", pytest.approx(3e-4, rel=1e-3), "m") in (
+        report.message.conditions
+    )
+    # The reported FK error is the one Pinocchio measures on the URDF: the idealised arm
+    # differs from it by about the offset, no more.
+    position, orientation = pinocchio_differences(
+        accepted, urdf, TIP, random_angles(accepted, 400, 4)
+    )
+    assert 2e-4 < position < 1e-3
+    assert report.message.position_error == pytest.approx(position, rel=0.2)
+    assert report.message.orientation_error == pytest.approx(orientation, rel=0.2)
 
 
 def test_an_elbow_offset_along_its_axis_is_refused():
@@ -128,8 +162,10 @@ def test_too_few_joints_and_bad_links_are_refused():
         srsik.from_urdf(IIWA_URDF, BASE, "lbr_iiwa_link_6")
     with pytest.raises(InvalidParameterError, match="tip_link"):
         srsik.from_urdf(IIWA_URDF, BASE, "no_such_link")
-    with pytest.raises(InvalidParameterError, match="tolerance"):
-        srsik.from_urdf(IIWA_URDF, BASE, TIP, tolerance=0.0)
+    for keyword in ("length_tolerance", "angle_tolerance"):
+        for bad in (0.0, -1e-3, math.nan, math.inf, True, "1e-3"):
+            with pytest.raises(InvalidParameterError, match=keyword):
+                srsik.from_urdf(IIWA_URDF, BASE, TIP, **{keyword: bad})
 
 
 def _bent_urdf() -> str:
@@ -137,7 +173,7 @@ def _bent_urdf() -> str:
     joint = (
         '<joint name="j{i}" type="revolute"><parent link="l{p}"/><child link="l{i}"/>'
         '<origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>'
-        '<limit lower="-3" upper="3" effort="1" velocity="2"/></joint>'
+        '<limit lower="-3" upper="3" effort="1" velocity="{rate}"/></joint>'
     )
     specs = [
         ("0 0 0.2", "0 0 0.4", "0 0 1"),
@@ -150,7 +186,7 @@ def _bent_urdf() -> str:
     ]
     links = "".join(f'<link name="l{i}"/>' for i in range(8)) + '<link name="tool"/>'
     joints = "".join(
-        joint.format(i=i + 1, p=i, xyz=xyz, rpy=rpy, axis=axis)
+        joint.format(i=i + 1, p=i, xyz=xyz, rpy=rpy, axis=axis, rate=1.5 + 0.1 * i)
         for i, (xyz, rpy, axis) in enumerate(specs)
     )
     tool = (
@@ -190,8 +226,218 @@ def test_a_joint_without_limits_keeps_the_others():
         '<joint name="lbr_iiwa_joint_7" type="revolute">',
         '<joint name="lbr_iiwa_joint_7" type="continuous">',
     )
-    arm = srsik.from_urdf(urdf, BASE, TIP)
+    arm = srsik.from_urdf(urdf, BASE, TIP, velocity_limits=KUKA_RATES)
     assert arm.position_limits[6] == (-math.inf, math.inf)
     assert arm.position_limits[0] == pytest.approx((-2.96705972839, 2.96705972839))
     solution = srsik.SingularityConsistentSolver(arm).solve(np.full(7, 0.3), np.ones(6))
     assert np.all(np.isfinite(solution.qdot))
+
+
+# ----------------------------------------------------------------- tolerances and limits
+def test_pi_over_two_written_as_1_5708_is_accepted_and_its_fk_error_reported():
+    """Hand-written and xacro files round pi/2 to 1.5708 (3.7e-6 rad off): accepted at the
+    default tolerances, with the FK error that Pinocchio measures on the same file."""
+    urdf = iiwa_text().replace("1.57079632679", "1.5708")
+    assert urdf.count("1.5708") == 6
+    with pytest.warns(IdealisationWarning) as record:
+        arm = srsik.from_urdf(urdf, BASE, TIP, velocity_limits=KUKA_RATES)
+    (report,) = record
+    position, orientation = pinocchio_differences(arm, urdf, TIP, random_angles(arm, 400, 6))
+    assert 1e-6 < position < 1e-5 and 3e-6 < orientation < 1e-4
+    assert report.message.position_error == pytest.approx(position, rel=0.3)
+    assert report.message.orientation_error == pytest.approx(orientation, rel=0.3)
+    assert report.message.samples > 200
+    units = {unit for _, _, unit in report.message.conditions}
+    assert units == {"m", "rad"}
+
+
+def test_an_exact_chain_is_not_reported_as_idealised(iiwa):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        srsik.from_urdf(IIWA_URDF, BASE, TIP, velocity_limits=KUKA_RATES)
+
+
+def test_lengths_and_angles_have_separate_tolerances():
+    """A large angle tolerance no longer admits lengths: the 0.3 mm joint-3 offset is still
+    refused at angle_tolerance=0.2, and the 0.081 m flange is not taken for d_wf = 0."""
+    urdf = _shift_joint_origin(iiwa_text(), "lbr_iiwa_joint_3", "0.0003 0 0")
+    with pytest.raises(NotSRSError, match=r"shoulder axes 1-3 .* \(tolerance 1e-05\)"):
+        srsik.from_urdf(urdf, BASE, TIP, angle_tolerance=0.2)
+    arm = srsik.from_urdf(IIWA_URDF, BASE, TIP, angle_tolerance=0.2, velocity_limits=KUKA_RATES)
+    assert arm.d_wf == pytest.approx(0.081)
+    tilted = iiwa_text().replace(
+        '<origin rpy="1.57079632679 0 0" xyz="0 0 0.2155"/>',
+        '<origin rpy="1.58079632679 0 0" xyz="0 0 0.2155"/>',
+    )  # joint 4 tilted by 0.01 rad
+    with pytest.raises(NotSRSError, match=r"fails by 0\.01 rad .*angle_tolerance="):
+        srsik.from_urdf(tilted, BASE, TIP, length_tolerance=0.01)
+
+
+def test_the_single_tolerance_is_a_deprecated_alias():
+    with pytest.warns(DeprecationWarning, match="length_tolerance= .* angle_tolerance="):
+        arm = srsik.from_urdf(IIWA_URDF, BASE, TIP, tolerance=1e-6, velocity_limits=KUKA_RATES)
+    assert arm == srsik.from_urdf(IIWA_URDF, BASE, TIP, velocity_limits=KUKA_RATES)
+
+
+def test_placeholder_velocity_limits_are_named_and_can_be_replaced():
+    with pytest.warns(PlaceholderVelocityWarning, match="lbr_iiwa_joint_4: 10") as record:
+        arm = srsik.from_urdf(IIWA_URDF, BASE, TIP)
+    (report,) = record
+    assert report.message.velocities == (10.0,) * 7
+    assert report.message.joints[0] == "lbr_iiwa_joint_1"
+    assert "velocity_limits=" in str(report.message)
+    assert arm.velocity_limits == (10.0,) * 7  # kept as written, not guessed
+    replaced = srsik.from_urdf(IIWA_URDF, BASE, TIP, velocity_limits=KUKA_RATES)
+    assert replaced.velocity_limits == KUKA_RATES
+    assert np.array_equal(replaced.max_joint_rates, np.array(KUKA_RATES))
+    # Seven equal, plausible rates are also flagged; differing plausible ones are not.
+    equal = re.sub(r'velocity="10"', 'velocity="1.5"', iiwa_text())
+    with pytest.warns(PlaceholderVelocityWarning, match="all seven equal"):
+        srsik.from_urdf(equal, BASE, TIP)
+    for bad in ((1.0,) * 6, (1.0,) * 6 + (0.0,), (1.0,) * 6 + (math.nan,), "fast", [True] * 7):
+        with pytest.raises(InvalidParameterError, match="velocity_limits"):
+            srsik.from_urdf(IIWA_URDF, BASE, TIP, velocity_limits=bad)
+
+
+# ------------------------------------------------------------- malformed descriptions
+def _chain_urdf(joints: str, links: int = 8, extra_links: str = "") -> str:
+    names = "".join(f'<link name="l{i}"/>' for i in range(links)) + extra_links
+    return f'<robot name="r">{names}{joints}</robot>'
+
+
+def _revolute(name: str, parent: str, child: str, axis: str = "0 0 1", more: str = "") -> str:
+    return (
+        f'<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="0 0 0.1"/><axis xyz="{axis}"/>'
+        f'<limit lower="-1" upper="1" effort="1" velocity="1"/>{more}</joint>'
+    )
+
+
+def test_a_link_with_two_parent_joints_is_refused():
+    urdf = _chain_urdf(
+        _revolute("j1", "l0", "l1") + _revolute("j2", "l1", "l2") + _revolute("j3", "l0", "l2")
+    )
+    with pytest.raises(RobotDescriptionError, match="'l2' is the child of two joints"):
+        srsik.from_urdf(urdf, "l0", "l2")
+
+
+def test_a_loop_of_joints_is_refused():
+    """l1 -> l2 -> l3 -> l1: walking up from l3 never reaches the base (no link is the child
+    of two joints, so only the walk can find it)."""
+    urdf = _chain_urdf(
+        _revolute("a", "l1", "l2") + _revolute("b", "l2", "l3") + _revolute("c", "l3", "l1")
+    )
+    with pytest.raises(RobotDescriptionError, match="form a loop through link"):
+        srsik.from_urdf(urdf, "l0", "l3")
+
+
+def test_a_mimic_joint_in_the_chain_is_refused():
+    text = iiwa_text()
+    start = text.index('<joint name="lbr_iiwa_joint_6"')
+    end = text.index("</joint>", start)
+    urdf = text[:end] + '<mimic joint="lbr_iiwa_joint_5" multiplier="1"/>' + text[end:]
+    with pytest.raises(RobotDescriptionError, match="'lbr_iiwa_joint_6' mimics joint"):
+        srsik.from_urdf(urdf, BASE, TIP, velocity_limits=KUKA_RATES)
+
+
+def _joint_4(text: str, old: str, new: str) -> str:
+    start = text.index('<joint name="lbr_iiwa_joint_4"')
+    end = text.index("</joint>", start)
+    block = text[start:end]
+    assert old in block
+    return text[:start] + block.replace(old, new, 1) + text[end:]
+
+
+@pytest.mark.parametrize(
+    "change, fragment",
+    [
+        (('<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>'), "not a finite non-zero 3-vector"),
+        (('<axis xyz="0 0 1"/>', '<axis xyz="nan 0 1"/>'), "not a finite non-zero 3-vector"),
+        (('<axis xyz="0 0 1"/>', '<axis xyz="0 1"/>'), "not a finite non-zero 3-vector"),
+        (('<axis xyz="0 0 1"/>', '<axis xyz="inf 0 1"/>'), "not a finite non-zero 3-vector"),
+        (('xyz="0 0 0.2155"', 'xyz="0 nan 0.2155"'), "origin is not a finite"),
+        (('xyz="0 0 0.2155"', 'xyz="0 0 abc"'), "not a readable URDF"),
+        (('lower="-2.09439510239"', 'lower="nan"'), "lower=nan.* is not a finite number"),
+        (('lower="-2.09439510239"', 'lower="3"'), "lower=3.0 >= upper"),
+        (('velocity="10"', 'velocity="-1"'), "velocity limit -1.0 is negative"),
+        (('velocity="10"', 'velocity="fast"'), "not a readable URDF"),
+        (('type="revolute"', 'type="prismatic"'), "'prismatic' is not revolute or fixed"),
+        (('type="revolute"', 'type="floating"'), "'floating' is not revolute or fixed"),
+        (('<parent link="lbr_iiwa_link_3"/>', ""), "not a readable URDF|without a parent"),
+    ],
+)
+def test_malformed_joints_are_refused(change, fragment):
+    urdf = _joint_4(iiwa_text(), *change)
+    with pytest.raises(RobotDescriptionError, match=fragment) as info:
+        srsik.from_urdf(urdf, BASE, TIP, velocity_limits=KUKA_RATES)
+    assert info.value.parameter == "source"
+
+
+@pytest.mark.parametrize(
+    "source, fragment",
+    [
+        ("", "no such URDF file"),
+        ("<robot", "not well-formed XML"),
+        ("<robot name='x'><link name='a'/>", "not well-formed XML"),
+        ("<notrobot/>", "its root element is <notrobot>, not <robot>"),
+        ("<robot/>", "not a readable URDF"),
+        ("  \n<robot name='x'><link name='a'/><joint/></robot>", "not a readable URDF"),
+        ("<?xml version='1.0'?><robot name='x'>&bogus;</robot>", "not well-formed XML"),
+        (42, "must be a URDF file path or the URDF XML text"),
+        (None, "must be a URDF file path or the URDF XML text"),
+        (b"<robot/>", "must be a URDF file path or the URDF XML text"),
+    ],
+)
+def test_unreadable_sources_are_refused(source, fragment):
+    with pytest.raises(RobotDescriptionError, match=fragment):
+        srsik.from_urdf(source, "a", "b")
+
+
+def test_a_missing_file_and_a_path_containing_robot_are_paths(tmp_path):
+    with pytest.raises(RobotDescriptionError, match="no such URDF file") as info:
+        srsik.from_urdf(tmp_path / "missing.urdf", BASE, TIP)
+    assert info.value.value == str(tmp_path / "missing.urdf")
+    odd = tmp_path / "<robot> copy.urdf"  # a file name holding "<robot" is still a path
+    with pytest.raises(RobotDescriptionError, match="no such URDF file"):
+        srsik.from_urdf(str(odd), BASE, TIP)
+    odd.write_text(iiwa_text())
+    arm = srsik.from_urdf(str(odd), BASE, TIP, velocity_limits=KUKA_RATES)
+    assert arm.d_se == pytest.approx(0.42)
+    with pytest.raises(RobotDescriptionError, match="no such URDF file"):
+        srsik.from_urdf(str(tmp_path), BASE, TIP)  # a directory
+
+
+@pytest.mark.parametrize(
+    "base, tip, error, fragment",
+    [
+        ("no_such_link", TIP, InvalidParameterError, "base_link='no_such_link': not a link"),
+        (BASE, None, InvalidParameterError, "tip_link=None: must be a link name"),
+        (3, TIP, InvalidParameterError, "base_link=3: must be a link name"),
+        (TIP, BASE, InvalidParameterError, "no chain of joints"),
+        (BASE, BASE, InvalidParameterError, "holds 0 revolute joints"),
+    ],
+)
+def test_wrong_link_names_are_refused(base, tip, error, fragment):
+    with pytest.raises(error, match=fragment):
+        srsik.from_urdf(IIWA_URDF, base, tip, velocity_limits=KUKA_RATES)
+
+
+def test_fuzzed_urdfs_raise_only_srsik_errors():
+    """Random single-character edits of the iiwa URDF: each import either succeeds (possibly
+    with a warning) or raises an SrsikError, never a KeyError/TypeError/LinAlgError."""
+    text = iiwa_text()
+    start = text.index('<joint name="lbr_iiwa_joint_1"')
+    rng = np.random.default_rng(11)
+    alphabet = list('0123456789.-e "<>/=nax') + ["nan", "inf", "", "1e309"]
+    outcomes = {"ok": 0, "refused": 0}
+    for _ in range(120):
+        spot = int(rng.integers(start, len(text)))
+        edited = text[:spot] + str(rng.choice(alphabet)) + text[spot + 1 :]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                srsik.from_urdf(edited, BASE, TIP, velocity_limits=KUKA_RATES)
+                outcomes["ok"] += 1
+            except SrsikError:
+                outcomes["refused"] += 1
+    assert outcomes["refused"] > 10 and outcomes["ok"] > 10

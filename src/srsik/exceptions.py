@@ -108,3 +108,68 @@ class UnsupportedConfigurationError(SrsikError):
         self.kind = kind
         self.q = q
         super().__init__(f"unsupported configuration ({kind}): {detail}")
+
+
+class RobotDescriptionError(InvalidParameterError):
+    """A robot description (a URDF or MJCF file or text, or a MuJoCo model) cannot be read, or
+    holds something the importer refuses: a missing file, malformed XML, a link that is the
+    child of two joints or a loop of joints, a mimic (coupled) joint, a zero or non-finite
+    joint axis, non-finite or inverted limits, unknown link/body names.
+
+    Attributes (as :class:`InvalidParameterError`):
+        parameter: The importer argument concerned (``"source"``, ``"base_link"``, ...).
+        value: The offending element: a joint or link name, the path, ...
+    """
+
+
+class IdealisationWarning(UserWarning):
+    """An imported chain was accepted as an S-R-S arm only within the tolerances: the returned
+    arm is an idealisation, and this says by how much its forward kinematics differs from the
+    description's own chain over sampled joint angles within the joint ranges.
+
+    Attributes:
+        position_error: Largest flange position difference found, metres.
+        orientation_error: Largest flange orientation difference found (rotation angle), rad.
+        samples: How many joint configurations were compared.
+        conditions: The idealised S-R-S conditions, as (condition, measured, unit) triples.
+    """
+
+    def __init__(
+        self,
+        position_error: float,
+        orientation_error: float,
+        samples: int,
+        conditions: tuple[tuple[str, float, str], ...],
+    ) -> None:
+        self.position_error = position_error
+        self.orientation_error = orientation_error
+        self.samples = samples
+        self.conditions = conditions
+        listed = "; ".join(f"{c} (off by {m:.3g} {u})" for c, m, u in conditions) or "none"
+        super().__init__(
+            f"the chain is accepted as an idealised S-R-S arm whose flange differs from the "
+            f"description by up to {position_error:.3g} m and {orientation_error:.3g} rad "
+            f"over {samples} joint configurations within the joint ranges; idealised: {listed}"
+        )
+
+
+class PlaceholderVelocityWarning(UserWarning):
+    """The description's joint velocity limits look like placeholders (all seven equal, or
+    faster than any joint of an arm of this class), not the robot's figures.
+
+    Attributes:
+        joints: The joint names.
+        velocities: Their velocity limits as written, rad/s.
+        reason: Why they look like placeholders.
+    """
+
+    def __init__(self, joints: tuple[str, ...], velocities: tuple[float, ...], reason: str) -> None:
+        self.joints = joints
+        self.velocities = velocities
+        self.reason = reason
+        listed = ", ".join(f"{j}: {v:g}" for j, v in zip(joints, velocities, strict=True))
+        super().__init__(
+            f"the velocity limits ({listed} rad/s) look like placeholders ({reason}); pass "
+            "velocity_limits= with the robot's published figures (or the same values to keep "
+            "them), or replace them later with dataclasses.replace(arm, velocity_limits=...)"
+        )

@@ -2,9 +2,10 @@
 export one (``to_urdf``).
 
 The URDF is parsed by yourdfpy (optional extra ``urdf``). The chain from ``base_link`` to
-``tip_link`` must hold exactly seven revolute (or continuous) joints, and fixed joints anywhere.
-At the robot's zero configuration the joint axes are lines in the base link's frame, and the
-chain is S-R-S when
+``tip_link`` must hold exactly seven revolute (or continuous) joints, and fixed joints anywhere;
+the links must form a tree (a link that is the child of two joints, or a loop of joints, is
+refused), and no joint of the chain may mimic another. At the robot's zero configuration the
+joint axes are lines in the base link's frame, and the chain is S-R-S when
 
 * the three shoulder axes meet in one point S, and the three wrist axes in one point W;
 * consecutive shoulder axes (1-2, 2-3) and wrist axes (5-6, 6-7) are perpendicular;
@@ -15,10 +16,15 @@ chain is S-R-S when
 * the tip lies on the last joint axis, away from the wrist centre.
 
 Each condition is measured (metres or radians; "meet in one point" as the largest distance
-between two of the axis lines) and compared with ``tolerance``; a failure names the condition
-and its size. The model's lengths, the joint signs and offsets, the base pose and the tip
-rotation are then derived one joint at a time (docs/derivation.md, section 14), and the result
-is checked against the URDF at zero (tip pose and all joint axes).
+between two of the axis lines) and compared with ``length_tolerance`` (m) or
+``angle_tolerance`` (rad); a failure names the condition and its size. The model's lengths, the
+joint signs and offsets, the base pose and the tip rotation are then derived one joint at a time
+(docs/derivation.md, section 14), and the result is checked against the URDF at zero (tip pose
+and all joint axes). Where a condition holds only within the tolerances, the arm is an
+idealisation: its flange is compared with the description's own chain (the product of the
+joints' screw motions, exact for any serial chain) over sampled joint angles within the joint
+ranges, and an :class:`~srsik.exceptions.IdealisationWarning` reports the largest differences.
+The same checks and derivation serve :func:`srsik.from_mjcf`.
 
 :func:`to_urdf` goes the other way: a URDF without meshes or inertia of an :class:`SRSArm`,
 whose joint angles are the arm's (robot convention) and whose tip frame is the srsik flange, so
@@ -29,15 +35,38 @@ from __future__ import annotations
 
 import io
 import math
+import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
+from xml.etree import ElementTree
 from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
 from srsik.arm import SRSArm
-from srsik.exceptions import InvalidParameterError, SrsikError
+from srsik.exceptions import (
+    IdealisationWarning,
+    InvalidParameterError,
+    PlaceholderVelocityWarning,
+    RobotDescriptionError,
+    SrsikError,
+)
 from srsik.rotations import rot_y, rot_z
+
+#: Default tolerances. 1e-4 rad accepts pi/2 written as 1.5708 (3.7e-6 rad off), and 1e-5 m
+#: the axis misses that follows from it over links of up to a metre or two (0.75 um on the
+#: iiwa); both are far below what these arms repeat to (~0.1 mm).
+LENGTH_TOLERANCE = 1e-5
+ANGLE_TOLERANCE = 1e-4
+#: Joint rates above this (rad/s, 360 deg/s) are taken for placeholders: no joint of a 7-DOF
+#: arm of this class is that fast (KUKA LBR 1.3-3.1, Franka 2.2-2.6, Kinova Gen3 1.2-1.4 rad/s).
+PLACEHOLDER_RATE = 2.0 * math.pi
+#: Idealisations whose flange differs from the description by less than this (m and rad) are
+#: round-off, not reported.
+_REPORTED_ERROR = 1e-9
+_SAMPLES = 256
 
 
 class NotSRSError(SrsikError, ValueError):
@@ -52,10 +81,11 @@ class NotSRSError(SrsikError, ValueError):
     def __init__(self, condition: str, measured: float, tolerance: float, unit: str) -> None:
         self._arguments = (condition, measured, tolerance, unit)
         self.condition, self.measured, self.tolerance = condition, measured, tolerance
+        keyword = "angle_tolerance" if unit == "rad" else "length_tolerance"
         super().__init__(
             f"not an S-R-S chain: {condition} fails by {measured:.3g} {unit} "
-            f"(tolerance {tolerance:.3g}); pass a larger tolerance= to accept it as an "
-            "idealised S-R-S arm"
+            f"(tolerance {tolerance:.3g}); pass a larger tolerance ({keyword}=) to accept it "
+            "as an idealised S-R-S arm"
         )
 
 
@@ -69,31 +99,125 @@ class _Joint:
     velocity: float | None
 
 
-def _load(source: str | Path):
+def _is_xml_text(text: str) -> bool:
+    return text.lstrip("\ufeff \t\r\n").startswith("<")
+
+
+def _read_source(source: object, kind: str) -> tuple[bytes, str]:
+    """The bytes of a description given as a file path or as its XML text, and a label for
+    messages. A string that starts with ``<`` is XML text; anything else is a path."""
+    if isinstance(source, str) and _is_xml_text(source):
+        return source.encode("utf-8"), f"the {kind} text"
+    if not isinstance(source, (str, Path)) or isinstance(source, bool):
+        raise RobotDescriptionError(
+            "source",
+            type(source).__name__,
+            f"must be a {kind} file path or the {kind} XML text",
+        )
+    path = Path(source)
+    if not path.is_file():
+        raise RobotDescriptionError("source", str(path), f"no such {kind} file")
+    try:
+        return path.read_bytes(), str(path)
+    except OSError as error:
+        raise RobotDescriptionError("source", str(path), f"cannot be read: {error}") from error
+
+
+def _check_xml(data: bytes, label: str, root: str, kind: str) -> None:
+    """Refuse what is not well-formed XML with the given root element (a parser that repairs
+    broken XML would otherwise read a truncated file as a shorter robot)."""
+    try:
+        element = ElementTree.fromstring(data)
+    except ElementTree.ParseError as error:
+        raise RobotDescriptionError("source", label, f"is not well-formed XML ({error})") from error
+    if element.tag != root:
+        raise RobotDescriptionError(
+            "source", label, f"is not a {kind}: its root element is <{element.tag}>, not <{root}>"
+        )
+
+
+def _load(source: str | Path) -> Any:
     try:
         import yourdfpy
     except ImportError as error:  # pragma: no cover - exercised only without the extra
         raise ImportError("from_urdf needs yourdfpy: pip install 'srsik[urdf]'") from error
-    text = str(source)
-    handle: io.StringIO | str = io.StringIO(text) if "<robot" in text else str(Path(source))
-    return yourdfpy.URDF.load(
-        handle,
-        build_scene_graph=False,
-        load_meshes=False,
-        build_collision_scene_graph=False,
-        load_collision_meshes=False,
-    )
+    data, label = _read_source(source, "URDF")
+    _check_xml(data, label, "robot", "URDF")
+    try:
+        loaded = yourdfpy.URDF.load(
+            io.BytesIO(data),
+            build_scene_graph=False,
+            load_meshes=False,
+            build_collision_scene_graph=False,
+            load_collision_meshes=False,
+        )
+        robot = loaded.robot
+        if not (isinstance(robot.joints, list) and isinstance(robot.links, list)):
+            raise TypeError("no joint and link lists")
+    except Exception as error:  # the parser's errors are of any type (KeyError, TypeError, ...)
+        raise RobotDescriptionError(
+            "source", label, f"is not a readable URDF ({type(error).__name__}: {error})"
+        ) from error
+    return robot
 
 
-def _chain(robot, base_link: str, tip_link: str) -> tuple[list[_Joint], np.ndarray]:
+def _vector(value: object, size: int) -> np.ndarray | None:
+    """``value`` as a finite float vector of ``size`` entries, or None."""
+    try:
+        vector = np.asarray(value, dtype=float).ravel()
+    except (TypeError, ValueError):
+        return None
+    if vector.shape != (size,) or not np.all(np.isfinite(vector)):
+        return None
+    return vector
+
+
+def _bound(joint: Any, attribute: str) -> float | None:
+    """A finite limit attribute of a URDF joint, None where absent."""
+    limit = joint.limit
+    value = None if limit is None else getattr(limit, attribute, None)
+    if value is None:
+        return None
+    number = _vector(value, 1)
+    if number is None:
+        raise RobotDescriptionError(
+            "source", joint.name, f"joint limit {attribute}={value!r} is not a finite number"
+        )
+    return float(number[0])
+
+
+def _tree_parents(robot: Any) -> dict[str, Any]:
+    """The joint of which each link is the child; refuses a link that is the child of two."""
+    parents: dict[str, Any] = {}
+    for joint in robot.joints:
+        for attribute in ("name", "parent", "child"):
+            if not isinstance(getattr(joint, attribute, None), str):
+                raise RobotDescriptionError(
+                    "source", getattr(joint, "name", None), f"a joint without a {attribute} name"
+                )
+        if joint.child in parents:
+            raise RobotDescriptionError(
+                "source",
+                joint.child,
+                f"link {joint.child!r} is the child of two joints ({parents[joint.child].name!r} "
+                f"and {joint.name!r}); a URDF's links must form a tree",
+            )
+        parents[joint.child] = joint
+    return parents
+
+
+def _chain(robot: Any, base_link: str, tip_link: str) -> tuple[list[_Joint], np.ndarray]:
     """Revolute joints from base to tip (zero configuration) and the tip pose, base frame."""
-    by_child = {joint.child: joint for joint in robot.joints}
+    by_child = _tree_parents(robot)
     links = {link.name for link in robot.links}
     for name, link in (("base_link", base_link), ("tip_link", tip_link)):
+        if not isinstance(link, str):
+            raise InvalidParameterError(name, link, "must be a link name (str)")
         if link not in links:
             raise InvalidParameterError(name, link, f"not a link of the URDF ({sorted(links)})")
     path = []
     link = tip_link
+    visited = {link}
     while link != base_link:
         if link not in by_child:
             raise InvalidParameterError(
@@ -101,30 +225,64 @@ def _chain(robot, base_link: str, tip_link: str) -> tuple[list[_Joint], np.ndarr
             )
         path.append(by_child[link])
         link = by_child[link].parent
+        if link in visited:
+            raise RobotDescriptionError(
+                "source",
+                link,
+                f"the joints above {tip_link!r} form a loop through link {link!r} "
+                f"({', '.join(repr(j.name) for j in path)})",
+            )
+        visited.add(link)
     pose = np.eye(4)
     joints = []
     for joint in reversed(path):
-        origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, dtype=float)
-        pose = pose @ origin
+        origin = np.eye(4) if joint.origin is None else _vector(joint.origin, 16)
+        if origin is None:
+            raise RobotDescriptionError(
+                "source", joint.name, "joint origin is not a finite rigid transform"
+            )
+        pose = pose @ origin.reshape(4, 4)
         if joint.type in ("revolute", "continuous"):
-            axis = pose[:3, :3] @ np.asarray(joint.axis, dtype=float)
-            limit = joint.limit
-            bounded = joint.type == "revolute" and limit is not None
+            if getattr(joint, "mimic", None) is not None:
+                raise RobotDescriptionError(
+                    "source",
+                    joint.name,
+                    f"joint {joint.name!r} mimics joint {joint.mimic.joint!r}; a coupled "
+                    "joint is not an independent joint of an S-R-S arm",
+                )
+            local = _vector(joint.axis, 3)
+            if local is None or float(np.linalg.norm(local)) < 1e-9:
+                raise RobotDescriptionError(
+                    "source",
+                    joint.name,
+                    f"joint axis {joint.axis!r} is not a finite non-zero 3-vector",
+                )
+            axis = pose[:3, :3] @ local
+            bounded = joint.type == "revolute"
+            lower = _bound(joint, "lower") if bounded else None
+            upper = _bound(joint, "upper") if bounded else None
+            if lower is not None and upper is not None and lower >= upper:
+                raise RobotDescriptionError(
+                    "source", joint.name, f"joint limits lower={lower} >= upper={upper}"
+                )
+            velocity = _bound(joint, "velocity")
+            if velocity is not None and velocity < 0.0:
+                raise RobotDescriptionError(
+                    "source", joint.name, f"joint velocity limit {velocity} is negative"
+                )
             joints.append(
                 _Joint(
                     name=joint.name,
                     axis=axis / np.linalg.norm(axis),
                     point=pose[:3, 3].copy(),
-                    lower=float(limit.lower) if bounded and limit.lower is not None else None,
-                    upper=float(limit.upper) if bounded and limit.upper is not None else None,
-                    velocity=float(limit.velocity)
-                    if limit is not None and limit.velocity is not None
-                    else None,
+                    lower=lower,
+                    upper=upper,
+                    velocity=velocity or None,  # 0: no limit
                 )
             )
         elif joint.type != "fixed":
-            raise InvalidParameterError(
-                "urdf", joint.name, f"joint type {joint.type!r} is not revolute or fixed"
+            raise RobotDescriptionError(
+                "source", joint.name, f"joint type {joint.type!r} is not revolute or fixed"
             )
     if len(joints) != 7:
         raise InvalidParameterError(
@@ -188,13 +346,87 @@ def _rows(matrix: np.ndarray) -> tuple[tuple[float, ...], ...]:
     return tuple(tuple(float(x) for x in row) for row in matrix)
 
 
+def _positive(value: object, parameter: str) -> float:
+    if not (
+        isinstance(value, (int, float))
+        and not isinstance(value, bool)
+        and math.isfinite(value)
+        and value > 0
+    ):
+        raise InvalidParameterError(parameter, value, "must be finite and > 0")
+    return float(value)
+
+
+def _tolerances(
+    length_tolerance: float, angle_tolerance: float, tolerance: float | None
+) -> tuple[float, float]:
+    """The (length, angle) tolerances, with the deprecated single ``tolerance`` for both."""
+    if tolerance is not None:
+        warnings.warn(
+            "tolerance= is deprecated: it set one value for metres and radians alike; pass "
+            "length_tolerance= (m) and angle_tolerance= (rad)",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        both = _positive(tolerance, "tolerance")
+        return both, both
+    return (
+        _positive(length_tolerance, "length_tolerance"),
+        _positive(angle_tolerance, "angle_tolerance"),
+    )
+
+
+def _velocity_override(velocity_limits: object) -> tuple[float, ...] | None:
+    """A replacement for the description's velocity limits: 7 rates > 0 (inf: none), rad/s."""
+    if velocity_limits is None:
+        return None
+    try:
+        rates = np.asarray(velocity_limits, dtype=float)
+    except (TypeError, ValueError):
+        rates = np.full(1, np.nan)
+    if (
+        rates.shape != (7,)
+        or getattr(np.asarray(velocity_limits), "dtype", None) == np.bool_
+        or np.any(np.isnan(rates))
+        or np.any(rates <= 0.0)
+    ):
+        raise InvalidParameterError(
+            "velocity_limits", velocity_limits, "needs 7 rates > 0 in rad/s (inf for none)"
+        )
+    return tuple(float(v) for v in rates)
+
+
+def _description_velocities(
+    joints: list[_Joint], override: tuple[float, ...] | None
+) -> tuple[tuple[float, ...] | None, PlaceholderVelocityWarning | None]:
+    """The arm's velocity limits: the override, else the description's, and the warning to
+    give (once the chain is accepted) where those look like placeholders."""
+    if override is not None:
+        return override, None
+    if not any(j.velocity for j in joints):
+        return None, None
+    rates = tuple(j.velocity if j.velocity else math.inf for j in joints)
+    written = [j.velocity for j in joints if j.velocity]
+    reason = None
+    if max(written) > PLACEHOLDER_RATE:
+        reason = f"above {PLACEHOLDER_RATE:.3g} rad/s, 360 deg/s"
+    elif len(written) == 7 and min(written) == max(written):
+        reason = "all seven equal"
+    if reason is None:
+        return rates, None
+    return rates, PlaceholderVelocityWarning(tuple(j.name for j in joints), rates, reason)
+
+
 def from_urdf(
     source: str | Path,
     base_link: str,
     tip_link: str,
     *,
-    tolerance: float = 1e-6,
+    length_tolerance: float = LENGTH_TOLERANCE,
+    angle_tolerance: float = ANGLE_TOLERANCE,
+    velocity_limits: Sequence[float] | np.ndarray | None = None,
     name: str | None = None,
+    tolerance: float | None = None,
 ) -> SRSArm:
     """An :class:`SRSArm` equivalent to the URDF chain ``base_link`` -> ``tip_link``.
 
@@ -202,26 +434,68 @@ def from_urdf(
     world = base-link-frame results; the joint limits are the URDF's.
 
     Args:
-        source: A URDF file path, or the URDF XML text.
+        source: A URDF file path, or the URDF XML text (a string starting with ``<``).
         base_link, tip_link: The chain's first and last links; the tip is the flange frame.
-        tolerance: How far (m, or rad for angles) the chain may miss each S-R-S condition. With
-            a larger value a nearly S-R-S chain is accepted as the idealised arm.
+        length_tolerance: How far (m) the chain may miss each S-R-S condition on lengths
+            (axes meeting, offsets); also the smallest accepted link length.
+        angle_tolerance: How far (rad) it may miss each condition on angles (perpendicular,
+            parallel axes). The default 1e-4 accepts pi/2 written as 1.5708. With larger values
+            a nearly S-R-S chain is accepted as the idealised arm, and an
+            :class:`~srsik.exceptions.IdealisationWarning` gives the resulting FK error.
+        velocity_limits: 7 joint rates (rad/s, inf for none) replacing the URDF's; without it
+            the URDF's are kept, with a :class:`~srsik.exceptions.PlaceholderVelocityWarning`
+            where they look like placeholders (all seven equal, or above 2 pi rad/s).
         name: Label of the arm (default: the URDF's robot name).
+        tolerance: Deprecated: one value for both tolerances.
 
     Raises:
-        NotSRSError: a condition fails by more than ``tolerance`` (the message says which and by
-            how much).
-        InvalidParameterError: unknown links, no chain between them, or a prismatic joint.
+        NotSRSError: a condition fails by more than its tolerance (the message says which and
+            by how much).
+        RobotDescriptionError: a missing file, unreadable XML, a link that is the child of two
+            joints or a loop of joints, a mimic joint, a prismatic joint, a zero or non-finite
+            axis or origin, bad limits in the chain.
+        InvalidParameterError: unknown links, no chain between them, bad tolerances or
+            velocity limits.
     """
-    if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
-        raise InvalidParameterError("tolerance", tolerance, "must be finite and > 0")
-    robot = _load(source).robot
+    tolerances = _tolerances(length_tolerance, angle_tolerance, tolerance)
+    override = _velocity_override(velocity_limits)
+    robot = _load(source)
     joints, tip_pose = _chain(robot, base_link, tip_link)
+    rates, placeholder = _description_velocities(joints, override)
+    arm = _arm_from_chain(
+        joints,
+        tip_pose,
+        tolerances,
+        name=name or str(robot.name),
+        tip_argument=("tip_link", tip_link),
+        velocity_limits=rates,
+    )
+    if placeholder is not None:
+        warnings.warn(placeholder, stacklevel=2)
+    return arm
+
+
+def _arm_from_chain(
+    joints: list[_Joint],
+    tip_pose: np.ndarray,
+    tolerances: tuple[float, float],
+    *,
+    name: str,
+    tip_argument: tuple[str, str],
+    velocity_limits: tuple[float, ...] | None,
+) -> SRSArm:
+    """The S-R-S checks and the derivation of the arm from 7 joint axes at zero and the tip
+    pose (base frame): shared by the URDF and MJCF importers."""
+    length_tolerance, angle_tolerance = tolerances
+    idealised: list[tuple[str, float, str]] = []
     shoulder_joints, elbow, wrist_joints = joints[:3], joints[3], joints[4:]
 
     def require(condition: str, measured: float, unit: str = "m") -> None:
+        tolerance = angle_tolerance if unit == "rad" else length_tolerance
         if measured > tolerance:
             raise NotSRSError(condition, measured, tolerance, unit)
+        if measured > 1e-12:
+            idealised.append((condition, measured, unit))
 
     shoulder, miss = _common_point(shoulder_joints)
     require("shoulder axes 1-3 meet in one point", miss)
@@ -246,16 +520,15 @@ def from_urdf(
     d_se = float(np.linalg.norm(elbow_point - shoulder))
     d_ew = float(np.linalg.norm(wrist - elbow_point))
     for label, length in (("shoulder-elbow", d_se), ("elbow-wrist", d_ew)):
-        if length <= tolerance:
-            raise NotSRSError(f"a non-zero {label} length", length, tolerance, "m")
+        if length <= length_tolerance:
+            raise NotSRSError(f"a non-zero {label} length", length, length_tolerance, "m")
     upper_arm = (elbow_point - shoulder) / d_se
     forearm = (wrist - elbow_point) / d_ew
     tip = tip_pose[:3, 3]
     d_wf = float(np.linalg.norm(tip - wrist))
-    if d_wf <= tolerance:
+    if d_wf <= length_tolerance:
         raise InvalidParameterError(
-            "tip_link",
-            tip_link,
+            *tip_argument,
             "the tip is at the wrist centre (d_wf = 0), which the model does not support; "
             "choose a tip link away from it along the last axis",
         )
@@ -268,7 +541,7 @@ def from_urdf(
     height = float((shoulder - origin) @ axis_1)  # S lies on axis 1 (within the tolerance)
     z_axis = axis_1 if height >= 0.0 else -axis_1
     d_bs = abs(height)
-    if d_bs <= tolerance:
+    if d_bs <= length_tolerance:
         d_bs, origin = 0.0, shoulder
     y_axis = joints[1].axis - (joints[1].axis @ z_axis) * z_axis
     y_axis /= np.linalg.norm(y_axis)
@@ -319,9 +592,6 @@ def from_urdf(
             )
             for j in joints
         )
-    velocity_limits = None
-    if any(j.velocity for j in joints):
-        velocity_limits = tuple(j.velocity if j.velocity else math.inf for j in joints)
 
     arm = SRSArm(
         d_bs=d_bs,
@@ -336,35 +606,111 @@ def from_urdf(
         tip_rotation=None
         if np.allclose(tip_rotation, np.eye(3), atol=1e-15)
         else _rows(tip_rotation),
-        name=name or robot.name,
+        name=name,
     )
-    _check_against_urdf(arm, joints, tip_pose, tolerance)
+    _check_against_urdf(arm, joints, tip_pose, tolerances)
+    if idealised:
+        _report_idealisation(arm, joints, tip_pose, tuple(idealised))
     return arm
 
 
 def _check_against_urdf(
-    arm: SRSArm, joints: list[_Joint], tip_pose: np.ndarray, tolerance: float
+    arm: SRSArm, joints: list[_Joint], tip_pose: np.ndarray, tolerances: tuple[float, float]
 ) -> None:
-    """The derived arm must reproduce the URDF's tip pose at zero and its joint axes."""
-    zero = arm.fk(np.zeros(7))
+    """The derived arm must reproduce the description's tip pose at zero and its joint axes
+    (to what the tolerances allow: an angle error moves the tip by up to the reach times it)."""
+    length_tolerance, angle_tolerance = tolerances
     reach = arm.d_bs + arm.d_se + arm.d_ew + arm.d_wf
+    position_bound = 10 * (length_tolerance + angle_tolerance * reach) + 1e-12 * reach
+    angle_bound = 10 * (angle_tolerance + length_tolerance / min(arm.d_se, arm.d_ew)) + 1e-12
+    zero = arm.fk(np.zeros(7))
     error = float(np.linalg.norm(zero[:3, 3] - tip_pose[:3, 3]))
-    if error > 10 * tolerance + 1e-12 * reach:
-        raise NotSRSError("the derived model reproduces the tip position", error, tolerance, "m")
-    angle = float(np.linalg.norm(zero[:3, :3].T @ tip_pose[:3, :3] - np.eye(3)))
-    if angle > 10 * tolerance + 1e-12:
+    if error > position_bound:
         raise NotSRSError(
-            "the derived model reproduces the tip orientation", angle, tolerance, "rad"
+            "the derived model reproduces the tip position", error, position_bound, "m"
+        )
+    angle = float(np.linalg.norm(zero[:3, :3].T @ tip_pose[:3, :3] - np.eye(3)))
+    if angle > angle_bound:
+        raise NotSRSError(
+            "the derived model reproduces the tip orientation", angle, angle_bound, "rad"
         )
     axes = arm.jacobian(np.zeros(7))[3:]
     for i, joint in enumerate(joints):
-        if float(np.linalg.norm(axes[:, i] - joint.axis)) > 10 * tolerance + 1e-12:
+        if float(np.linalg.norm(axes[:, i] - joint.axis)) > angle_bound:
             raise NotSRSError(
                 f"the derived model reproduces the axis of joint {i + 1}",
                 float(np.linalg.norm(axes[:, i] - joint.axis)),
-                tolerance,
+                angle_bound,
                 "rad",
             )
+
+
+def chain_fk(joints: list[_Joint], tip_pose: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """Tip pose (4, 4, base frame) of the described chain for joint angles ``theta`` (7,), rad:
+    the product of the joints' screw motions (rotation by theta_i about axis i through its
+    point, both at zero) applied to the tip pose at zero. Exact for any serial revolute chain,
+    S-R-S or not."""
+    pose = np.eye(4)
+    for joint, angle in zip(joints, theta, strict=True):
+        k = joint.axis
+        skew = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+        rotation = np.eye(3) + math.sin(angle) * skew + (1.0 - math.cos(angle)) * (skew @ skew)
+        motion = np.eye(4)
+        motion[:3, :3] = rotation
+        motion[:3, 3] = joint.point - rotation @ joint.point
+        pose = pose @ motion
+    return pose @ tip_pose
+
+
+def _rotation_angle(rotation: np.ndarray) -> float:
+    """Angle of a rotation matrix, rad, accurate also for small angles."""
+    sine = 0.5 * float(
+        np.linalg.norm(
+            [
+                rotation[2, 1] - rotation[1, 2],
+                rotation[0, 2] - rotation[2, 0],
+                rotation[1, 0] - rotation[0, 1],
+            ]
+        )
+    )
+    cosine = 0.5 * (float(np.trace(rotation)) - 1.0)
+    return math.atan2(sine, cosine)
+
+
+def idealisation_error(
+    arm: SRSArm,
+    joints: list[_Joint],
+    tip_pose: np.ndarray,
+    samples: int = _SAMPLES,
+    seed: int = 0,
+) -> tuple[float, float]:
+    """Largest flange (position m, orientation rad) difference between ``arm`` and the
+    described chain over the zero configuration and ``samples`` random joint angles, uniform
+    within the arm's position limits (+-pi for a joint without them)."""
+    lower = np.full(7, -math.pi) if arm.lower_limits is None else arm.lower_limits
+    upper = np.full(7, math.pi) if arm.upper_limits is None else arm.upper_limits
+    lower = np.where(np.isfinite(lower), lower, -math.pi)
+    upper = np.where(np.isfinite(upper), upper, math.pi)
+    angles = np.random.default_rng(seed).uniform(lower, upper, (samples, 7))
+    position = orientation = 0.0
+    for theta in np.vstack([np.zeros(7), angles]):
+        model, described = arm.fk(theta), chain_fk(joints, tip_pose, theta)
+        position = max(position, float(np.linalg.norm(model[:3, 3] - described[:3, 3])))
+        orientation = max(orientation, _rotation_angle(model[:3, :3].T @ described[:3, :3]))
+    return position, orientation
+
+
+def _report_idealisation(
+    arm: SRSArm,
+    joints: list[_Joint],
+    tip_pose: np.ndarray,
+    conditions: tuple[tuple[str, float, str], ...],
+) -> None:
+    position, orientation = idealisation_error(arm, joints, tip_pose)
+    if position > _REPORTED_ERROR or orientation > _REPORTED_ERROR:
+        warnings.warn(
+            IdealisationWarning(position, orientation, _SAMPLES + 1, conditions), stacklevel=4
+        )
 
 
 # ------------------------------------------------------------------------------ export
