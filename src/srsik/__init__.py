@@ -22,6 +22,7 @@ from srsik.decomposition import Regularization
 from srsik.flange_paths import ArcPath, CallablePath, CompositePath, SplinePath, StraightPath
 from srsik.following import FollowRun, PathFollower
 from srsik.limits import LimitPolicy, LimitStatus
+from srsik.mjcf import from_mjcf
 from srsik.paths import CircularWristPath, CommandSample, ConstantTwist
 from srsik.simulation import Trajectory, simulate
 from srsik.singularity import (
@@ -78,6 +79,7 @@ __all__ = [
     "elbow_singularity_index",
     "exceptions",
     "following",
+    "from_mjcf",
     "from_urdf",
     "internal_singularity_index",
     "boundary",
