@@ -441,3 +441,76 @@ def test_fuzzed_urdfs_raise_only_srsik_errors():
             except SrsikError:
                 outcomes["refused"] += 1
     assert outcomes["refused"] > 10 and outcomes["ok"] > 10
+
+
+# ------------------------------------------------------------------- LBR Med presets
+# Joint origins (xyz, m; all rpy 0), axes and velocity limits (deg/s) of lbr-stack's
+# lbr_description med7/med14 xacro descriptions and joint_limits.yaml (Apache-2.0),
+# transcribed as numbers; the last entry is the fixed joint to link_ee.
+LBR_MED = {
+    "med7": (
+        [
+            ("0 0 0.1475", "0 0 1", 98),
+            ("0 -0.0105 0.1925", "0 1 0", 98),
+            ("0 0.0105 0.2075", "0 0 1", 100),
+            ("0 0.0105 0.1925", "0 -1 0", 130),
+            ("0 -0.0105 0.2075", "0 0 1", 140),
+            ("0 -0.0707 0.1925", "0 1 0", 180),
+            ("0 0.0707 0.091", "0 0 1", 180),
+        ],
+        "0 0 0.035",
+    ),
+    "med14": (
+        [
+            ("0 0 0.147", "0 0 1", 85),
+            ("0 -0.01 0.2125", "0 1 0", 85),
+            ("0 0.01 0.228", "0 0 1", 100),
+            ("0 0.0105 0.192", "0 -1 0", 75),
+            ("0 -0.0105 0.2075", "0 0 1", 130),
+            ("0 -0.0707 0.1925", "0 1 0", 135),
+            ("0 0.0707 0.091", "0 0 1", 135),
+        ],
+        "0 0 0.035",
+    ),
+}
+
+
+def _lbr_med_urdf(key: str) -> str:
+    joints, flange = LBR_MED[key]
+    links = "".join(f'<link name="link_{i}"/>' for i in range(8)) + '<link name="link_ee"/>'
+    body = "".join(
+        f'<joint name="A{i + 1}" type="revolute"><parent link="link_{i}"/>'
+        f'<child link="link_{i + 1}"/><origin xyz="{xyz}" rpy="0 0 0"/><axis xyz="{axis}"/>'
+        f'<limit lower="-2.9" upper="2.9" effort="200" velocity="{math.radians(rate)!r}"/>'
+        "</joint>"
+        for i, (xyz, axis, rate) in enumerate(joints)
+    )
+    body += (
+        '<joint name="joint_ee" type="fixed"><parent link="link_7"/><child link="link_ee"/>'
+        f'<origin xyz="{flange}" rpy="0 0 0"/></joint>'
+    )
+    return f'<robot name="{key}">{links}{body}</robot>'
+
+
+@pytest.mark.parametrize(
+    "key, preset, base_offset",
+    [
+        ("med7", srsik.SRSArm.kuka_med7(), 0.0),
+        # The description puts A2 0.5 mm lower than the iiwa 14 figure the preset uses.
+        ("med14", srsik.SRSArm.kuka_med14(), -0.0005),
+    ],
+)
+def test_the_lbr_med_presets_agree_with_lbr_stacks_descriptions(key, preset, base_offset):
+    urdf = _lbr_med_urdf(key)
+    model = pin.buildModelFromXML(urdf)
+    data, frame = model.createData(), model.getFrameId("link_ee")
+    for q in random_angles(preset, 50, seed=7):
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        pose = preset.fk(q)
+        expected = data.oMf[frame].translation - np.array([0.0, 0.0, base_offset])
+        assert np.abs(pose[:3, 3] - expected).max() < 1e-12
+        assert np.abs(pose[:3, :3] - data.oMf[frame].rotation).max() < 1e-12
+    imported = srsik.from_urdf(urdf, "link_0", "link_ee")
+    assert imported.velocity_limits == pytest.approx(preset.velocity_limits, rel=1e-12)
+    assert imported.joint_signs == preset.joint_signs

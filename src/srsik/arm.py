@@ -226,6 +226,60 @@ class SRSArm:
         )
 
     @classmethod
+    def kuka_med7(cls, d_wf: float = 0.126, **overrides: object) -> SRSArm:
+        """KUKA LBR Med 7 R800 (the medical variant of the LBR iiwa 7 R800).
+
+        Lengths 0.34 / 0.40 / 0.40 m and 0.126 m from A6 to the flange (link_ee); axes at zero
+        +z +y +z -y +z +y +z (stretched straight up); position limits +-170, +-120, +-170,
+        +-120, +-170, +-120, +-175 deg; velocity limits 98, 98, 100, 130, 140, 180, 180 deg/s.
+
+        Sources: lbr-stack ``lbr_description/urdf/med7/med7_description.xacro`` (joint origins
+        A1 0.1475, A2 0.1925, A3 0.2075, A4 0.1925, A5 0.2075, A6 0.1925, A7 0.091 m, link_ee
+        0.035 m) and ``med7/joint_limits.yaml`` (velocities; its position limits are set 1 deg
+        inside, as it says). Not confirmed by a KUKA document: the figures are those of the
+        iiwa 7 R800 specification. As for the iiwa 7, d_se = d_ew: the folded arm puts the
+        wrist at the shoulder (refused).
+        """
+        return cls._preset(
+            overrides,
+            d_bs=0.34,
+            d_se=0.40,
+            d_ew=0.40,
+            d_wf=d_wf,
+            joint_signs=(1, 1, 1, -1, 1, 1, 1),
+            position_limits=_symmetric_limits(170, 120, 170, 120, 170, 120, 175),
+            velocity_limits=_degrees(98, 98, 100, 130, 140, 180, 180),
+            name="KUKA LBR Med 7 R800",
+        )
+
+    @classmethod
+    def kuka_med14(cls, d_wf: float = 0.126, **overrides: object) -> SRSArm:
+        """KUKA LBR Med 14 R820 (the medical variant of the LBR iiwa 14 R820).
+
+        Lengths 0.36 / 0.42 / 0.40 m and 0.126 m from A6 to the flange (link_ee); axes at zero
+        +z +y +z -y +z +y +z; position limits +-170, +-120, +-170, +-120, +-170, +-120, +-175
+        deg; velocity limits 85, 85, 100, 75, 130, 135, 135 deg/s.
+
+        Sources: lbr-stack ``lbr_description/urdf/med14/med14_description.xacro`` (A2-A4
+        0.228 + 0.192, A4-A6 0.2075 + 0.1925, A6-flange 0.091 + 0.035 m) and
+        ``med14/joint_limits.yaml`` (limits, velocities); these equal the iiwa 14 R820
+        specification. Not confirmed by a KUKA document; the one difference: that xacro puts
+        A2 0.3595 m above the base (0.147 + 0.2125, a CAD extraction), 0.5 mm below the
+        iiwa 14's 0.36 m used here.
+        """
+        return cls._preset(
+            overrides,
+            d_bs=0.36,
+            d_se=0.42,
+            d_ew=0.40,
+            d_wf=d_wf,
+            joint_signs=(1, 1, 1, -1, 1, 1, 1),
+            position_limits=_symmetric_limits(170, 120, 170, 120, 170, 120, 175),
+            velocity_limits=_degrees(85, 85, 100, 75, 130, 135, 135),
+            name="KUKA LBR Med 14 R820",
+        )
+
+    @classmethod
     def kuka_lwr4(cls, d_wf: float = 0.078, **overrides: object) -> SRSArm:
         """KUKA LWR 4+ (the industrial DLR LWR III).
 
