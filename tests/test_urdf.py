@@ -514,3 +514,52 @@ def test_the_lbr_med_presets_agree_with_lbr_stacks_descriptions(key, preset, bas
     imported = srsik.from_urdf(urdf, "link_0", "link_ee")
     assert imported.velocity_limits == pytest.approx(preset.velocity_limits, rel=1e-12)
     assert imported.joint_signs == preset.joint_signs
+
+
+# Kinova Gen3 7-DOF: joint origins (xyz m, roll rad; pitch and yaw are round-off there),
+# limits and velocities of Kinovarobotics ros2_kortex ``gen3_macro.xacro`` (BSD-3-Clause),
+# transcribed as numbers; its continuous joints are written here with +-pi limits, so that
+# Pinocchio reads them with one coordinate. Not S-R-S: the shoulder axes miss by 1.2 cm.
+KINOVA_GEN3 = [
+    ("0 0 0.15643", "3.1416", "-3.14159 3.14159", 1.3963),
+    ("0 0.005375 -0.12838", "1.5708", "-1.4 1.4", 1.3963),
+    ("0 -0.21038 -0.006375", "-1.5708", "-3.14159 3.14159", 1.3963),
+    ("0 0.006375 -0.21038", "1.5708", "-2.66 2.66", 1.3963),
+    ("0 -0.20843 -0.006375", "-1.5708", "-3.14159 3.14159", 1.2218),
+    ("0 0.00017505 -0.10593", "1.5708", "-2.23 2.23", 1.2218),
+    ("0 -0.10593 -0.00017505", "-1.5708", "-3.14159 3.14159", 1.2218),
+]
+
+
+def _kinova_gen3_urdf() -> str:
+    links = "".join(f'<link name="l{i}"/>' for i in range(8)) + '<link name="end_effector"/>'
+    body = ""
+    for i, (xyz, roll, limits, rate) in enumerate(KINOVA_GEN3):
+        lower, upper = limits.split()
+        body += (
+            f'<joint name="joint_{i + 1}" type="revolute"><parent link="l{i}"/>'
+            f'<child link="l{i + 1}"/><origin xyz="{xyz}" rpy="{roll} 0 0"/><axis xyz="0 0 1"/>'
+            f'<limit lower="{lower}" upper="{upper}" effort="1" velocity="{rate}"/></joint>'
+        )
+    body += (
+        '<joint name="ee" type="fixed"><parent link="l7"/><child link="end_effector"/>'
+        '<origin xyz="0 0 -0.061525" rpy="3.14159265358979 0 0"/><axis xyz="0 0 0"/></joint>'
+    )
+    return f'<robot name="gen3">{links}{body}</robot>'
+
+
+def test_a_large_tolerance_on_the_kinova_gen3_reports_its_centimetres():
+    urdf = _kinova_gen3_urdf()
+    with pytest.raises(NotSRSError, match="shoulder axes 1-3 meet in one point fails by 0.0118 m"):
+        srsik.from_urdf(urdf, "l0", "end_effector", length_tolerance=0.01, angle_tolerance=0.06)
+    with pytest.warns(IdealisationWarning) as record:
+        arm = srsik.from_urdf(
+            urdf, "l0", "end_effector", length_tolerance=0.06, angle_tolerance=0.06
+        )
+    (report,) = record
+    position, orientation = pinocchio_differences(
+        arm, urdf, "end_effector", random_angles(arm, 400, seed=8)
+    )
+    assert 0.015 < position < 0.035  # centimetres, where the tolerance read as "small"
+    assert report.message.position_error == pytest.approx(position, rel=0.2)
+    assert report.message.position_error > 0.02
