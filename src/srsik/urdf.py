@@ -466,7 +466,7 @@ def from_urdf(
         joints,
         tip_pose,
         tolerances,
-        name=name or str(robot.name),
+        name=name or str(robot.name or "URDF arm"),
         tip_argument=("tip_link", tip_link),
         velocity_limits=rates,
     )
@@ -645,7 +645,7 @@ def _check_against_urdf(
             )
 
 
-def chain_fk(joints: list[_Joint], tip_pose: np.ndarray, theta: np.ndarray) -> np.ndarray:
+def _chain_fk(joints: list[_Joint], tip_pose: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """Tip pose (4, 4, base frame) of the described chain for joint angles ``theta`` (7,), rad:
     the product of the joints' screw motions (rotation by theta_i about axis i through its
     point, both at zero) applied to the tip pose at zero. Exact for any serial revolute chain,
@@ -677,7 +677,7 @@ def _rotation_angle(rotation: np.ndarray) -> float:
     return math.atan2(sine, cosine)
 
 
-def idealisation_error(
+def _idealisation_error(
     arm: SRSArm,
     joints: list[_Joint],
     tip_pose: np.ndarray,
@@ -694,7 +694,7 @@ def idealisation_error(
     angles = np.random.default_rng(seed).uniform(lower, upper, (samples, 7))
     position = orientation = 0.0
     for theta in np.vstack([np.zeros(7), angles]):
-        model, described = arm.fk(theta), chain_fk(joints, tip_pose, theta)
+        model, described = arm.fk(theta), _chain_fk(joints, tip_pose, theta)
         position = max(position, float(np.linalg.norm(model[:3, 3] - described[:3, 3])))
         orientation = max(orientation, _rotation_angle(model[:3, :3].T @ described[:3, :3]))
     return position, orientation
@@ -706,7 +706,7 @@ def _report_idealisation(
     tip_pose: np.ndarray,
     conditions: tuple[tuple[str, float, str], ...],
 ) -> None:
-    position, orientation = idealisation_error(arm, joints, tip_pose)
+    position, orientation = _idealisation_error(arm, joints, tip_pose)
     if position > _REPORTED_ERROR or orientation > _REPORTED_ERROR:
         warnings.warn(
             IdealisationWarning(position, orientation, _SAMPLES + 1, conditions), stacklevel=4
