@@ -7,6 +7,7 @@ velocity limit (a placeholder: KUKA gives 1.31-2.36 rad/s), so the tests pass KU
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -289,6 +290,7 @@ def test_placeholder_velocity_limits_are_named_and_can_be_replaced():
     assert arm.velocity_limits == (10.0,) * 7  # kept as written, not guessed
     replaced = srsik.from_urdf(IIWA_URDF, BASE, TIP, velocity_limits=KUKA_RATES)
     assert replaced.velocity_limits == KUKA_RATES
+    assert dataclasses.replace(arm, velocity_limits=KUKA_RATES) == replaced
     assert np.array_equal(replaced.max_joint_rates, np.array(KUKA_RATES))
     # Seven equal, plausible rates are also flagged; differing plausible ones are not.
     equal = re.sub(r'velocity="10"', 'velocity="1.5"', iiwa_text())
@@ -391,6 +393,14 @@ def test_malformed_joints_are_refused(change, fragment):
 def test_unreadable_sources_are_refused(source, fragment):
     with pytest.raises(RobotDescriptionError, match=fragment):
         srsik.from_urdf(source, "a", "b")
+
+
+def test_an_unexpanded_xacro_file_is_refused_with_a_hint():
+    assert 'xmlns:xacro="http://www.ros.org/wiki/xacro"' in iiwa_text()
+    xacro = iiwa_text().replace('velocity="10"', 'velocity="${rate}"', 1)
+    xacro = xacro.replace("</robot>", '<xacro:property name="rate" value="1.0"/></robot>')
+    with pytest.raises(RobotDescriptionError, match="a xacro file must be expanded first"):
+        srsik.from_urdf(xacro, BASE, TIP)
 
 
 def test_a_missing_file_and_a_path_containing_robot_are_paths(tmp_path):

@@ -155,8 +155,12 @@ def _load(source: str | Path) -> Any:
         if not (isinstance(robot.joints, list) and isinstance(robot.links, list)):
             raise TypeError("no joint and link lists")
     except Exception as error:  # the parser's errors are of any type (KeyError, TypeError, ...)
+        hint = "; a xacro file must be expanded first (xacro in.urdf.xacro > out.urdf)"
         raise RobotDescriptionError(
-            "source", label, f"is not a readable URDF ({type(error).__name__}: {error})"
+            "source",
+            label,
+            f"is not a readable URDF ({type(error).__name__}: {error})"
+            + (hint if b"xacro:" in data else ""),
         ) from error
     return robot
 
