@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import pickle
 import re
 import warnings
 
@@ -329,8 +330,10 @@ def test_a_loop_of_joints_is_refused():
     urdf = _chain_urdf(
         _revolute("a", "l1", "l2") + _revolute("b", "l2", "l3") + _revolute("c", "l3", "l1")
     )
-    with pytest.raises(RobotDescriptionError, match="form a loop through link"):
+    with pytest.raises(RobotDescriptionError, match="form a loop through link") as info:
         srsik.from_urdf(urdf, "l0", "l3")
+    copy = pickle.loads(pickle.dumps(info.value))  # raised in worker processes too
+    assert type(copy) is RobotDescriptionError and str(copy) == str(info.value)
 
 
 def test_a_mimic_joint_in_the_chain_is_refused():
