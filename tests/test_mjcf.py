@@ -166,15 +166,17 @@ def test_the_srs_checks_and_tolerances_are_the_urdf_importers():
             '<body name="link2" pos="0 0 0.2025"',
             '<body name="link2" pos="0 0 nan"',
             RobotDescriptionError,
-            "not a model MuJoCo compiles|not finite",
+            "kinematics at qpos = 0 are not finite",
         ),
         ('axis="0 0 1"', 'axis="0 0 0"', RobotDescriptionError, "not a model MuJoCo compiles"),
         ("</worldbody>", "", RobotDescriptionError, "not well-formed XML"),
     ],
 )
-def test_malformed_models_are_refused(old, new, error, fragment):
+def test_malformed_models_are_refused(old, new, error, fragment, tmp_path, monkeypatch):
+    text = _edit(old, new)
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warnings (a NaN) to MUJOCO_LOG.TXT here
     with pytest.raises(error, match=fragment):
-        srsik.from_mjcf(_edit(old, new), BASE, SITE)
+        srsik.from_mjcf(text, BASE, SITE)
 
 
 @pytest.mark.parametrize(

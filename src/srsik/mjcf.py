@@ -205,8 +205,11 @@ def _chain(model: Any, base_body: str, tip: str) -> tuple[list[_Joint], np.ndarr
     else:
         tip_pose[:3, :3] = base_rotation.T @ data.site_xmat[tip_site].reshape(3, 3)
         tip_pose[:3, 3] = local(data.site_xpos[tip_site])
-    if not (np.all(np.isfinite(tip_pose)) and all(np.all(np.isfinite(j.point)) for j in joints)):
-        raise RobotDescriptionError("source", tip, "the model's kinematics are not finite")
+    values = [tip_pose] + [j.point for j in joints] + [j.axis for j in joints]
+    if not all(np.all(np.isfinite(v)) for v in values):
+        raise RobotDescriptionError(
+            "source", tip, "the model's kinematics at qpos = 0 are not finite (a NaN in the model)"
+        )
     return joints, tip_pose, addresses
 
 
