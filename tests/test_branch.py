@@ -8,7 +8,6 @@ same joint rates.
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import warnings
 
@@ -23,6 +22,8 @@ PRESETS = {
     "iiwa14": srsik.SRSArm.kuka_iiwa14,
     "iiwa7": srsik.SRSArm.kuka_iiwa7,
     "lwr4": srsik.SRSArm.kuka_lwr4,
+    "med7": srsik.SRSArm.kuka_med7,
+    "med14": srsik.SRSArm.kuka_med14,
 }
 BACKENDS = ("compiled", "numpy")
 
@@ -31,11 +32,9 @@ def _pybullet_iiwa() -> srsik.SRSArm:
     pybullet_data = pytest.importorskip("pybullet_data")
     pytest.importorskip("yourdfpy")
     path = os.path.join(pybullet_data.getDataPath(), "kuka_iiwa", "model.urdf")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)  # its placeholder velocity limits
-        arm = srsik.from_urdf(path, "lbr_iiwa_link_0", "lbr_iiwa_link_7")
     # KUKA's rates instead of the file's placeholders (10 rad/s on every joint).
-    return dataclasses.replace(arm, velocity_limits=srsik.SRSArm.kuka_iiwa14().velocity_limits)
+    rates = srsik.SRSArm.kuka_iiwa14().velocity_limits
+    return srsik.from_urdf(path, "lbr_iiwa_link_0", "lbr_iiwa_link_7", velocity_limits=rates)
 
 
 def _arms() -> dict[str, srsik.SRSArm]:

@@ -384,10 +384,11 @@ def test_from_urdf_takes_an_off_axis_tip_as_the_tool():
     pin = pytest.importorskip("pinocchio")
     pytest.importorskip("yourdfpy")
     text, base = _iiwa_with_torch()
+    rates = srsik.SRSArm.kuka_iiwa14().velocity_limits  # not the file's placeholders
     with pytest.warns(ToolOffsetWarning, match="'torch' lies 0.10198 m off the last joint"):
-        arm = srsik.from_urdf(text, base, "torch")
+        arm = srsik.from_urdf(text, base, "torch", velocity_limits=rates)
     assert arm.tool_pose is not None
-    flange_only = srsik.from_urdf(text, base, "lbr_iiwa_link_7")
+    flange_only = srsik.from_urdf(text, base, "lbr_iiwa_link_7", velocity_limits=rates)
     assert flange_only.tool_pose is None
     # The flange is the torch's foot on axis 7: 0.15 m past the last link frame.
     assert arm.d_wf == pytest.approx(flange_only.d_wf + 0.15, abs=1e-12)
