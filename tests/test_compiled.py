@@ -56,7 +56,15 @@ def _special_configurations(arm: srsik.SRSArm, count: int, seed: int) -> np.ndar
         elif case == 6:  # S6 = 0 next to S2 = 0: J-bar_omega's kernel nearly a plane
             q[1], q[5] = rng.choice([1e-10, -1e-7, 1e-4]), 0.0
     signs, offsets = np.array(arm.joint_signs), np.array(arm.joint_offsets)
-    return (model - offsets) * signs
+    return _inside(arm, (model - offsets) * signs)
+
+
+def _inside(arm: srsik.SRSArm, q: np.ndarray) -> np.ndarray:
+    """q clipped into the arm's position limits (outside them the solvers refuse; tested in
+    test_limits.py)."""
+    if arm.position_limits is None:
+        return q
+    return np.clip(q, arm.lower_limits, arm.upper_limits)
 
 
 def _pair(arm, **options):
@@ -451,7 +459,7 @@ def test_compiled_baselines_match_their_numpy_backend(make):
         width = 6 if fast.subchain == "full" else 3
         compared = 0
         special = _special_configurations(arm, 60, seed=4)
-        for q in np.vstack([special, rng.uniform(-3.0, 3.0, (40, 7))]):
+        for q in np.vstack([special, _inside(arm, rng.uniform(-3.0, 3.0, (40, 7)))]):
             twist = rng.normal(size=width)
             jacobian = arm.jacobian(q) if width == 6 else arm.position_jacobian(q)
             conditioning = np.linalg.svd(jacobian, compute_uv=False)[-1]

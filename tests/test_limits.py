@@ -117,34 +117,78 @@ def test_baselines_clip_single_joints_and_say_so():
     assert "clipped" not in unclipped.regularized
 
 
-def test_the_task_scale_is_the_optimum_of_the_two_variable_problem():
-    """kappa equals max kappa s.t. lower <= kappa task + mu null <= upper, 0 <= kappa <= 1,
-    solved independently by scipy's linprog, at random configurations near the limits."""
-    from scipy.optimize import linprog
+def _null_vector(arm, q, twist):
+    return arm.rates_from_model(
+        srsik.decomposition._complete_rates(
+            srsik.arm_state(arm, q),
+            arm.vector_to_model(twist),
+            1.0,
+            1.0,
+            0.0,
+            srsik.decomposition.DEFAULT_REGULARIZATION,
+        ).null_vector
+    )
 
-    from srsik.limits import DEFAULT_LIMIT_POLICY, _best_scale
+
+def _largest_kappa(task, null, lower, upper, mu):
+    """max kappa in [0, 1] with lower <= kappa task + mu null <= upper (-inf if none): each
+    joint's bounds solved for kappa by hand."""
+    high, low = 1.0, 0.0
+    for t, n, lo, up in zip(task, null, lower, upper, strict=True):
+        if t == 0.0:
+            if not lo - 1e-12 <= mu * n <= up + 1e-12:
+                return -math.inf
+            continue
+        ends = sorted(((lo - mu * n) / t, (up - mu * n) / t))
+        low, high = max(low, ends[0]), min(high, ends[1])
+    return high if high >= low - 1e-12 else -math.inf  # (round-off at a vertex)
+
+
+def test_the_motion_is_the_optimum_of_the_two_variable_problem():
+    """(kappa, mu) maximise kappa - w/2 (mu - mu_d)^2 s.t. lower <= kappa task + mu null <=
+    upper, 0 <= kappa <= 1: checked by a dense scan of mu (the largest kappa at each mu solved
+    by hand) refined by scipy's bounded scalar search, and against the largest kappa of the
+    linear programme (scipy's linprog), which it may miss by at most w/2 (mu_LP - mu_d)^2, at
+    random configurations near the limits."""
+    from scipy.optimize import linprog, minimize_scalar
+
+    from srsik.limits import DEFAULT_LIMIT_POLICY, _best_motion
 
     rng = np.random.default_rng(11)
     arm = srsik.SRSArm.kuka_iiwa7()
-    for _ in range(200):
+    weight = DEFAULT_LIMIT_POLICY.self_motion_weight
+    limited = 0
+    for _ in range(100):
         q = rng.uniform(arm.lower_limits + 0.02, arm.upper_limits - 0.02)
         joint = rng.integers(7)
         q[joint] = arm.upper_limits[joint] - rng.uniform(0.0, 0.02)
-        twist = rng.normal(size=6)
-        solution = srsik.SingularityConsistentSolver(arm, limits=None).solve(q, twist)
-        null = arm.rates_from_model(
-            srsik.decomposition._complete_rates(
-                srsik.arm_state(arm, q),
-                arm.vector_to_model(twist),
-                1.0,
-                1.0,
-                0.0,
-                srsik.decomposition.DEFAULT_REGULARIZATION,
-            ).null_vector
-        )
+        twist = 2.0 * rng.normal(size=6)
+        task = srsik.SingularityConsistentSolver(arm, limits=None).solve(q, twist).qdot
+        null = _null_vector(arm, q, twist)
+        desired = srsik.limits.avoidance_rate(arm, q, null, DEFAULT_LIMIT_POLICY)
         lower, upper = rate_bounds(arm, q, DEFAULT_LIMIT_POLICY)
-        kappa, mu_low, mu_high, _ = _best_scale(solution.qdot, null, lower, upper)
-        a = np.column_stack([solution.qdot, null])
+        kappa, mu, _ = _best_motion(task, null, lower, upper, desired, weight)
+        rates = kappa * task + mu * null
+        assert np.all(rates >= lower - 1e-12) and np.all(rates <= upper + 1e-12)
+
+        def value(m, task=task, null=null, lower=lower, upper=upper, desired=desired):
+            return _largest_kappa(task, null, lower, upper, m) - 0.5 * weight * (m - desired) ** 2
+
+        grid = np.linspace(-8.0, 8.0, 4001)
+        values = np.array([value(m) for m in grid])
+        k = int(np.argmax(values))
+        refined = minimize_scalar(
+            lambda m: -max(value(m), -10.0),  # finite outside the feasible mu
+            bounds=(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]),
+            method="bounded",
+            options={"xatol": 1e-12},
+        )
+        best = max(values[k], -refined.fun)
+        ours = kappa - 0.5 * weight * (mu - desired) ** 2
+        assert ours >= best - 1e-12  # no better point than ours
+        assert ours == pytest.approx(value(mu), abs=1e-12)  # kappa is the largest at mu
+        assert mu == pytest.approx(refined.x, abs=1e-5)  # the maximiser is unique
+        a = np.column_stack([task, null])
         lp = linprog(
             [-1.0, 0.0],
             A_ub=np.vstack([a, -a]),
@@ -152,10 +196,11 @@ def test_the_task_scale_is_the_optimum_of_the_two_variable_problem():
             bounds=[(0.0, 1.0), (None, None)],
             method="highs",
         )
-        assert lp.success and kappa == pytest.approx(-lp.fun, abs=1e-9)
-        for mu in (mu_low, mu_high):  # every mu in the reported interval is feasible
-            rates = kappa * solution.qdot + mu * null
-            assert np.all(rates >= lower - 1e-9) and np.all(rates <= upper + 1e-9)
+        assert lp.success
+        loss_bound = 0.5 * weight * (lp.x[1] - desired) ** 2
+        assert -lp.fun - loss_bound - 1e-9 <= kappa <= -lp.fun + 1e-9
+        limited += kappa < 1.0
+    assert limited > 30
 
 
 def test_avoidance_never_slows_the_task():

@@ -108,3 +108,34 @@ class UnsupportedConfigurationError(SrsikError):
         self.kind = kind
         self.q = q
         super().__init__(f"unsupported configuration ({kind}): {detail}")
+
+
+class JointLimitError(InvalidInputError):
+    """A joint angle lies outside the arm's position limits (by more than the tolerance).
+
+    Raised by solvers that respect the limits (``limits=LimitPolicy(outside="raise")``, the
+    default); ``LimitPolicy(outside="recover")`` returns rates that move the joint back inside
+    instead. A common cause: degrees passed where radians are expected.
+
+    Attributes:
+        joint: Index of the joint, 0-based (the message numbers joints from 1, as robots do).
+        angle: The joint's angle, rad.
+        limit: The limit it is beyond, rad.
+        tolerance: How far past a limit still counts as at it, rad.
+    """
+
+    def __init__(
+        self, argument: str, joint: int, angle: float, limit: float, tolerance: float
+    ) -> None:
+        side = "upper" if angle > limit else "lower"
+        message = (
+            f"joint {joint + 1} at {angle:.6g} rad is beyond its {side} limit {limit:.6g} rad "
+            f"by {abs(angle - limit):.3g} rad (tolerance {tolerance:g} rad; degrees passed as "
+            "radians?)"
+        )
+        super().__init__(argument, message)
+        self._arguments = (argument, joint, angle, limit, tolerance)
+        self.joint = joint
+        self.angle = angle
+        self.limit = limit
+        self.tolerance = tolerance

@@ -3,18 +3,28 @@
 For an arm with position and velocity limits (``SRSArm.position_limits``,
 ``SRSArm.velocity_limits``) the singularity-consistent solvers post-process their exact solution:
 
+0. **Inside the limits.** A joint more than :data:`OUTSIDE_TOLERANCE` past a position limit is
+   an error (:class:`srsik.exceptions.JointLimitError`), or, with
+   ``LimitPolicy(outside="recover")``, only the joints outside move, back towards their range
+   (the solution is then not exact: ``scale = 0``, ``"limits_recovery"`` in ``regularized``).
 1. **Self-motion away from the position limits.** The arm's self-motion (the unit null vector
    n of the whole arm, an elbow swivel that moves no part of the flange) is driven along
    -grad H . n with H(q) = sum_i ((q_i - mid_i) / half_range_i)^2, bounded by
-   ``self_motion_speed``. Pure self-motion: the flange twist is unchanged.
+   ``self_motion_speed``: the desired rate mu_d. Pure self-motion: the flange twist is unchanged.
 2. **Rate bounds.** Each joint may move at most at its velocity limit, and towards a position
    limit at most at ``position_gain`` times the distance left (so it can only approach the
    limit, exponentially).
-3. **One scale for the whole motion.** The task part of the rates is multiplied by the largest
-   kappa in [0, 1] for which some self-motion keeps every joint within its bounds, and the
-   avoidance self-motion is then clipped into what is left: the task has priority, avoidance
-   never slows it. Direction preserved: the arm moves with kappa * scale * twist, like the SC
-   factor itself, instead of one clipped joint distorting the motion.
+3. **One scale for the whole motion.** The rates are kappa * task + mu * n with (kappa, mu) the
+   maximiser of kappa - w/2 (mu - mu_d)^2 (w = ``self_motion_weight``) over the polygon where
+   every joint is within its bounds and 0 <= kappa <= 1. Where kappa = 1 leaves room for mu_d
+   that is (1, mu_d), the unlimited solution plus the avoidance. Otherwise the task is slowed
+   as little as the bounds allow, except that a self-motion is bought for a larger kappa only
+   at w/2 per (rad/s)^2: the problem is strictly concave in mu, so its unique maximiser varies
+   continuously (Lipschitz) with q, unlike the vertex of the linear programme "largest kappa"
+   that jumps where a joint's null component changes sign. Direction preserved: the arm moves
+   with kappa * scale * twist, like the SC factor itself, instead of one clipped joint
+   distorting the motion. The rates are never clipped beyond round-off; where round-off would
+   need more, (kappa, mu) shrink towards (0, 0), which stays exact.
 
 The result says which joints bound kappa, so a user sees when a limit is active.
 """
@@ -28,6 +38,14 @@ import numpy as np
 
 from srsik._validation import check_real
 from srsik.arm import SRSArm
+from srsik.exceptions import InvalidParameterError, JointLimitError
+
+#: How far (rad) a joint may be past a position limit and still count as at it (round-off and
+#: the integrators' overshoot stay far below it, docs/notes/limits.md); beyond it the
+#: configuration is outside the limits (an error, or a recovery).
+OUTSIDE_TOLERANCE = 1e-6
+#: What a solver does with a configuration outside the position limits.
+OUTSIDE_MODES = ("raise", "recover")
 
 
 @dataclass(frozen=True)
@@ -40,19 +58,30 @@ class LimitPolicy:
             <= 1, or one step can overshoot the limit.
         self_motion_gain: rad/s per unit of the normalised limit-cost gradient along n.
         self_motion_speed: largest self-motion joint-space speed used for avoidance, rad/s.
+        self_motion_weight: w, s^2/rad^2: the share of kappa worth one (rad/s)^2 of self-motion
+            away from the avoidance rate (module docstring, step 3); larger is smoother in q,
+            smaller gets closer to the largest kappa.
+        outside: ``"raise"`` (a JointLimitError when a joint is more than
+            :data:`OUTSIDE_TOLERANCE` past a position limit) or ``"recover"`` (rates that move
+            only those joints back, at most at ``recovery_speed`` and their velocity limit).
+        recovery_speed: largest rate of a joint moving back inside, rad/s.
     """
 
     position_gain: float = 10.0
     self_motion_gain: float = 0.5
     self_motion_speed: float = 0.5
+    self_motion_weight: float = 0.01
+    outside: str = "raise"
+    recovery_speed: float = 0.5
 
     def __post_init__(self) -> None:
-        object.__setattr__(
-            self, "position_gain", check_real(self.position_gain, "position_gain", minimum=0.0)
-        )
+        for name in ("position_gain", "self_motion_weight", "recovery_speed"):
+            object.__setattr__(self, name, check_real(getattr(self, name), name, minimum=0.0))
         for name in ("self_motion_gain", "self_motion_speed"):  # 0 switches the avoidance off
             value = check_real(getattr(self, name), name, minimum=0.0, allow_minimum=True)
             object.__setattr__(self, name, value)
+        if self.outside not in OUTSIDE_MODES:
+            raise InvalidParameterError("outside", self.outside, f"must be one of {OUTSIDE_MODES}")
 
 
 DEFAULT_LIMIT_POLICY = LimitPolicy()
@@ -66,16 +95,19 @@ class LimitStatus:
         velocity_scale: kappa in [0, 1], the factor applied to the whole commanded motion.
         limiting_joints: joints (0-based) whose bound set kappa (empty when kappa = 1).
         self_motion_rate: joint-space speed of the avoidance self-motion, rad/s.
+        recovering: joints (0-based) outside their position limits that the rates move back
+            (``LimitPolicy(outside="recover")``; then velocity_scale = 0 and nothing else moves).
     """
 
     velocity_scale: float = 1.0
     limiting_joints: tuple[int, ...] = ()
     self_motion_rate: float = 0.0
+    recovering: tuple[int, ...] = ()
 
     @property
     def active(self) -> bool:
         """True when a limit reduced the motion."""
-        return bool(self.limiting_joints)
+        return bool(self.limiting_joints) or bool(self.recovering)
 
 
 def rate_bounds(
@@ -118,104 +150,200 @@ def avoidance_rate(arm: SRSArm, q: np.ndarray, null: np.ndarray, policy: LimitPo
     return max(-policy.self_motion_speed, min(policy.self_motion_speed, rate))
 
 
+def outside_joints(arm: SRSArm, q: np.ndarray) -> tuple[int, ...]:
+    """Joints (0-based) of robot angles q (n,) more than OUTSIDE_TOLERANCE past a position
+    limit; () for an arm without position limits."""
+    low_limits, high_limits = arm.lower_limits, arm.upper_limits
+    if low_limits is None or high_limits is None:
+        return ()
+    n = q.shape[0]
+    beyond = (q > high_limits[:n] + OUTSIDE_TOLERANCE) | (q < low_limits[:n] - OUTSIDE_TOLERANCE)
+    return tuple(int(i) for i in np.flatnonzero(beyond))
+
+
+def joint_limit_error(arm: SRSArm, q: np.ndarray, joint: int, argument: str) -> JointLimitError:
+    """The JointLimitError for joint ``joint`` of q (one of :func:`outside_joints`)."""
+    assert arm.lower_limits is not None and arm.upper_limits is not None
+    angle = float(q[joint])
+    high = float(arm.upper_limits[joint])
+    limit = high if angle > high else float(arm.lower_limits[joint])
+    return JointLimitError(argument, joint, angle, limit, OUTSIDE_TOLERANCE)
+
+
+def recovery_rates(
+    arm: SRSArm, q: np.ndarray, outside: tuple[int, ...], policy: LimitPolicy
+) -> np.ndarray:
+    """Rates (n,) that move only the joints ``outside`` back towards their range: position_gain
+    times the distance to the limit, at most recovery_speed and the joint's velocity limit."""
+    assert arm.lower_limits is not None and arm.upper_limits is not None
+    rates = np.zeros(q.shape[0])
+    speeds = arm.max_joint_rates
+    for i in outside:
+        limit = min(max(q[i], arm.lower_limits[i]), arm.upper_limits[i])
+        speed = policy.recovery_speed if speeds is None else min(policy.recovery_speed, speeds[i])
+        rates[i] = min(max(policy.position_gain * (limit - q[i]), -speed), speed)
+    return rates
+
+
 def apply_limits(
     arm: SRSArm,
     q: np.ndarray,
     task_rates: np.ndarray,
     null_vector: np.ndarray | None,
     policy: LimitPolicy = DEFAULT_LIMIT_POLICY,
+    argument: str = "q",
 ) -> tuple[np.ndarray, LimitStatus]:
     """Joint rates within the arm's limits: kappa * task_rates + mu * null_vector.
 
-    The task has priority: kappa is the largest the bounds allow for some self-motion mu, and mu
-    is then the avoidance rate clipped into what is left (so avoiding a limit never slows the
-    commanded motion).
+    (kappa, mu) maximise kappa - w/2 (mu - mu_d)^2 within the bounds (module docstring).
 
     Args:
         q: robot joint angles, (n,) rad.
         task_rates: the solver's exact rates for the (scaled) command, robot convention.
         null_vector: unit self-motion vector (robot convention), or None if unavailable.
+        argument: the name of q in the caller's signature, for the error.
 
     Returns:
         (rates, status); ``rates`` is ``task_rates`` itself when no limit applies.
+
+    Raises:
+        JointLimitError: a joint is more than OUTSIDE_TOLERANCE past a position limit and
+            ``policy.outside == "raise"``.
     """
     if arm.position_limits is None and arm.velocity_limits is None:
         return task_rates, LimitStatus()
+    outside = outside_joints(arm, q)
+    if outside:
+        if policy.outside == "raise":
+            raise joint_limit_error(arm, q, outside[0], argument)
+        rates = recovery_rates(arm, q, outside, policy)
+        return rates, LimitStatus(velocity_scale=0.0, limiting_joints=outside, recovering=outside)
     bounds = rate_bounds(arm, q, policy)
     assert bounds is not None
     lower, upper = bounds
     if null_vector is None:
         null_vector = np.zeros_like(task_rates)
-    kappa, mu_low, mu_high, binding = _best_scale(task_rates, null_vector, lower, upper)
     desired = avoidance_rate(arm, q, null_vector, policy)
-    # The avoidance inside the slack left by the task (mu = 0 when it is not needed).
-    rate = min(max(desired, mu_low), mu_high) if np.isfinite(mu_low) else desired
+    kappa, rate, binding = _best_motion(
+        task_rates, null_vector, lower, upper, desired, policy.self_motion_weight
+    )
     if kappa == 1.0 and rate == 0.0:
         return task_rates, LimitStatus()
-    # Joints treated as not moved by the self-motion (|null| <= NULL_COMPONENT_MOVES) can be off
-    # by |mu| * 1e-9, and a vertex's rounding by as much: clip that, never more (tested).
+    kappa, rate = _shrink_into_bounds(task_rates, null_vector, lower, upper, kappa, rate)
     rates = np.clip(kappa * task_rates + rate * null_vector, lower, upper)
     return rates, LimitStatus(kappa, binding, rate)
 
 
-# A joint whose unit-null-vector component is at most this is treated as not moved by the
-# self-motion. Below it the pair crossings that set kappa divide by ~|null| and the mu they
-# imply is rounded by eps / |null| (1e-5 rad/s at 1e-11, seen on the iiwa at degenerate
-# vertices); ignoring the component costs at most |mu| * 1e-9 before the final clip.
-NULL_COMPONENT_MOVES = 1e-9
+#: Relative violation of a rate bound (of |kappa task_i| + |mu null_i| + |bound_i|) accepted
+#: as round-off when a candidate of the limits' problem is checked, and then clipped.
+ROUND_OFF = 1e-12
 
 
-def _best_scale(
+#: A component of the unit null vector this small is round-off (the vector is known to ~1e-15,
+#: eps / sigma_min near the wrist singularity): the limits' problem takes it as zero, so that
+#: a joint exactly at a limit (a zero bound) does not forbid every self-motion of one sign on
+#: the strength of a 1e-17 component; the final clip removes its |mu| * 1e-14 at most.
+NULL_ROUND_OFF = 1e-14
+
+
+def _constraints(
     task: np.ndarray, null: np.ndarray, lower: np.ndarray, upper: np.ndarray
-) -> tuple[float, float, float, tuple[int, ...]]:
-    """The largest kappa in [0, 1] for which some self-motion speed mu keeps
-    lower <= kappa task + mu null <= upper, and the mu interval [mu_low, mu_high] left there.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The bounds as rows a kappa + b mu <= c: joint i's upper bound (row i), its lower bound
+    (row 7 + i for 7 joints), kappa <= 1, -kappa <= 0; only rows with a finite c and (a, b) not
+    zero. Null components of round-off size (NULL_ROUND_OFF) count as zero. Returns (row
+    numbers, a, b, c)."""
+    null = np.where(np.abs(null) <= NULL_ROUND_OFF, 0.0, null)
+    a = np.concatenate([task, -task, [1.0, -1.0]])
+    b = np.concatenate([null, -null, [0.0, 0.0]])
+    c = np.concatenate([upper, -lower, [1.0, 0.0]])
+    rows = np.flatnonzero(np.isfinite(c) & ((a != 0.0) | (b != 0.0)))
+    return rows, a[rows], b[rows], c[rows]
 
-    Returns (kappa, mu_low, mu_high, joints that bind kappa). For each joint with a non-zero
-    null component the bounds give a mu interval whose ends are linear in kappa; the largest
-    lower end minus the smallest upper end is concave in kappa, so kappa_max is the smallest
-    crossing over the pairs of ends (closed form, no search), and no crossing lies below a kappa
-    at which the interval is not empty (checked first). Joints the self-motion does not move
-    bound kappa directly. (kappa, mu) = (0, 0) is always feasible since lower <= 0 <= upper.
+
+def _best_motion(
+    task: np.ndarray,
+    null: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    desired: float,
+    weight: float,
+) -> tuple[float, float, tuple[int, ...]]:
+    """(kappa, mu, joints that bind kappa) maximising kappa - weight/2 (mu - desired)^2 subject
+    to lower <= kappa task + mu null <= upper and 0 <= kappa <= 1.
+
+    The objective is linear in kappa and strictly concave in mu, so the maximiser is unique and
+    lies where one or two rows a kappa + b mu <= c are active (KKT): on one row bounding kappa
+    from above (a > 0) at mu = desired - b / (a weight), or at the vertex of two rows. Every
+    such candidate is checked against all rows (to ROUND_OFF) and the best feasible one is
+    taken; (0, 0) is always feasible since lower <= 0 <= upper. Closed form, no iteration.
     """
-    moves = np.abs(null) > NULL_COMPONENT_MOVES
-    kappa, binding = 1.0, []
-    # Joints the self-motion cannot help: kappa * task within the bounds.
-    for i in np.flatnonzero(~moves):
-        if task[i] > 0.0 and task[i] > upper[i]:
-            limit = upper[i] / task[i]
-        elif task[i] < 0.0 and task[i] < lower[i]:
-            limit = lower[i] / task[i]
-        else:
-            continue
-        if limit < kappa:
-            kappa, binding = limit, [int(i)]
-    # mu interval ends: (bound - kappa task) / null, i.e. c + kappa d, lower and upper ends.
-    index = np.flatnonzero(moves)
-    nm, tm = null[index], task[index]
-    low_bound = np.where(nm > 0, lower[index], upper[index])
-    high_bound = np.where(nm > 0, upper[index], lower[index])
-    if index.size == 0:
-        return kappa, -math.inf, math.inf, tuple(binding)
-    # The usual case: the interval is not empty at this kappa. Every pair's gap is then >= 0
-    # there and at kappa = 0, so (linear in kappa) no crossing lies below it.
-    mu_low = float(np.max((low_bound - kappa * tm) / nm))
-    mu_high = float(np.min((high_bound - kappa * tm) / nm))
-    if mu_low <= mu_high:
-        return kappa, mu_low, mu_high, tuple(binding)
-    first, second = low_bound / nm, high_bound / nm  # the lower and upper ends at kappa = 0
-    slope = -tm / nm
-    # Pair (i, j): upper_j - lower_i = (second_j - first_i) + kappa (slope_j - slope_i)
-    gap0 = second[None, :] - first[:, None]
-    gap_slope = slope[None, :] - slope[:, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        crossing = np.where(gap_slope < 0.0, gap0 / -gap_slope, np.inf)
-    if crossing.size and crossing.min() < kappa:
-        kappa = float(max(crossing.min(), 0.0))
-        i, j = np.unravel_index(int(np.argmin(crossing)), crossing.shape)
-        binding = sorted({int(index[i]), int(index[j])})
-    # (bound - kappa task) / null rather than c + kappa d: no cancellation of large ends for
-    # joints the self-motion barely moves.
-    mu_low = float(np.max((low_bound - kappa * tm) / nm))
-    mu_high = float(np.min((high_bound - kappa * tm) / nm))
-    return kappa, mu_low, max(mu_low, mu_high), tuple(binding)
+    n = task.shape[0]
+    rows, a, b, c = _constraints(task, null, lower, upper)
+    # The usual case first: kappa = 1 with the desired self-motion is feasible (and optimal).
+    if _feasible(a, b, c, np.array([1.0]), np.array([desired]))[0]:
+        return 1.0, desired, ()
+    upward = np.flatnonzero(a > 0.0)
+    single_mu = desired - b[upward] / (a[upward] * weight)
+    single_kappa = (c[upward] - b[upward] * single_mu) / a[upward]
+    first, second = np.triu_indices(rows.size, 1)
+    det = a[first] * b[second] - a[second] * b[first]
+    pairs = det != 0.0
+    first, second, det = first[pairs], second[pairs], det[pairs]
+    pair_kappa = (c[first] * b[second] - c[second] * b[first]) / det
+    pair_mu = (a[first] * c[second] - a[second] * c[first]) / det
+    kappas = np.concatenate([single_kappa, pair_kappa])
+    mus = np.concatenate([single_mu, pair_mu])
+    active = np.concatenate(
+        [np.column_stack([upward, upward]), np.column_stack([first, second])]
+    ).astype(np.int64)
+    with np.errstate(invalid="ignore", over="ignore"):
+        feasible = _feasible(a, b, c, kappas, mus)
+        value = np.where(feasible, kappas - 0.5 * weight * (mus - desired) ** 2, -np.inf)
+    if value.size == 0 or not np.isfinite(value.max()):
+        return 0.0, 0.0, ()
+    best = int(np.argmax(value))
+    kappa, mu = float(kappas[best]), float(mus[best])
+    if kappa >= 1.0:
+        return 1.0, mu, ()
+    joints = sorted({int(rows[r]) % n for r in active[best] if rows[r] < 2 * n})
+    return max(kappa, 0.0), mu, tuple(joints)
+
+
+def _feasible(
+    a: np.ndarray, b: np.ndarray, c: np.ndarray, kappas: np.ndarray, mus: np.ndarray
+) -> np.ndarray:
+    """Whether each (kappa, mu) satisfies every row a kappa + b mu <= c to ROUND_OFF."""
+    task_part = a[None, :] * kappas[:, None]
+    null_part = b[None, :] * mus[:, None]
+    slack = task_part + null_part - c[None, :]
+    size = np.abs(task_part) + np.abs(null_part) + np.abs(c[None, :])
+    return np.all(slack <= ROUND_OFF * size, axis=1) & np.isfinite(kappas) & np.isfinite(mus)
+
+
+def _shrink_into_bounds(
+    task: np.ndarray,
+    null: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    kappa: float,
+    mu: float,
+) -> tuple[float, float]:
+    """(kappa, mu) times the largest s in [0, 1] that keeps kappa task + mu null within every
+    non-zero bound: an exact motion rather than a clip of one joint. Violations of a few ulps
+    (SHRINK_ROUND_OFF), and those of a zero bound (a joint exactly at its limit, where only
+    s = 0 would do), are left to the final clip."""
+    s = 1.0
+    for i in range(task.shape[0]):
+        task_part, null_part = kappa * task[i], mu * null[i]
+        rate = task_part + null_part
+        margin = SHRINK_ROUND_OFF * (abs(task_part) + abs(null_part))
+        if rate > upper[i] + margin and upper[i] > 0.0:
+            s = min(s, upper[i] / rate)
+        elif rate < lower[i] - margin and lower[i] < 0.0:
+            s = min(s, lower[i] / rate)
+    return kappa * s, mu * s
+
+
+#: Relative excess over a rate bound that the final clip removes without shrinking the motion.
+SHRINK_ROUND_OFF = 4.0 * float(np.finfo(float).eps)

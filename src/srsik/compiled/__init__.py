@@ -129,6 +129,7 @@ def step_parameters(
         p[layout.POSITION_GAIN] = limits.position_gain
         p[layout.SELF_MOTION_GAIN] = limits.self_motion_gain
         p[layout.SELF_MOTION_SPEED] = limits.self_motion_speed
+        p[layout.SELF_MOTION_WEIGHT] = limits.self_motion_weight
     p.flags.writeable = False
     return p
 

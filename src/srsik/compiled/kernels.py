@@ -42,13 +42,9 @@ from srsik.compiled.layout import (
     INEXACT,
     JOINT_OFFSETS,
     JOINT_SIGNS,
-    LIMIT_FIRST,
     LIMIT_LOWER,
     LIMIT_MIDDLES,
-    LIMIT_MOVING,
     LIMIT_NULL,
-    LIMIT_SECOND,
-    LIMIT_SLOPE,
     LIMIT_TASK,
     LIMIT_UPPER,
     LIMIT_WEIGHTS,
@@ -59,6 +55,7 @@ from srsik.compiled.layout import (
     NON_FINITE_INPUT,
     OK,
     OUTPUT_SIZE,
+    OUTSIDE_LIMITS,
     PLANAR_ACTIVE,
     PLANAR_THRESHOLD,
     POSITION_GAIN,
@@ -77,6 +74,7 @@ from srsik.compiled.layout import (
     SELF_MOTION_GAIN,
     SELF_MOTION_SPEED,
     SELF_MOTION_UNDEFINED,
+    SELF_MOTION_WEIGHT,
     SHOULDER_ACTIVE,
     SHOULDER_INDEX,
     SHOULDER_THRESHOLD,
@@ -94,13 +92,16 @@ from srsik.compiled.layout import (
 from srsik.decomposition import SELF_MOTION_DEGENERACY_TOLERANCE
 from srsik.decomposition import SWIVEL_ROUND_OFF as _SWIVEL_ROUND_OFF
 from srsik.decomposition import WRIST_KERNEL_ROUND_OFF as _WRIST_KERNEL_ROUND_OFF
+from srsik.limits import NULL_ROUND_OFF as _NULL_ROUND_OFF
+from srsik.limits import OUTSIDE_TOLERANCE as _OUTSIDE_TOLERANCE
+from srsik.limits import ROUND_OFF as _ROUND_OFF
+from srsik.limits import SHRINK_ROUND_OFF as _SHRINK_ROUND_OFF
 from srsik.solvers.baselines import EXACTNESS_TOLERANCE as _EXACTNESS_TOLERANCE
 from srsik.state import WRIST_AT_SHOULDER_TOLERANCE
 
 #: Relative margin above a filter threshold within which the exact SVD decides whether the
 #: filter acts (the closed-form smallest singular value is accurate to ~1e-15 absolute).
 _FILTER_MARGIN = 1e-6
-_MOVES = 1e-9  # srsik.limits.NULL_COMPONENT_MOVES: a joint the self-motion moves
 
 
 @njit(cache=True)
@@ -330,99 +331,128 @@ def _rate_bounds(q: np.ndarray, p: np.ndarray, lower: np.ndarray, upper: np.ndar
 
 
 @njit(cache=True)
-def _mu_interval(
+def _row(
+    r: int, task: np.ndarray, null: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> tuple[float, float, float, bool]:
+    """srsik.limits._constraints' row r as (a, b, c, used): a kappa + b mu <= c."""
+    if r < 14:
+        j = r % 7
+        b = 0.0 if abs(null[j]) <= _NULL_ROUND_OFF else null[j]
+        a, c = task[j], upper[j]
+        if r >= 7:
+            a, b, c = -a, -b, -lower[j]
+    elif r == 14:
+        a, b, c = 1.0, 0.0, 1.0
+    else:
+        a, b, c = -1.0, 0.0, 0.0
+    return a, b, c, math.isfinite(c) and (a != 0.0 or b != 0.0)
+
+
+@njit(cache=True)
+def _feasible(
     task: np.ndarray,
     null: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
-    moving: np.ndarray,
-    count: int,
     kappa: float,
-) -> tuple[float, float]:
-    """The self-motion speeds mu that keep the moved joints within their bounds at kappa:
-    (bound - kappa task) / null, no cancellation of large ends."""
-    mu_low, mu_high = -np.inf, np.inf
-    for i in range(count):
-        j = int(moving[i])
-        nm = null[j]
-        inverse, task_part = 1.0 / nm, kappa * task[j]
-        mu_low = max(mu_low, ((lower[j] if nm > 0 else upper[j]) - task_part) * inverse)
-        mu_high = min(mu_high, ((upper[j] if nm > 0 else lower[j]) - task_part) * inverse)
-    return mu_low, mu_high
+    mu: float,
+) -> bool:
+    """srsik.limits._feasible for one (kappa, mu)."""
+    if not (math.isfinite(kappa) and math.isfinite(mu)):
+        return False
+    for r in range(16):
+        a, b, c, used = _row(r, task, null, lower, upper)
+        if not used:
+            continue
+        task_part, null_part = a * kappa, b * mu
+        if task_part + null_part - c > _ROUND_OFF * (abs(task_part) + abs(null_part) + abs(c)):
+            return False
+    return True
 
 
 @njit(cache=True)
-def _best_scale(
-    task: np.ndarray, null: np.ndarray, lower: np.ndarray, upper: np.ndarray, out: np.ndarray
-) -> tuple[float, float, float, int, int]:
-    """srsik.limits._best_scale: (kappa, mu_low, mu_high, binding joint, second binding joint),
-    -1 for no joint; out's LIMIT_* slots are its scratch space."""
-    kappa, first_joint, second_joint = 1.0, -1, -1
-    for i in range(7):
-        if abs(null[i]) > _MOVES:
+def _best_motion(
+    task: np.ndarray,
+    null: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    desired: float,
+    weight: float,
+) -> tuple[float, float, int, int]:
+    """srsik.limits._best_motion: (kappa, mu, binding joint, second binding joint), -1 for no
+    joint; the candidates in the reference's order (single rows, then pairs row-major)."""
+    if _feasible(task, null, lower, upper, 1.0, desired):
+        return 1.0, desired, -1, -1
+    best, best_kappa, best_mu, best_r, best_s = -np.inf, 0.0, 0.0, -1, -1
+    for r in range(16):
+        a, b, c, used = _row(r, task, null, lower, upper)
+        if not used or a <= 0.0:
             continue
-        if task[i] > 0.0 and task[i] > upper[i]:
-            limit = upper[i] / task[i]
-        elif task[i] < 0.0 and task[i] < lower[i]:
-            limit = lower[i] / task[i]
-        else:
+        mu = desired - b / (a * weight)
+        kappa = (c - b * mu) / a
+        if _feasible(task, null, lower, upper, kappa, mu):
+            value = kappa - 0.5 * weight * (mu - desired) ** 2
+            if value > best:
+                best, best_kappa, best_mu, best_r, best_s = value, kappa, mu, r, r
+    for r in range(16):
+        ar, br, cr, used = _row(r, task, null, lower, upper)
+        if not used:
             continue
-        if limit < kappa:
-            kappa, first_joint, second_joint = limit, i, -1
-    moving = out[LIMIT_MOVING : LIMIT_MOVING + 7]  # the joints the self-motion moves
-    count = 0
-    for i in range(7):
-        if abs(null[i]) > _MOVES:
-            moving[count] = i
-            count += 1
-    if count == 0:
-        return kappa, -np.inf, np.inf, first_joint, second_joint
-    # The usual case: the mu interval is not empty at this kappa, so no crossing lies below it.
-    mu_low, mu_high = _mu_interval(task, null, lower, upper, moving, count, kappa)
-    if mu_low <= mu_high:
-        return kappa, mu_low, mu_high, first_joint, second_joint
-    # The mu interval ends, c + kappa d, of the joints the self-motion moves.
-    first = out[LIMIT_FIRST : LIMIT_FIRST + 7]
-    second = out[LIMIT_SECOND : LIMIT_SECOND + 7]
-    slope = out[LIMIT_SLOPE : LIMIT_SLOPE + 7]
-    for k in range(count):
-        i = int(moving[k])
-        nm = null[i]
-        first[k] = (lower[i] if nm > 0 else upper[i]) / nm
-        second[k] = (upper[i] if nm > 0 else lower[i]) / nm
-        slope[k] = -task[i] / nm
-    smallest, best_i, best_j = np.inf, -1, -1
-    for i in range(count):  # row-major, strict <: numpy's argmin picks the first minimum
-        for j in range(count):
-            gap_slope = slope[j] - slope[i]
-            if gap_slope < 0.0:
-                crossing = (second[j] - first[i]) / -gap_slope
-                if crossing < smallest:
-                    smallest, best_i, best_j = crossing, i, j
-    if best_i >= 0 and smallest < kappa:
-        kappa = max(smallest, 0.0)
-        a, b = int(moving[best_i]), int(moving[best_j])
-        first_joint, second_joint = min(a, b), (max(a, b) if a != b else -1)
-    mu_low, mu_high = _mu_interval(task, null, lower, upper, moving, count, kappa)
-    return kappa, mu_low, max(mu_low, mu_high), first_joint, second_joint
+        for s in range(r + 1, 16):
+            a_s, b_s, c_s, used_s = _row(s, task, null, lower, upper)
+            if not used_s:
+                continue
+            det = ar * b_s - a_s * br
+            if det == 0.0:
+                continue
+            kappa = (cr * b_s - c_s * br) / det
+            mu = (ar * c_s - a_s * cr) / det
+            if _feasible(task, null, lower, upper, kappa, mu):
+                value = kappa - 0.5 * weight * (mu - desired) ** 2
+                if value > best:
+                    best, best_kappa, best_mu, best_r, best_s = value, kappa, mu, r, s
+    if best_r < 0:
+        return 0.0, 0.0, -1, -1
+    if best_kappa >= 1.0:
+        return 1.0, best_mu, -1, -1
+    joint_a = best_r % 7 if best_r < 14 else -1
+    joint_b = best_s % 7 if best_s < 14 else -1
+    if joint_a < 0 or joint_a == joint_b:
+        joint_a, joint_b = joint_b, -1
+    elif joint_b >= 0 and joint_b < joint_a:
+        joint_a, joint_b = joint_b, joint_a
+    return max(best_kappa, 0.0), best_mu, joint_a, joint_b
 
 
 @njit(cache=True)
-def _apply_limits(q: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+def _outside(q: np.ndarray, p: np.ndarray) -> bool:
+    """Whether a joint of q (7,) is more than srsik.limits.OUTSIDE_TOLERANCE past a limit."""
+    if p[HAS_POSITION_LIMITS] == 0.0:
+        return False
+    for i in range(7):
+        if q[i] > p[UPPER_LIMITS + i] + _OUTSIDE_TOLERANCE:
+            return True
+        if q[i] < p[LOWER_LIMITS + i] - _OUTSIDE_TOLERANCE:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _apply_limits(q: np.ndarray, p: np.ndarray, out: np.ndarray) -> int:
     """srsik.limits.apply_limits on the task rates in out[QDOT:QDOT+7] with the unit null
     vector in out[LIMIT_NULL:LIMIT_NULL+7] (robot convention).
 
-    One pass computes the rate bounds, the mu interval at kappa = 1 and the avoidance rate;
-    when kappa = 1 is feasible (the usual case) that is _best_scale's answer, and only
-    otherwise does _best_scale search the pairs.
+    Returns OK, or OUTSIDE_LIMITS (the reference then raises or recovers).
     """
+    if _outside(q, p):
+        return OUTSIDE_LIMITS
     task, null = out[LIMIT_TASK : LIMIT_TASK + 7], out[LIMIT_NULL : LIMIT_NULL + 7]
     lower, upper = out[LIMIT_LOWER : LIMIT_LOWER + 7], out[LIMIT_UPPER : LIMIT_UPPER + 7]
     velocity_limits, position_limits = p[HAS_VELOCITY_LIMITS] != 0.0, p[HAS_POSITION_LIMITS] != 0.0
     gain = p[POSITION_GAIN]
-    feasible, mu_low, mu_high, dot = True, -np.inf, np.inf, 0.0
+    dot = 0.0
     for i in range(7):
-        t = task[i] = out[QDOT + i]
+        task[i] = out[QDOT + i]
         low, high = -np.inf, np.inf  # srsik.limits.rate_bounds
         if velocity_limits:
             low, high = -p[MAX_RATES + i], p[MAX_RATES + i]
@@ -432,31 +462,34 @@ def _apply_limits(q: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
             # srsik.limits.avoidance_rate's gradient, 2 (q - middle) / half^2 precomputed
             dot += p[LIMIT_WEIGHTS + i] * (q[i] - p[LIMIT_MIDDLES + i]) * null[i]
         lower[i], upper[i] = low, high
-        n = null[i]
-        if abs(n) > _MOVES:  # as _mu_interval at kappa = 1
-            inverse = 1.0 / n
-            mu_low = max(mu_low, ((low if n > 0 else high) - t) * inverse)
-            mu_high = min(mu_high, ((high if n > 0 else low) - t) * inverse)
-        elif (t > 0.0 and t > high) or (t < 0.0 and t < low):
-            feasible = False  # a joint the self-motion cannot help binds kappa
-    if feasible and mu_low <= mu_high:
-        kappa, joint_a, joint_b = 1.0, -1, -1
-    else:
-        kappa, mu_low, mu_high, joint_a, joint_b = _best_scale(task, null, lower, upper, out)
     desired = 0.0
     self_motion_gain = p[SELF_MOTION_GAIN]
     if position_limits and self_motion_gain != 0.0:
         speed = p[SELF_MOTION_SPEED]
         desired = max(-speed, min(speed, -self_motion_gain * dot))
-    rate = min(max(desired, mu_low), mu_high) if math.isfinite(mu_low) else desired
+    kappa, rate, joint_a, joint_b = _best_motion(
+        task, null, lower, upper, desired, p[SELF_MOTION_WEIGHT]
+    )
     if kappa == 1.0 and rate == 0.0:
-        return
-    for i in range(7):  # clipped as in srsik.limits.apply_limits
+        return OK
+    # srsik.limits._shrink_into_bounds: an exact motion rather than a clip of one joint.
+    shrink = 1.0
+    for i in range(7):
+        task_part, null_part = kappa * task[i], rate * null[i]
+        value = task_part + null_part
+        margin = _SHRINK_ROUND_OFF * (abs(task_part) + abs(null_part))
+        if value > upper[i] + margin and upper[i] > 0.0:
+            shrink = min(shrink, upper[i] / value)
+        elif value < lower[i] - margin and lower[i] < 0.0:
+            shrink = min(shrink, lower[i] / value)
+    kappa, rate = kappa * shrink, rate * shrink
+    for i in range(7):  # clipped as in srsik.limits.apply_limits (round-off only)
         out[QDOT + i] = min(max(kappa * task[i] + rate * null[i], lower[i]), upper[i])
     out[VELOCITY_SCALE] = kappa
     out[AVOIDANCE_RATE] = rate
     out[LIMITING_JOINTS] = joint_a
     out[LIMITING_JOINTS + 1] = joint_b
+    return OK
 
 
 # Inputs of any layout (a strided q or twist is solved without a copy), writable or not.
@@ -664,7 +697,9 @@ def solve_step(
     if p[LIMITS_ON] != 0.0 and (p[HAS_POSITION_LIMITS] != 0.0 or p[HAS_VELOCITY_LIMITS] != 0.0):
         for i in range(7):
             out[LIMIT_NULL + i] = p[JOINT_SIGNS + i] * null_model[i] if mapped else null_model[i]
-        _apply_limits(q, p, out)
+        status = _apply_limits(q, p, out)
+        if status != OK:
+            return status
     out[SCALE] = scale * out[VELOCITY_SCALE]
     out[S4], out[R_S], out[S2], out[C3] = s4, r_s, s2, c3
     out[SHOULDER_INDEX], out[S6], out[C5] = norm / r_s, s6, c5
@@ -915,7 +950,9 @@ def positioning_step(
     out[LIMITING_JOINTS + 1] = -1.0
     if p[LIMITS_ON] != 0.0 and (p[HAS_POSITION_LIMITS] != 0.0 or p[HAS_VELOCITY_LIMITS] != 0.0):
         # Joints beyond 4 neither move nor bind (task and null components are zero there).
-        _apply_limits(out[Q_COPY : Q_COPY + 7], p, out)
+        status = _apply_limits(out[Q_COPY : Q_COPY + 7], p, out)
+        if status != OK:
+            return status
     out[SCALE] = scale * out[VELOCITY_SCALE]
     out[S4], out[R_S], out[S2], out[C3] = s4, r_s, s2, c3
     out[SHOULDER_INDEX], out[S6], out[C5] = norm / r_s, math.nan, math.nan
@@ -997,6 +1034,8 @@ def baseline_step(
         padded, lower, upper = np.zeros(7), np.empty(7), np.empty(7)
         for i in range(width):
             padded[i] = q[i]
+        if _outside(padded, p):
+            return OUTSIDE_LIMITS
         _rate_bounds(padded, p, lower, upper)
         for j in range(columns):
             limited = min(max(rates[j], lower[j]), upper[j])

@@ -29,7 +29,8 @@ DIAGNOSTICS = 63  # 1: keep J-bar_omega for its sigma_min (WRIST_MATRIX; solve, 
 # srsik.limits.avoidance_rate's gradient of H per joint, 2 (q - middle) / half^2: precomputed
 # middle and 2 / half^2 (0 for a joint without a finite range).
 LIMIT_MIDDLES, LIMIT_WEIGHTS = 64, 71  # 7 entries each
-PARAMETER_SIZE = 78
+SELF_MOTION_WEIGHT = 78  # LimitPolicy.self_motion_weight
+PARAMETER_SIZE = 79
 
 RULE_SINGULARITY_CONSISTENT, RULE_PATH_FACTOR = 0.0, 1.0
 
@@ -59,6 +60,7 @@ NON_FINITE_INPUT = 1
 WRIST_AT_SHOULDER = 2
 SELF_MOTION_UNDEFINED = 3
 WRONG_SHAPE = 4
+OUTSIDE_LIMITS = 5  # a joint past a position limit: the reference raises or recovers
 
 # ------------------------------------------------------------------ a baseline step's results
 BASELINE_QDOT = 0  # 7 joint rates (the first 4 for the positioning subchain), rad/s

@@ -29,7 +29,15 @@ from srsik.arm import SRSArm
 from srsik.compiled import layout
 from srsik.compiled import results as compiled_results
 from srsik.exceptions import InvalidParameterError
-from srsik.limits import DEFAULT_LIMIT_POLICY, LimitPolicy, LimitStatus, rate_bounds
+from srsik.limits import (
+    DEFAULT_LIMIT_POLICY,
+    LimitPolicy,
+    LimitStatus,
+    joint_limit_error,
+    outside_joints,
+    rate_bounds,
+    recovery_rates,
+)
 from srsik.singularity import SingularityMeasures, singularity_measures
 from srsik.solvers.base import Solution
 
@@ -111,6 +119,23 @@ class _JacobianSolver:
         damped: bool,
     ) -> Solution:
         qdot = np.zeros_like(q)
+        outside = () if self.limits is None else outside_joints(self.arm, q)
+        if outside:  # the same rule as srsik.limits.apply_limits
+            assert self.limits is not None
+            if self.limits.outside == "raise":
+                raise joint_limit_error(self.arm, q, outside[0], "q")
+            qdot = recovery_rates(self.arm, q, outside, self.limits)
+            return Solution(
+                qdot=qdot,
+                scale=0.0,
+                command=twist,
+                measures=measures,
+                method=self.name,
+                arm=self.arm,
+                q=q,
+                regularized=("limits_recovery",),
+                limits=LimitStatus(0.0, outside, recovering=outside),
+            )
         qdot[: rates.shape[0]] = rates
         clipped: tuple[int, ...] = ()
         bounds = None if self.limits is None else rate_bounds(self.arm, q, self.limits)

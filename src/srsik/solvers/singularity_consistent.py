@@ -168,6 +168,8 @@ class _PaperSolver(ABC):
         limits: LimitStatus,
         wrist_sigma_min: float | None = None,
     ) -> Solution:
+        if limits.recovering:  # only joints outside their limits move: not the command
+            regularized = (*regularized, "limits_recovery")
         return Solution(
             qdot=qdot,
             scale=scale * limits.velocity_scale,
