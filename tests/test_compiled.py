@@ -4,9 +4,9 @@ Both backends evaluate the same equations; the kernel in another order and with 
 where the reference calls an SVD (see ``srsik/compiled/kernels.py``). They must agree to round-off:
 joint rates to 1e-12 relative (1e-10 where a bounded inverse acts, whose 1/threshold amplifies
 round-off, plus eps / sigma_min of J-bar_omega, by which round-off turns its null vector), and
-everything a Solution reports. Where the joint-limit LP binds with a self-motion,
-the speed mu it picks is fixed by a binding joint's task rate divided by that joint's null
-component, so the 1e-12 round-off of the task rates is amplified by 1/|null_j| in both
+everything a Solution reports. Where the joint limits bind at a vertex of two bounds, the
+self-motion speed mu there is fixed by the two joints' task rates and null components, so the
+1e-12 round-off of the task rates is amplified by the vertex's conditioning in both
 implementations; there the scale and binding joints must agree, mu to that amplified round-off,
 the rates by no more than the mu difference, and both solutions must respect the bounds. Where
 J-bar_omega's kernel is nearly a plane (S6 = 0 next to S2 = 0), round-off turns the null vector
@@ -598,3 +598,38 @@ def test_self_motion_where_the_reference_once_depended_on_round_off(q):
         reference = reference_solver.solve(np.array(q), np.zeros(6), self_motion_rate=1.0)
         fast = fast_solver.solve(np.array(q), np.zeros(6), self_motion_rate=1.0)
         _assert_same(fast, reference, arm, fast_solver)
+
+
+def test_the_kernels_report_configurations_outside_the_limits():
+    """The compiled steps return OUTSIDE_LIMITS (the reference then raises or recovers), the
+    batch per row; a configuration within the tolerance is solved."""
+    arm = ARMS["iiwa14"]
+    solver = srsik.SingularityConsistentSolver(arm, backend="compiled")
+    kernels = compiled.load()
+    q = np.radians([10.0, 40.0, -20.0, -60.0, 30.0, 50.0, 10.0])
+    outside = q.copy()
+    outside[4] = arm.lower_limits[4] - 1e-3
+    out = np.empty(layout.OUTPUT_SIZE)
+    assert kernels.solve_step(outside, np.ones(6), 0.0, 0.0, solver._parameters, out) == (
+        layout.OUTSIDE_LIMITS
+    )
+    assert kernels.solve_step(q, np.ones(6), 0.0, 0.0, solver._parameters, out) == layout.OK
+    rows = np.array([q, outside, q])
+    qdot, scale, status = np.empty((3, 7)), np.empty(3), np.empty(3, dtype=np.int64)
+    kernels.solve_batch(
+        rows,
+        np.ones((3, 6)),
+        np.zeros(3),
+        np.zeros(3),
+        solver._batch_parameters,
+        qdot,
+        scale,
+        status,
+    )
+    assert list(status) == [layout.OK, layout.OUTSIDE_LIMITS, layout.OK]
+    recovering = srsik.LimitPolicy(outside="recover")
+    fast, reference = _pair(arm, limits=recovering)
+    a, b = fast.solve(outside, np.ones(6)), reference.solve(outside, np.ones(6))
+    assert (
+        np.array_equal(a.qdot, b.qdot) and a.limits == b.limits and a.regularized == b.regularized
+    )

@@ -46,6 +46,7 @@ from srsik.decomposition import (
 from srsik.exceptions import (
     InvalidInputError,
     InvalidParameterError,
+    JointLimitError,
     UnsupportedConfigurationError,
 )
 from srsik.limits import DEFAULT_LIMIT_POLICY, LimitPolicy, LimitStatus, apply_limits
@@ -256,6 +257,8 @@ class SingularityConsistentSolver(_PaperSolver):
             InvalidInputError: bad shape, dtype or non-finite values of the arguments.
             UnsupportedConfigurationError: ``q`` is on the north pole or the internal
                 shoulder singularity, where n_sm = 0 and the decomposition is undefined.
+            JointLimitError: a joint of ``q`` is outside its position limits (with limits on
+                and ``LimitPolicy.outside == "raise"``).
         """
         step = self._fast_step
         if step is not None and radial_velocity_over_s4 is None and type(self_motion_rate) is float:
@@ -319,6 +322,7 @@ class SingularityConsistentSolver(_PaperSolver):
             InvalidInputError: bad shapes or non-finite entries (named by their first row).
             UnsupportedConfigurationError: a row on the north pole or the internal shoulder
                 singularity (the message names the row).
+            JointLimitError: a row outside the position limits (its argument is ``q[row]``).
         """
         compiled_backend = self.backend == "compiled"
         q = as_rows(q, "q", 7, finite=not compiled_backend)  # the kernel checks its rows
@@ -363,6 +367,9 @@ class SingularityConsistentSolver(_PaperSolver):
                 raise UnsupportedConfigurationError(
                     kind, configuration, f"row {row}: {detail}"
                 ) from None
+            except JointLimitError as error:
+                _, *values = error._arguments
+                raise JointLimitError(f"q[{row}]", *values) from None
             qdot[row], scale[row] = solution.qdot, solution.scale
         return qdot, scale
 
