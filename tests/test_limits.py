@@ -163,7 +163,6 @@ def test_the_motion_is_the_optimum_of_the_two_variable_problem():
 
     rng = np.random.default_rng(11)
     arm = srsik.SRSArm.kuka_iiwa7()
-    weight = DEFAULT_LIMIT_POLICY.self_motion_weight
     limited = 0
     for _ in range(60):
         q = rng.uniform(arm.lower_limits + 0.02, arm.upper_limits - 0.02)
@@ -174,11 +173,14 @@ def test_the_motion_is_the_optimum_of_the_two_variable_problem():
         null = _null_vector(arm, q, twist)
         desired = srsik.limits.avoidance_rate(arm, q, null, DEFAULT_LIMIT_POLICY)
         lower, upper = rate_bounds(arm, q, DEFAULT_LIMIT_POLICY)
+        weight = DEFAULT_LIMIT_POLICY.self_motion_weight / np.linalg.norm(task)  # per |task|
         kappa, mu, _ = _best_motion(task, null, lower, upper, desired, weight)
         rates = kappa * task + mu * null
         assert np.all(rates >= lower - 1e-12) and np.all(rates <= upper + 1e-12)
 
-        def value(m, task=task, null=null, lower=lower, upper=upper, desired=desired):
+        def value(
+            m, task=task, null=null, lower=lower, upper=upper, desired=desired, weight=weight
+        ):
             return _largest_kappa(task, null, lower, upper, m) - 0.5 * weight * (m - desired) ** 2
 
         grid = np.linspace(-8.0, 8.0, 2001)

@@ -15,11 +15,12 @@ For an arm with position and velocity limits (``SRSArm.position_limits``,
    limit at most at ``position_gain`` times the distance left (so it can only approach the
    limit, exponentially).
 3. **One scale for the whole motion.** The rates are kappa * task + mu * n with (kappa, mu) the
-   maximiser of kappa - w/2 (mu - mu_d)^2 (w = ``self_motion_weight``) over the polygon where
-   every joint is within its bounds and 0 <= kappa <= 1. Where kappa = 1 leaves room for mu_d
-   that is (1, mu_d), the unlimited solution plus the avoidance. Otherwise the task is slowed
-   as little as the bounds allow, except that a self-motion is bought for a larger kappa only
-   at w/2 per (rad/s)^2: the problem is strictly concave in mu, so its unique maximiser varies
+   maximiser of kappa |task| - w/2 (mu - mu_d)^2 (w = ``self_motion_weight``) over the polygon
+   where every joint is within its bounds and 0 <= kappa <= 1. Where kappa = 1 leaves room for
+   mu_d that is (1, mu_d), the unlimited solution plus the avoidance. Otherwise the task is
+   slowed as little as the bounds allow, except that a self-motion is bought for a faster task
+   only at w/2 rad/s of task joint speed per (rad/s)^2: the problem is strictly concave in mu,
+   so its unique maximiser varies
    continuously (Lipschitz) with q, unlike the vertex of the linear programme "largest kappa"
    that jumps where a joint's null component changes sign. Direction preserved: the arm moves
    with kappa * scale * twist, like the SC factor itself, instead of one clipped joint
@@ -58,9 +59,9 @@ class LimitPolicy:
             <= 1, or one step can overshoot the limit.
         self_motion_gain: rad/s per unit of the normalised limit-cost gradient along n.
         self_motion_speed: largest self-motion joint-space speed used for avoidance, rad/s.
-        self_motion_weight: w, s^2/rad^2: the share of kappa worth one (rad/s)^2 of self-motion
-            away from the avoidance rate (module docstring, step 3); larger is smoother in q,
-            smaller gets closer to the largest kappa.
+        self_motion_weight: w, s/rad: the task's joint speed kappa |task| (rad/s) worth one
+            (rad/s)^2 of self-motion away from the avoidance rate (module docstring, step 3);
+            larger is smoother in q, smaller gets closer to the largest kappa.
         outside: ``"raise"`` (a JointLimitError when a joint is more than
             :data:`OUTSIDE_TOLERANCE` past a position limit) or ``"recover"`` (rates that move
             only those joints back, at most at ``recovery_speed`` and their velocity limit).
@@ -70,7 +71,7 @@ class LimitPolicy:
     position_gain: float = 10.0
     self_motion_gain: float = 0.5
     self_motion_speed: float = 0.5
-    self_motion_weight: float = 0.01
+    self_motion_weight: float = 0.02
     outside: str = "raise"
     recovery_speed: float = 0.5
 
@@ -195,7 +196,7 @@ def apply_limits(
 ) -> tuple[np.ndarray, LimitStatus]:
     """Joint rates within the arm's limits: kappa * task_rates + mu * null_vector.
 
-    (kappa, mu) maximise kappa - w/2 (mu - mu_d)^2 within the bounds (module docstring).
+    (kappa, mu) maximise kappa |task| - w/2 (mu - mu_d)^2 within the bounds (module docstring).
 
     Args:
         q: robot joint angles, (n,) rad.
@@ -225,13 +226,22 @@ def apply_limits(
         null_vector = np.zeros_like(task_rates)
     desired = avoidance_rate(arm, q, null_vector, policy)
     kappa, rate, binding = _best_motion(
-        task_rates, null_vector, lower, upper, desired, policy.self_motion_weight
+        task_rates, null_vector, lower, upper, desired, _weight(task_rates, policy)
     )
     if kappa == 1.0 and rate == 0.0:
         return task_rates, LimitStatus()
     kappa, rate = _shrink_into_bounds(task_rates, null_vector, lower, upper, kappa, rate)
     rates = np.clip(kappa * task_rates + rate * null_vector, lower, upper)
     return rates, LimitStatus(kappa, binding, rate)
+
+
+def _weight(task: np.ndarray, policy: LimitPolicy) -> float:
+    """The weight of (mu - mu_d)^2 against kappa: self_motion_weight / |task|, so that the
+    trade is between the task's joint speed kappa |task| (rad/s) and the self-motion, the
+    same for a command and its multiples (a fast command's small kappa is not given up for a
+    self-motion any more readily than a slow one's large kappa)."""
+    speed = math.sqrt(sum(float(t) * float(t) for t in task))  # in the kernel's order
+    return policy.self_motion_weight / speed if speed > 0.0 else policy.self_motion_weight
 
 
 #: Relative violation of a rate bound (of |kappa task_i| + |mu null_i| + |bound_i|) accepted

@@ -467,9 +467,12 @@ def _apply_limits(q: np.ndarray, p: np.ndarray, out: np.ndarray) -> int:
     if position_limits and self_motion_gain != 0.0:
         speed = p[SELF_MOTION_SPEED]
         desired = max(-speed, min(speed, -self_motion_gain * dot))
-    kappa, rate, joint_a, joint_b = _best_motion(
-        task, null, lower, upper, desired, p[SELF_MOTION_WEIGHT]
-    )
+    speed = 0.0  # srsik.limits._weight: self_motion_weight / |task|
+    for i in range(7):
+        speed += task[i] * task[i]
+    speed = math.sqrt(speed)
+    weight = p[SELF_MOTION_WEIGHT] / speed if speed > 0.0 else p[SELF_MOTION_WEIGHT]
+    kappa, rate, joint_a, joint_b = _best_motion(task, null, lower, upper, desired, weight)
     if kappa == 1.0 and rate == 0.0:
         return OK
     # srsik.limits._shrink_into_bounds: an exact motion rather than a clip of one joint.
