@@ -234,9 +234,9 @@ def test_avoidance_never_slows_the_task():
 
 
 def test_a_joint_the_self_motion_barely_moves_binds_kappa_directly():
-    """A unit-null component of 1e-11 is treated as not moved: kappa comes from that joint's
-    own bound, well conditioned, and the rates stay within every bound (docs/derivation.md
-    section 16, item 4: dividing by 1e-11 used to round mu by ~1e-5 rad/s)."""
+    """A unit-null component of 1e-11: kappa comes from that joint's own bound (the 1e-11
+    kappa a large self-motion could add is not worth it), the vertex is well conditioned and
+    the rates stay within every bound (dividing by 1e-11 used to round mu by ~1e-5 rad/s)."""
     arm = srsik.SRSArm(velocity_limits=(1.0,) * 7)
     q = np.full(7, 0.3)
     null = np.array([1e-11, 0.5, -0.5, 0.5, -0.5, 0.0, 0.0])

@@ -331,41 +331,62 @@ def _rate_bounds(q: np.ndarray, p: np.ndarray, lower: np.ndarray, upper: np.ndar
 
 
 @njit(cache=True)
-def _row(
-    r: int, task: np.ndarray, null: np.ndarray, lower: np.ndarray, upper: np.ndarray
-) -> tuple[float, float, float, bool]:
-    """srsik.limits._constraints' row r as (a, b, c, used): a kappa + b mu <= c."""
-    if r < 14:
-        j = r % 7
-        b = 0.0 if abs(null[j]) <= _NULL_ROUND_OFF else null[j]
-        a, c = task[j], upper[j]
-        if r >= 7:
-            a, b, c = -a, -b, -lower[j]
-    elif r == 14:
-        a, b, c = 1.0, 0.0, 1.0
-    else:
-        a, b, c = -1.0, 0.0, 0.0
-    return a, b, c, math.isfinite(c) and (a != 0.0 or b != 0.0)
-
-
-@njit(cache=True)
-def _feasible(
+def _constraints(
     task: np.ndarray,
     null: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
-    kappa: float,
-    mu: float,
-) -> bool:
+    rows: np.ndarray,
+    numbers: np.ndarray,
+) -> int:
+    """srsik.limits._constraints into rows (3, 16): a, b, c of a kappa + b mu <= c in the
+    reference's order, and their row numbers; returns their count."""
+    count = 0
+    for r in range(16):
+        if r < 14:
+            j = r % 7
+            b = 0.0 if abs(null[j]) <= _NULL_ROUND_OFF else null[j]
+            a, c = task[j], upper[j]
+            if r >= 7:
+                a, b, c = -a, -b, -lower[j]
+        elif r == 14:
+            a, b, c = 1.0, 0.0, 1.0
+        else:
+            a, b, c = -1.0, 0.0, 0.0
+        if math.isfinite(c) and (a != 0.0 or b != 0.0):
+            rows[0, count], rows[1, count], rows[2, count] = a, b, c
+            numbers[count] = r
+            count += 1
+    return count
+
+
+@njit(cache=True)
+def _feasible(rows: np.ndarray, count: int, kappa: float, mu: float) -> bool:
     """srsik.limits._feasible for one (kappa, mu)."""
     if not (math.isfinite(kappa) and math.isfinite(mu)):
         return False
-    for r in range(16):
-        a, b, c, used = _row(r, task, null, lower, upper)
-        if not used:
-            continue
-        task_part, null_part = a * kappa, b * mu
+    for r in range(count):
+        task_part, null_part, c = rows[0, r] * kappa, rows[1, r] * mu, rows[2, r]
         if task_part + null_part - c > _ROUND_OFF * (abs(task_part) + abs(null_part) + abs(c)):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _feasible_at_one(
+    task: np.ndarray, null: np.ndarray, lower: np.ndarray, upper: np.ndarray, mu: float
+) -> bool:
+    """_feasible(rows, count, 1.0, mu) without building the rows (the same arithmetic)."""
+    if not math.isfinite(mu):
+        return False
+    for j in range(7):
+        b = 0.0 if abs(null[j]) <= _NULL_ROUND_OFF else null[j]
+        task_part, null_part = task[j], b * mu
+        size = abs(task_part) + abs(null_part)
+        high, low = upper[j], lower[j]
+        if math.isfinite(high) and task_part + null_part - high > _ROUND_OFF * (size + abs(high)):
+            return False
+        if math.isfinite(low) and -task_part - null_part + low > _ROUND_OFF * (size + abs(low)):
             return False
     return True
 
@@ -381,42 +402,40 @@ def _best_motion(
 ) -> tuple[float, float, int, int]:
     """srsik.limits._best_motion: (kappa, mu, binding joint, second binding joint), -1 for no
     joint; the candidates in the reference's order (single rows, then pairs row-major)."""
-    if _feasible(task, null, lower, upper, 1.0, desired):
+    if _feasible_at_one(task, null, lower, upper, desired):  # the usual case, no allocation
         return 1.0, desired, -1, -1
+    rows = np.empty((3, 16))
+    numbers = np.empty(16, dtype=np.int64)
+    count = _constraints(task, null, lower, upper, rows, numbers)
     best, best_kappa, best_mu, best_r, best_s = -np.inf, 0.0, 0.0, -1, -1
-    for r in range(16):
-        a, b, c, used = _row(r, task, null, lower, upper)
-        if not used or a <= 0.0:
+    for r in range(count):
+        a, b, c = rows[0, r], rows[1, r], rows[2, r]
+        if a <= 0.0:
             continue
         mu = desired - b / (a * weight)
         kappa = (c - b * mu) / a
-        if _feasible(task, null, lower, upper, kappa, mu):
-            value = kappa - 0.5 * weight * (mu - desired) ** 2
-            if value > best:
-                best, best_kappa, best_mu, best_r, best_s = value, kappa, mu, r, r
-    for r in range(16):
-        ar, br, cr, used = _row(r, task, null, lower, upper)
-        if not used:
-            continue
-        for s in range(r + 1, 16):
-            a_s, b_s, c_s, used_s = _row(s, task, null, lower, upper)
-            if not used_s:
-                continue
+        value = kappa - 0.5 * weight * (mu - desired) ** 2
+        if value > best and _feasible(rows, count, kappa, mu):
+            best, best_kappa, best_mu, best_r, best_s = value, kappa, mu, r, r
+    for r in range(count):
+        ar, br, cr = rows[0, r], rows[1, r], rows[2, r]
+        for s in range(r + 1, count):
+            a_s, b_s, c_s = rows[0, s], rows[1, s], rows[2, s]
             det = ar * b_s - a_s * br
             if det == 0.0:
                 continue
             kappa = (cr * b_s - c_s * br) / det
             mu = (ar * c_s - a_s * cr) / det
-            if _feasible(task, null, lower, upper, kappa, mu):
-                value = kappa - 0.5 * weight * (mu - desired) ** 2
-                if value > best:
-                    best, best_kappa, best_mu, best_r, best_s = value, kappa, mu, r, s
+            value = kappa - 0.5 * weight * (mu - desired) ** 2
+            if value > best and _feasible(rows, count, kappa, mu):
+                best, best_kappa, best_mu, best_r, best_s = value, kappa, mu, r, s
     if best_r < 0:
         return 0.0, 0.0, -1, -1
     if best_kappa >= 1.0:
         return 1.0, best_mu, -1, -1
-    joint_a = best_r % 7 if best_r < 14 else -1
-    joint_b = best_s % 7 if best_s < 14 else -1
+    row_a, row_b = numbers[best_r], numbers[best_s]
+    joint_a = row_a % 7 if row_a < 14 else -1
+    joint_b = row_b % 7 if row_b < 14 else -1
     if joint_a < 0 or joint_a == joint_b:
         joint_a, joint_b = joint_b, -1
     elif joint_b >= 0 and joint_b < joint_a:

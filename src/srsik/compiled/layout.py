@@ -45,7 +45,8 @@ WRIST_SIGMA_MIN = 19
 PLANAR_ACTIVE, SHOULDER_ACTIVE, WRIST_ACTIVE = 20, 21, 22  # 1.0 where a bounded inverse acted
 Q_COPY = 23  # 7 entries: the configuration solved at
 COMMAND = 30  # 6 entries: the twist followed (world frame)
-# Scratch space of the joint-limit step (no heap allocation per step): 8 vectors of 7.
+# Scratch space of the joint-limit step (no heap allocation where the limits do not bind):
+# 4 vectors of 7 in use, 4 more free.
 LIMIT_LOWER, LIMIT_UPPER, LIMIT_TASK, LIMIT_NULL = 36, 43, 50, 57
 LIMIT_FIRST, LIMIT_SECOND, LIMIT_SLOPE, LIMIT_MOVING = 64, 71, 78, 85
 # With the diagnostics, where the closed form solved the wrist: the normalised J-bar_omega
