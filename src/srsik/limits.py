@@ -20,14 +20,17 @@ For an arm with position and velocity limits (``SRSArm.position_limits``,
    mu_d that is (1, mu_d), the unlimited solution plus the avoidance. Otherwise the task is
    slowed as little as the bounds allow, except that a self-motion is bought for a faster task
    only at w/2 rad/s of task joint speed per (rad/s)^2: the problem is strictly concave in mu,
-   so its unique maximiser varies
-   continuously (Lipschitz) with q, unlike the vertex of the linear programme "largest kappa"
-   that jumps where a joint's null component changes sign. Direction preserved: the arm moves
+   so its unique maximiser varies continuously (Lipschitz) with q, unlike the vertex of the
+   linear programme "largest kappa" that jumps where a joint's null component changes sign
+   (docs/notes/limits.md has what this costs against it). Direction preserved: the arm moves
    with kappa * scale * twist, like the SC factor itself, instead of one clipped joint
    distorting the motion. The rates are never clipped beyond round-off; where round-off would
    need more, (kappa, mu) shrink towards (0, 0), which stays exact.
 
 The result says which joints bound kappa, so a user sees when a limit is active.
+
+The numpy functions here are the reference; ``srsik.compiled.kernels`` mirrors them
+(``_apply_limits``, ``_best_motion``) with the same candidates in the same order.
 """
 
 from __future__ import annotations

@@ -15,7 +15,9 @@ badly conditioned J), besides ``"damping"`` when a damping acted.
 For an arm with joint limits the baselines do what users of such solvers commonly do: clip each
 joint rate to its bounds (the same bounds as ``srsik.limits.rate_bounds``), reported as
 ``"clipped"``. Clipping one joint changes the direction of the motion; srsik scales the whole
-motion instead.
+motion instead. A configuration outside the position limits is treated as by the paper's
+solvers (``srsik.limits.apply_limits``): a JointLimitError, or with
+``LimitPolicy(outside="recover")`` rates that move only the joints outside back.
 """
 
 from __future__ import annotations

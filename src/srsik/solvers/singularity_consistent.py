@@ -477,6 +477,8 @@ class PositioningSolver(_PaperSolver):
         Raises:
             InvalidInputError: bad inputs, or a missing / superfluous radial_velocity_over_s4.
             UnsupportedConfigurationError: on the north pole or internal shoulder singularity.
+            JointLimitError: a joint of ``q`` is outside its position limits (with limits on
+                and ``LimitPolicy.outside == "raise"``).
         """
         if self.backend == "compiled":
             solution = self._solve_compiled(
