@@ -19,6 +19,13 @@ from srsik.limits import OUTSIDE_TOLERANCE, LimitPolicy, apply_limits, rate_boun
 IIWA = srsik.SRSArm.kuka_iiwa14()
 IIWA14 = IIWA
 PRESETS = [srsik.SRSArm.kuka_iiwa7(), IIWA, srsik.SRSArm.kuka_lwr4()]
+# The iiwa 14 with joint 4's range widened to +-3.2 rad: it reaches the folded arm (S4 = 0 at
+# q4 = +-pi), where the exactness of the limits was first found broken.
+WIDE_IIWA14 = dataclasses.replace(
+    IIWA,
+    position_limits=tuple((-3.2, 3.2) if i == 3 else r for i, r in enumerate(IIWA.position_limits)),
+    name="iiwa 14, joint 4 widened",
+)
 Q = np.radians([10.0, 40.0, -20.0, -60.0, 30.0, 50.0, 10.0])
 
 
@@ -372,9 +379,7 @@ def test_the_issue_configuration_is_exact_on_both_backends():
     """Near S4 = 0 (q4 = -pi, so joint 4's range is widened to reach it) the limits' vertex
     used to be off its bounds by 1e-8 rad/s and clipped: 1.1e-7 |twist| residual while
     claiming exact. Now exact to round-off, the bounds kept."""
-    ranges = list(IIWA14.position_limits)
-    ranges[3] = (-3.2, 3.2)
-    arm = dataclasses.replace(IIWA14, position_limits=tuple(ranges))
+    arm = WIDE_IIWA14
     q = np.array([2.2630346884850208, -0.40146794531316665, 2.0092749686302795,
                   -3.141592653489793, -0.8587997323625413, -1.2797885619770994,
                   -1.225911730884204])  # fmt: skip
@@ -393,17 +398,18 @@ def _near_wrist_and_elbow_singularities(arm, count, rng):
     """Robot angles inside the limits with S4 or S6 (model) at or near 0."""
     q = rng.uniform(arm.lower_limits, arm.upper_limits, (count, 7))
     model = np.array([arm.to_model(row) for row in q])
+    folded = arm.upper_limits[3] > math.pi  # the range reaches the folded arm, q4 = +-pi
     for k, row in enumerate(model):
         offset = rng.choice([0.0, 1e-12, -1e-9, 1e-6, -1e-4, 1e-3])
         if k % 3 != 1:
-            row[3] = offset
+            row[3] = offset + (rng.choice([0.0, math.pi, -math.pi]) if folded else 0.0)
         if k % 3 != 0:
             row[5] = rng.choice([0.0, 1e-10, -1e-7, 1e-4])
     robot = (model - np.array(arm.joint_offsets)) * np.array(arm.joint_signs)
     return np.clip(robot, arm.lower_limits, arm.upper_limits)
 
 
-@pytest.mark.parametrize("arm", PRESETS, ids=lambda arm: arm.name)
+@pytest.mark.parametrize("arm", [*PRESETS, WIDE_IIWA14], ids=lambda arm: arm.name)
 def test_every_solution_claiming_exact_is_exact_near_the_singularities(arm):
     """Over random configurations at and near S4 = 0 and S6 = 0 inside the limits, with fast
     twists (the limits bind in most rows): every solution with exact=True has
