@@ -57,8 +57,9 @@ class Solution:
         measures: Singularity measures of the configuration.
         method: Name of the solver.
         regularized: What made the solution inexact: the bounded inverses that acted
-            ("planar", "shoulder", "wrist"), a damping ("damping"), or a measured residual above
-            1e-9 |command| ("inexact", baselines); empty when the solution is exact.
+            ("planar", "shoulder", "wrist"), a damping ("damping"), a measured residual above
+            1e-9 |command| ("inexact", baselines), or joints brought back inside their
+            position limits ("limits_recovery"); empty when the solution is exact.
         wrist_sigma_min: Smallest singular value of the normalised J-bar_omega (SC solver only).
         limits: What the joint-limit handling did (``limits.velocity_scale`` is already part
             of ``scale``; ``limits.active`` says whether a limit reduced the motion).
@@ -156,7 +157,8 @@ class Solution:
 
     @property
     def exact(self) -> bool:
-        """True when no bounded inverse acted, so ``achieved == scale * command`` exactly."""
+        """True when nothing made the solution inexact (``regularized`` is empty), so
+        ``achieved == scale * command`` to round-off (1e-9 |command|)."""
         return not self.regularized
 
     @property
