@@ -387,7 +387,8 @@ def test_the_issue_configuration_is_exact_on_both_backends():
                       0.5376991598922587, -0.5224153717539138, 0.31427653588834226])  # fmt: skip
     lower, upper = rate_bounds(arm, q, LimitPolicy())
     for backend in ("compiled", "numpy"):
-        solution = srsik.SingularityConsistentSolver(arm, backend=backend).solve(q, twist)
+        solver = srsik.SingularityConsistentSolver(arm, elbow_sign=1, backend=backend)
+        solution = solver.solve(q, twist)
         assert solution.exact and solution.limits.active
         residual = arm.jacobian(q) @ solution.qdot - solution.scale * twist
         assert np.linalg.norm(residual) <= 1e-9 * np.linalg.norm(twist)
