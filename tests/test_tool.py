@@ -161,7 +161,11 @@ def test_a_tcp_twist_is_followed_exactly_by_the_tcp(name, backend):
     tooled_solver = srsik.SingularityConsistentSolver(arm, backend=backend)
     bare_solver = srsik.SingularityConsistentSolver(bare, backend=backend)
     for q in branch_q:
+        if arm.lower_limits is not None:  # solvers refuse angles outside the limits
+            q = np.clip(q, 0.95 * arm.lower_limits, 0.95 * arm.upper_limits)
         twist = rng.normal(size=6)
+        tooled_solver.start(q)  # every configuration a new start (on its own branch)
+        bare_solver.start(q)
         solution = tooled_solver.solve(q, twist)
         assert np.array_equal(solution.command, twist)
         if solution.exact:  # round-off grows with the rates (up to ~1e3 rad/s here)
@@ -236,6 +240,7 @@ def test_the_baselines_work_at_the_tcp(make):
     arm = TOOLED["iiwa14"]
     rng = np.random.default_rng(31)
     for q in random_configurations(20, seed=32):
+        q = np.clip(q, 0.95 * arm.lower_limits, 0.95 * arm.upper_limits)  # inside the limits
         twist = rng.normal(size=6)
         a, b = make(arm, "compiled"), make(arm, "numpy")
         fast, reference = a.solve(q, twist), b.solve(q, twist)

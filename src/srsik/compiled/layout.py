@@ -31,7 +31,8 @@ DIAGNOSTICS = 63  # 1: keep J-bar_omega for its sigma_min (WRIST_MATRIX; solve, 
 LIMIT_MIDDLES, LIMIT_WEIGHTS = 64, 71  # 7 entries each
 HAS_TOOL = 78  # 1 when the arm has a tool (SRSArm.tool_pose)
 TOOL_OFFSET = 79  # 3 entries: p_tcp - p_f in the model's flange frame (tip rotation applied)
-PARAMETER_SIZE = 82
+SELF_MOTION_WEIGHT = 82  # LimitPolicy.self_motion_weight
+PARAMETER_SIZE = 83
 
 RULE_SINGULARITY_CONSISTENT, RULE_PATH_FACTOR = 0.0, 1.0
 
@@ -46,7 +47,8 @@ WRIST_SIGMA_MIN = 19
 PLANAR_ACTIVE, SHOULDER_ACTIVE, WRIST_ACTIVE = 20, 21, 22  # 1.0 where a bounded inverse acted
 Q_COPY = 23  # 7 entries: the configuration solved at
 COMMAND = 30  # 6 entries: the twist followed (world frame; of the TCP with a tool)
-# Scratch space of the joint-limit step (no heap allocation per step): 8 vectors of 7.
+# Scratch space of the joint-limit step (no heap allocation where the limits do not bind):
+# 4 vectors of 7 in use, 4 more free.
 LIMIT_LOWER, LIMIT_UPPER, LIMIT_TASK, LIMIT_NULL = 36, 43, 50, 57
 LIMIT_FIRST, LIMIT_SECOND, LIMIT_SLOPE, LIMIT_MOVING = 64, 71, 78, 85
 # With the diagnostics, where the closed form solved the wrist: the normalised J-bar_omega
@@ -61,6 +63,7 @@ NON_FINITE_INPUT = 1
 WRIST_AT_SHOULDER = 2
 SELF_MOTION_UNDEFINED = 3
 WRONG_SHAPE = 4
+OUTSIDE_LIMITS = 5  # a joint past a position limit: the reference raises or recovers
 
 # ------------------------------------------------------------------ a baseline step's results
 BASELINE_QDOT = 0  # 7 joint rates (the first 4 for the positioning subchain), rad/s

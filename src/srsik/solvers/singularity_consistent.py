@@ -47,6 +47,7 @@ from srsik.decomposition import (
 from srsik.exceptions import (
     InvalidInputError,
     InvalidParameterError,
+    JointLimitError,
     ReversalWarning,
     UnsupportedConfigurationError,
 )
@@ -257,6 +258,8 @@ class _PaperSolver(ABC):
         limits: LimitStatus,
         wrist_sigma_min: float | None = None,
     ) -> Solution:
+        if limits.recovering:  # only joints outside their limits move: not the command
+            regularized = (*regularized, "limits_recovery")
         return Solution(
             qdot=qdot,
             scale=scale * limits.velocity_scale,
@@ -360,6 +363,8 @@ class SingularityConsistentSolver(_PaperSolver):
             InvalidInputError: bad shape, dtype or non-finite values of the arguments.
             UnsupportedConfigurationError: ``q`` is on the north pole or the internal
                 shoulder singularity, where n_sm = 0 and the decomposition is undefined.
+            JointLimitError: a joint of ``q`` is outside its position limits (with limits on
+                and ``LimitPolicy.outside == "raise"``).
         """
         step = self._fast_step
         if step is not None and radial_velocity_over_s4 is None and type(self_motion_rate) is float:
@@ -434,6 +439,7 @@ class SingularityConsistentSolver(_PaperSolver):
             InvalidInputError: bad shapes or non-finite entries (named by their first row).
             UnsupportedConfigurationError: a row on the north pole or the internal shoulder
                 singularity (the message names the row).
+            JointLimitError: a row outside the position limits (its argument is ``q[row]``).
         """
         compiled_backend = self.backend == "compiled"
         q = as_rows(q, "q", 7, finite=not compiled_backend)  # the kernel checks its rows
@@ -498,6 +504,9 @@ class SingularityConsistentSolver(_PaperSolver):
                 raise UnsupportedConfigurationError(
                     kind, configuration, f"row {row}: {detail}"
                 ) from None
+            except JointLimitError as error:
+                _, *values = error._arguments
+                raise JointLimitError(f"q[{row}]", *values) from None
             qdot[row], scale[row] = solution.qdot, solution.scale
         return self._checked_batch(q, qdot, scale, signs)
 
@@ -656,6 +665,8 @@ class PositioningSolver(_PaperSolver):
         Raises:
             InvalidInputError: bad inputs, or a missing / superfluous radial_velocity_over_s4.
             UnsupportedConfigurationError: on the north pole or internal shoulder singularity.
+            JointLimitError: a joint of ``q`` is outside its position limits (with limits on
+                and ``LimitPolicy.outside == "raise"``).
         """
         if self.rule == "path_factor":
             return self._solve_any(
