@@ -323,7 +323,7 @@ def test_batch_broadcasts_one_twist_and_names_the_failing_row():
         fast_solver.solve_batch(q, np.zeros((3, 6)))
     with pytest.raises(srsik.exceptions.ShapeError, match="self_motion_rates"):
         fast_solver.solve_batch(q, twist, self_motion_rates=np.zeros(3))
-    with pytest.raises(srsik.exceptions.InvalidInputError, match="radial_velocity"):
+    with pytest.raises(srsik.exceptions.InvalidInputError, match="radial_velocities_over_s4: only"):
         fast_solver.solve_batch(q, twist, radial_velocities_over_s4=np.zeros(50))
 
 

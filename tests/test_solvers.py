@@ -333,7 +333,7 @@ def test_equal_links_near_the_folded_arm_are_bounded_and_reported(rule):
     solution = solver.solve(q, [0.1, 0.2, -0.3], **options)
     assert "planar" in solution.regularized
     assert np.all(np.isfinite(solution.qdot)) and np.linalg.norm(solution.qdot) < 1e4
-    full = srsik.SingularityConsistentSolver(arm, n=30).solve(np.r_[q, 0.2, 0.9, 0.1], TWIST_A)
+    full = srsik.SingularityConsistentSolver(arm, n=8).solve(np.r_[q, 0.2, 0.9, 0.1], TWIST_A)
     assert "planar" in full.regularized and np.linalg.norm(full.qdot) < 1e4
 
 

@@ -25,12 +25,23 @@ mapping is the identity and is skipped, so the paper's results are bit-for-bit u
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik._validation import as_rows, as_scalar, as_vector, check_length, check_real
+from srsik._validation import (
+    MAX_LENGTH,
+    MAX_MAGNITUDE,
+    as_array,
+    as_pose,
+    as_rows,
+    as_scalar,
+    as_vector,
+    check_length,
+    check_real,
+)
 from srsik.exceptions import InvalidParameterError
 from srsik.rotations import cross, rot_y, rot_z, shoulder_rotation
 
@@ -38,22 +49,33 @@ _EZ = np.array([0.0, 0.0, 1.0])
 _SEVEN = 7
 
 
+#: Narrowest joint range (upper - lower) and smallest velocity limit accepted, rad and rad/s.
+MIN_JOINT_RANGE = MIN_RATE_LIMIT = 1e-6
+
+
+def _real_array(value: object, parameter: str) -> np.ndarray:
+    """``value`` as a float array, or InvalidParameterError (strings, complex, bool, ragged)."""
+    try:
+        array = np.asarray(value)
+    except (ValueError, TypeError):  # a ragged nested sequence
+        raise InvalidParameterError(parameter, value, "is a ragged sequence") from None
+    if array.dtype.kind not in "iuf":
+        raise InvalidParameterError(parameter, value, f"must be real numbers, not {array.dtype}")
+    return array.astype(float)
+
+
 def _tuple7(value: object, parameter: str, default: tuple) -> tuple:
     if value is None:
         return default
-    items = (
-        tuple(np.asarray(value, dtype=float).ravel().tolist())
-        if not isinstance(value, tuple)
-        else value
-    )
+    items = tuple(_real_array(value, parameter).ravel().tolist())
     if len(items) != _SEVEN:
         raise InvalidParameterError(parameter, value, "needs one entry per joint (7)")
     return items
 
 
 def _matrix(value: object, parameter: str, shape: tuple[int, int]) -> np.ndarray:
-    matrix = np.asarray(value, dtype=float)
-    if matrix.shape != shape or not np.all(np.isfinite(matrix)):
+    matrix = _real_array(value, parameter)
+    if matrix.shape != shape or not np.all(np.abs(matrix) <= MAX_MAGNITUDE):
         raise InvalidParameterError(parameter, value, f"must be a finite {shape} matrix")
     return matrix
 
@@ -81,10 +103,16 @@ class SRSArm:
         position_limits: Per joint (lower, upper) in the robot's convention, radians (+-inf for
             a joint without limits); None for no limits at all.
         velocity_limits: Per joint maximum |rate| in rad/s (inf for none); None for no limits.
-        base_pose: world_T_base, (4, 4) rigid transform; None for the identity.
+        base_pose: world_T_base, (4, 4) rigid transform (translation within 1e6 m); None for
+            the identity.
         tip_rotation: rotation from the model's flange frame to the robot's flange frame,
             (3, 3); None for the identity.
         name: A label for reports.
+
+    Valid ranges (refused otherwise, with an :class:`srsik.exceptions.InvalidParameterError`
+    naming the field): lengths in [1e-6, 1e6] m (d_bs may also be 0); joint offsets within
+    +-1e100 rad; finite position limits within +-1e100 rad and at least 1e-6 rad apart;
+    velocity limits >= 1e-6 rad/s. Outside them products of lengths overflow or underflow.
     """
 
     d_bs: float = 0.0
@@ -117,23 +145,29 @@ class SRSArm:
             tuple(check_real(o, "joint_offsets", minimum=-math.inf) for o in offsets),
         )
         if self.position_limits is not None:
-            limits = np.asarray(self.position_limits, dtype=float)
+            limits = _real_array(self.position_limits, "position_limits")
             if (
                 limits.shape != (_SEVEN, 2)
                 or np.any(np.isnan(limits))
-                or np.any(limits[:, 0] >= limits[:, 1])
+                or not np.all(limits[:, 1] - limits[:, 0] >= MIN_JOINT_RANGE)
+                or np.any(np.isfinite(limits) & (np.abs(limits) > MAX_MAGNITUDE))
             ):
                 raise InvalidParameterError(
                     "position_limits",
                     self.position_limits,
-                    "needs 7 (lower, upper) pairs with lower < upper (rad; +-inf for none)",
+                    "needs 7 (lower, upper) pairs with lower < upper, at least 1e-6 apart (rad; "
+                    "+-inf for none; finite ones within +-1e100)",
                 )
             set_(self, "position_limits", tuple((float(a), float(b)) for a, b in limits))
         if self.velocity_limits is not None:
             speeds = np.asarray(_tuple7(self.velocity_limits, "velocity_limits", ()), dtype=float)
-            if np.any(np.isnan(speeds)) or np.any(speeds <= 0.0):
+            if not np.all(
+                (speeds >= MIN_RATE_LIMIT) & ((speeds <= MAX_MAGNITUDE) | (speeds == np.inf))
+            ):
                 raise InvalidParameterError(
-                    "velocity_limits", self.velocity_limits, "entries must be > 0 (inf for none)"
+                    "velocity_limits",
+                    self.velocity_limits,
+                    "entries must be >= 1e-6 rad/s (inf for none; finite ones <= 1e100)",
                 )
             set_(self, "velocity_limits", tuple(float(v) for v in speeds))
         if self.base_pose is not None:
@@ -141,11 +175,17 @@ class SRSArm:
             _check_rotation(pose[:3, :3], "base_pose", self.base_pose)
             if not np.allclose(pose[3], [0.0, 0.0, 0.0, 1.0]):
                 raise InvalidParameterError("base_pose", self.base_pose, "last row must be 0 0 0 1")
+            if not np.all(np.abs(pose[:3, 3]) <= MAX_LENGTH):
+                raise InvalidParameterError(
+                    "base_pose", self.base_pose, f"translation must be within {MAX_LENGTH:g} m"
+                )
             set_(self, "base_pose", tuple(tuple(row) for row in pose.tolist()))
         if self.tip_rotation is not None:
             rotation = _matrix(self.tip_rotation, "tip_rotation", (3, 3))
             _check_rotation(rotation, "tip_rotation", self.tip_rotation)
             set_(self, "tip_rotation", tuple(tuple(row) for row in rotation.tolist()))
+        if not isinstance(self.name, str):
+            raise InvalidParameterError("name", self.name, "must be a str")
         # Cached arrays for the mapping (None where it is the identity: skipped entirely).
         identity_joints = signs == (1,) * _SEVEN and offsets == (0.0,) * _SEVEN
         table = None if self.position_limits is None else np.array(self.position_limits)
@@ -308,8 +348,13 @@ class SRSArm:
 
     def wrist_center_from_flange(self, pose: ArrayLike) -> np.ndarray:
         """Wrist centre (world, metres) of a flange pose (4, 4, world): d_wf back along the
-        last joint axis."""
-        pose = np.asarray(pose, dtype=float)
+        last joint axis.
+
+        Raises:
+            InvalidInputError: ``pose`` is not a finite rigid transform (4, 4) (rotation
+                orthonormal to 1e-6, last row 0 0 0 1).
+        """
+        pose = as_pose(pose, "pose")
         tip = self._maps["tip"]
         axis = pose[:3, 2] if tip is None else (pose[:3, :3] @ tip.T)[:, 2]
         return pose[:3, 3] - self.d_wf * axis
@@ -358,7 +403,11 @@ class SRSArm:
                 a q3 whose elbow offset cannot reach it (q3 = 0 always can), or a bad
                 elbow_sign.
         """
-        if elbow_sign not in (1, -1) or isinstance(elbow_sign, bool):
+        if (
+            not isinstance(elbow_sign, numbers.Integral)
+            or isinstance(elbow_sign, bool)
+            or (elbow_sign not in (1, -1))
+        ):
             raise InvalidParameterError("elbow_sign", elbow_sign, "must be +1 or -1")
         point = as_vector(point, "point", (3,))
         base = self._maps["base"]
@@ -448,7 +497,7 @@ class SRSArm:
         return shoulder, elbow, wrist, wrist + self.d_wf * chain[6][:, :, 2]
 
     def _rows_to_model(self, q: ArrayLike, widths: tuple[int, ...]) -> np.ndarray:
-        array = np.asarray(q)
+        array = as_array(q, "q", " or ".join(f"(N, {w})" for w in widths))
         width = array.shape[-1] if array.ndim == 2 and array.shape[-1] in widths else widths[0]
         rows = as_rows(q, "q", width)
         signs = self._maps["signs"]

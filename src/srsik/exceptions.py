@@ -43,10 +43,11 @@ class ShapeError(InvalidInputError):
 
     Attributes:
         expected: The accepted shape(s), as text.
-        actual: The shape that was passed.
+        actual: The shape that was passed, or ``"ragged"`` for nested sequences of unequal
+            lengths (which have no shape).
     """
 
-    def __init__(self, argument: str, expected: str, actual: tuple[int, ...]) -> None:
+    def __init__(self, argument: str, expected: str, actual: tuple[int, ...] | str) -> None:
         self.expected = expected
         self.actual = actual
         super().__init__(argument, f"expected shape {expected}, got {actual}")
@@ -64,6 +65,26 @@ class NonFiniteError(InvalidInputError):
         self.indices = indices
         super().__init__(argument, f"contains NaN or inf at index {list(indices)}")
         self._arguments = (argument, indices)
+
+
+class MagnitudeError(InvalidInputError):
+    """An array argument has finite entries too large to compute with.
+
+    Every number srsik accepts is at most ``srsik._validation.MAX_MAGNITUDE`` (1e100) in
+    magnitude, in SI units: beyond that, the products the solvers form overflow.
+
+    Attributes:
+        indices: Flat indices of the offending entries.
+        bound: The largest accepted magnitude.
+    """
+
+    def __init__(self, argument: str, indices: tuple[int, ...], bound: float) -> None:
+        self.indices = indices
+        self.bound = bound
+        super().__init__(
+            argument, f"entries at index {list(indices)} exceed {bound:g} in magnitude"
+        )
+        self._arguments = (argument, indices, bound)
 
 
 class DtypeError(InvalidInputError, TypeError):
@@ -88,6 +109,23 @@ class InvalidParameterError(SrsikError, ValueError):
         self.parameter = parameter
         self.value = value
         super().__init__(f"{parameter}={value!r}: {requirement}")
+
+
+class TrajectoryFileError(SrsikError, ValueError):
+    """A file is not a trajectory written by ``srsik.Trajectory.save``.
+
+    Attributes:
+        path: The file.
+        reason: What is wrong with it.
+    """
+
+    def __init__(self, path: str, reason: str) -> None:
+        self._arguments = (path, reason)
+        self.path = path
+        self.reason = reason
+        super().__init__(
+            f"path: {path} is not a trajectory file written by Trajectory.save: {reason}"
+        )
 
 
 class UnsupportedConfigurationError(SrsikError):

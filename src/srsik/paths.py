@@ -15,6 +15,7 @@ measured (:mod:`srsik.metrics`).
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -190,7 +191,8 @@ class CircularWristPath:
         self.gamma_start = check_real(gamma_start, "gamma_start", minimum=-math.inf)
         self.gamma_end = check_real(gamma_end, "gamma_end", minimum=-math.inf)
         self.duration = check_real(duration, "duration", minimum=0.0)
-        if s4_sign not in (1, -1) or isinstance(s4_sign, bool):
+        sign: object = s4_sign  # any object may come in: checked before the tuple test
+        if isinstance(sign, bool) or not isinstance(sign, numbers.Integral) or sign not in (1, -1):
             raise InvalidParameterError("s4_sign", s4_sign, "must be +1 or -1")
         self.s4_sign = int(s4_sign)
         self.as_twist = bool(as_twist)

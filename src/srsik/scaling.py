@@ -23,12 +23,16 @@ import math
 
 from srsik._validation import as_scalar, check_integer
 
-#: Largest supported region order n (the region |S4| <= sin(pi / 2^(n+1)) vanishes beyond).
-MAX_REGION_ORDER = 30
+#: Largest supported region order n. The joint rates grow as 2^n: |b_z / S4| <= 2^n for every
+#: q4 (the product prod 2 cos(2^j delta) inside the region, 1 / |S4| <= 1 / eps < 2^n outside),
+#: with equality at S4 = 0, where joint 4 turns at 2^n r_s / (d3 d5) rad/s per m/s of radial
+#: wrist speed. n = 8 bounds that factor by 256 (a region |S4| <= 0.0061); beyond, the region
+#: shrinks towards nothing while the peak rate keeps doubling per order.
+MAX_REGION_ORDER = 8
 
 
 def check_region_order(n: object) -> int:
-    """Validate the region order n of eq. (17): an integer in [1, 30]."""
+    """Validate the region order n of eq. (17): an integer in [1, MAX_REGION_ORDER] = [1, 8]."""
     return check_integer(n, "n", 1, MAX_REGION_ORDER)
 
 

@@ -65,7 +65,7 @@ def resolve_backend(backend: object) -> str:
     Raises:
         InvalidParameterError: an unknown backend, or ``"compiled"`` without numba.
     """
-    if backend not in BACKENDS:
+    if not isinstance(backend, str) or backend not in BACKENDS:
         raise InvalidParameterError("backend", backend, f"must be one of {BACKENDS}")
     if backend == "numpy":
         return "numpy"

@@ -18,6 +18,7 @@ import math
 import numpy as np
 from numba import njit, prange, types
 
+from srsik._validation import MAX_MAGNITUDE
 from srsik.compiled.layout import (
     AVOIDANCE_RATE,
     BASE_ROTATION,
@@ -490,12 +491,14 @@ def solve_step(
     if q.shape[0] != 7 or twist.shape[0] != 6:
         return WRONG_SHAPE
     for i in range(7):
-        if not math.isfinite(q[i]):
+        if not abs(q[i]) <= MAX_MAGNITUDE:
             return NON_FINITE_INPUT
     for i in range(6):
-        if not math.isfinite(twist[i]):
+        if not abs(twist[i]) <= MAX_MAGNITUDE:
             return NON_FINITE_INPUT
-    if not (math.isfinite(self_motion_rate) and math.isfinite(radial_velocity_over_s4)):
+    if not (
+        abs(self_motion_rate) <= MAX_MAGNITUDE and abs(radial_velocity_over_s4) <= MAX_MAGNITUDE
+    ):
         return NON_FINITE_INPUT
     d_wf = p[D_WF]
 
@@ -849,12 +852,15 @@ def positioning_step(
     if (width != 4 and width != 7) or wrist_velocity.shape[0] != 3:
         return WRONG_SHAPE
     for i in range(width):
-        if not math.isfinite(q[i]):
+        if not abs(q[i]) <= MAX_MAGNITUDE:
             return NON_FINITE_INPUT
     for i in range(3):
-        if not math.isfinite(wrist_velocity[i]):
+        if not abs(wrist_velocity[i]) <= MAX_MAGNITUDE:
             return NON_FINITE_INPUT
-    if not (math.isfinite(self_motion_coefficient) and math.isfinite(radial_velocity_over_s4)):
+    if not (
+        abs(self_motion_coefficient) <= MAX_MAGNITUDE
+        and abs(radial_velocity_over_s4) <= MAX_MAGNITUDE
+    ):
         return NON_FINITE_INPUT
     state = _positioning_state(q, p)
     if state[0] != OK:
@@ -957,10 +963,10 @@ def baseline_step(
     if (full and width != 7) or (not full and (size != 3 or (width != 4 and width != 7))):
         return WRONG_SHAPE
     for i in range(width):
-        if not math.isfinite(q[i]):
+        if not abs(q[i]) <= MAX_MAGNITUDE:
             return NON_FINITE_INPUT
     for i in range(size):
-        if not math.isfinite(command[i]):
+        if not abs(command[i]) <= MAX_MAGNITUDE:
             return NON_FINITE_INPUT
     jacobian, wrist_jacobian = np.empty((6, 7)), np.empty((3, 4))
     measures = flange_jacobians(q, p, jacobian, wrist_jacobian)

@@ -55,7 +55,7 @@ OUTPUT_SIZE = 104
 
 # ------------------------------------------------------------------ status codes
 OK = 0
-NON_FINITE_INPUT = 1
+NON_FINITE_INPUT = 1  # NaN, inf or beyond srsik._validation.MAX_MAGNITUDE
 WRIST_AT_SHOULDER = 2
 SELF_MOTION_UNDEFINED = 3
 WRONG_SHAPE = 4

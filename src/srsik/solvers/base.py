@@ -64,6 +64,9 @@ class Solution:
             of ``scale``; ``limits.active`` says whether a limit reduced the motion).
         arm, q: The model and configuration, kept to evaluate :attr:`achieved` on demand.
 
+    Every array it exposes (qdot, command, q, achieved, residual) is read-only, so that the
+    derived quantities always describe the rates the solver returned.
+
     A compiled solve returns a :class:`CompiledSolution`, which reads these from the kernel's
     result array when they are first accessed.
     """
@@ -96,6 +99,8 @@ class Solution:
         wrist_sigma_min: float | None = None,
         limits: LimitStatus | None = None,
     ) -> None:
+        for array in (qdot, command, q):
+            array.flags.writeable = False
         self._qdot = qdot
         self._scale = scale
         self._command = command
@@ -170,15 +175,19 @@ class Solution:
         except AttributeError:
             pass
         if self.command.shape[0] == 6:
-            self._achieved = self.arm.jacobian(self.q) @ self.qdot
+            achieved = self.arm.jacobian(self.q) @ self.qdot
         else:
-            self._achieved = self.arm.position_jacobian(self.q) @ self.qdot[:4]
-        return self._achieved
+            achieved = self.arm.position_jacobian(self.q) @ self.qdot[:4]
+        achieved.flags.writeable = False
+        self._achieved = achieved
+        return achieved
 
     @property
     def residual(self) -> np.ndarray:
         """achieved - scale * command: zero (to round-off) for an exact solution."""
-        return self.achieved - self.scale * self.command
+        residual = self.achieved - self.scale * self.command
+        residual.flags.writeable = False
+        return residual
 
     @property
     def _negligible(self) -> float:
@@ -218,11 +227,21 @@ class CompiledSolution(Solution):
     def __init__(self, results: np.ndarray, solver: _NamedSolver) -> None:
         self._results = results
         self._solver = solver
-        self._qdot = results[: self._width]  # layout.QDOT = 0; read by nearly every caller
+        # The read-only view of qdot is made on first access, not on the solve's short path.
+        self._qdot = None  # type: ignore[assignment]
 
     def _cached(self, slot: str, value: object) -> object:
         setattr(self, slot, value)
         return value
+
+    @property
+    def qdot(self) -> np.ndarray:
+        qdot: np.ndarray | None = self._qdot
+        if qdot is None:  # first access: a read-only view (layout.QDOT = 0), inlined for speed
+            qdot = self._results[: self._width]
+            qdot.setflags(write=False)
+            self._qdot = qdot
+        return qdot
 
     @property
     def scale(self) -> float:

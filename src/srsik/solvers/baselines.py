@@ -47,7 +47,7 @@ class _JacobianSolver:
         self, arm: SRSArm, subchain: str, limits: LimitPolicy | None, backend: str
     ) -> None:
         check_arm(arm)
-        if subchain not in _SUBCHAINS:
+        if not isinstance(subchain, str) or subchain not in _SUBCHAINS:
             raise InvalidParameterError("subchain", subchain, f"must be one of {_SUBCHAINS}")
         if limits is not None and not isinstance(limits, LimitPolicy):
             raise InvalidParameterError("limits", limits, "must be an srsik.LimitPolicy or None")

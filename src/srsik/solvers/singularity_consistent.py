@@ -86,7 +86,7 @@ class _PaperSolver(ABC):
         backend: str,
     ) -> None:
         check_arm(arm)
-        if rule not in RULES:
+        if not isinstance(rule, str) or rule not in RULES:
             raise InvalidParameterError("rule", rule, f"must be one of {RULES}")
         if (
             isinstance(elbow_sign, bool)
@@ -127,16 +127,17 @@ class _PaperSolver(ABC):
         b_z, b_z_over_s4 = sc_factors(float(s4), float(c4), self.n)
         return self.elbow_sign * b_z, self.elbow_sign * b_z_over_s4
 
-    def _path_ratio(self, radial_velocity_over_s4: float | None) -> float | None:
-        """The path-factor rule's ratio (required there, refused otherwise)."""
+    def _path_ratio(
+        self, radial_velocity_over_s4: float | None, argument: str = "radial_velocity_over_s4"
+    ) -> float | None:
+        """The path-factor rule's ratio (required there, refused otherwise); errors name
+        ``argument``."""
         if self.rule == "path_factor":
             if radial_velocity_over_s4 is None:
-                raise InvalidInputError(
-                    "radial_velocity_over_s4", "required by the path-factor rule (eqs. 24-25)"
-                )
-            return as_scalar(radial_velocity_over_s4, "radial_velocity_over_s4")
+                raise InvalidInputError(argument, "required by the path-factor rule (eqs. 24-25)")
+            return as_scalar(radial_velocity_over_s4, argument)
         if radial_velocity_over_s4 is not None:
-            raise InvalidInputError("radial_velocity_over_s4", "only used by the path-factor rule")
+            raise InvalidInputError(argument, "only used by the path-factor rule")
         return None
 
     def _suffix(self) -> str:
@@ -192,7 +193,8 @@ class SingularityConsistentSolver(_PaperSolver):
 
     Args:
         arm: The arm model.
-        n: Order of the SC region (eq. 17); the region is |S4| <= sin(pi / 2^(n+1)).
+        n: Order of the SC region (eq. 17), an integer in [1, 8]; the region is |S4| <=
+            sin(pi / 2^(n+1)). Rates near S4 = 0 grow as 2^n (``srsik.scaling.MAX_REGION_ORDER``).
         elbow_sign: The elbow branch on which the command is followed forwards: +1 for S4 > 0,
             -1 for S4 < 0. The applied scale is elbow_sign * b_z(q4): 1 away from the singular
             region on that branch, -1 on the other (motion reflected, ERRATA item 10).
@@ -325,7 +327,8 @@ class SingularityConsistentSolver(_PaperSolver):
         rates = as_values(self_motion_rates, "self_motion_rates", count)
         path_factor = self.rule == "path_factor"
         if path_factor == (radial_velocities_over_s4 is None):
-            self._path_ratio(None if path_factor else 0.0)  # raises the matching error
+            # Raises the matching error.
+            self._path_ratio(None if path_factor else 0.0, "radial_velocities_over_s4")
         ratios = as_values(
             0.0 if radial_velocities_over_s4 is None else radial_velocities_over_s4,
             "radial_velocities_over_s4",
