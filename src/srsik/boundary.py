@@ -23,14 +23,22 @@ path-factor rule takes as ``radial_velocity_over_s4``.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from srsik._validation import check_arm, check_real
+from srsik._validation import (
+    MAX_MAGNITUDE,
+    as_array,
+    check_arm,
+    check_entries,
+    check_integer,
+    check_real,
+)
 from srsik.arm import SRSArm
-from srsik.exceptions import InvalidParameterError
+from srsik.exceptions import InvalidParameterError, ShapeError
 from srsik.paths import CommandSample
 
 #: A wrist path: path parameters (N,) -> wrist centres (N, 3), world frame, metres.
@@ -41,13 +49,27 @@ BOUNDARIES = ("outer", "inner")
 
 def boundary_function(arm: SRSArm, points: np.ndarray, boundary: str = "outer") -> np.ndarray:
     """g of the module docstring for wrist centres ``points`` (N, 3): >= 0 inside, 0 on it."""
-    if boundary not in BOUNDARIES:
+    check_arm(arm)
+    if not isinstance(boundary, str) or boundary not in BOUNDARIES:
         raise InvalidParameterError("boundary", boundary, f"must be one of {BOUNDARIES}")
-    r2 = np.sum((np.asarray(points, dtype=float) - arm.shoulder) ** 2, axis=-1)
+    points = as_array(points, "points", "(..., 3)").astype(float)
+    if points.ndim == 0 or points.shape[-1] != 3:
+        raise ShapeError("points", "(..., 3)", points.shape)
+    check_entries(points, "points")
+    r2 = np.sum((points - arm.shoulder) ** 2, axis=-1)
     product = arm.d_se * arm.d_ew
     if boundary == "outer":
         return (arm.outer_reach**2 - r2) / product
     return (r2 - arm.inner_reach**2) / product
+
+
+def _check_sign(s4_sign: object) -> None:
+    if (
+        isinstance(s4_sign, bool)
+        or not isinstance(s4_sign, numbers.Integral)
+        or s4_sign not in (1, -1)
+    ):
+        raise InvalidParameterError("s4_sign", s4_sign, "must be +1 or -1")
 
 
 @dataclass(frozen=True)
@@ -69,6 +91,22 @@ class BoundaryContact:
     boundary: str
 
 
+def path_points(path: WristPath, s: np.ndarray, name: str = "path") -> np.ndarray:
+    """``path(s)`` for parameters ``s`` (N,), checked: a finite (N, 3) array of real numbers;
+    otherwise an InvalidInputError naming the path and the first bad parameter
+    (``path(s=0.5)``)."""
+    expected = f"({len(s)}, 3)"
+    points = as_array(path(s), name, expected)
+    if points.shape != (len(s), 3):
+        raise ShapeError(name, expected, points.shape)
+    points = points.astype(float)
+    bad = ~(np.abs(points) <= MAX_MAGNITUDE)
+    if bad.any():
+        row = int(np.flatnonzero(bad.any(axis=1))[0])
+        check_entries(points[row], f"{name}(s={float(s[row])!r})")
+    return points
+
+
 def find_boundary_contacts(
     arm: SRSArm,
     path: WristPath,
@@ -88,20 +126,28 @@ def find_boundary_contacts(
     contact if g grows quadratically on both sides of it (g at one grid step against g at an
     eighth of it: 64 for a double zero, 8 for a simple one), a turning one otherwise.
     Contacts closer than the sampling step can be missed; raise ``samples`` for fine paths.
+
+    Raises:
+        InvalidParameterError: a bad arm, range, samples (an integer in [3, 1e7]) or touch,
+            or a ``path`` that is not callable.
+        InvalidInputError: ``path`` returns anything but finite points (N, 3) (the error names
+            the first bad parameter, ``path(s=...)``).
     """
     check_arm(arm)
+    if not callable(path):
+        raise InvalidParameterError("path", path, "must be callable: s (N,) -> points (N, 3)")
     s_start = check_real(s_start, "s_start", minimum=-math.inf)
     s_end = check_real(s_end, "s_end", minimum=s_start)
-    if samples < 3:
-        raise InvalidParameterError("samples", samples, "must be >= 3")
-    grid = np.linspace(s_start, s_end, int(samples))
+    samples = check_integer(samples, "samples", 3, 10**7)
+    touch = check_real(touch, "touch", minimum=0.0, allow_minimum=True)
+    grid = np.linspace(s_start, s_end, samples)
     contacts = []
     for boundary in BOUNDARIES:
         if boundary == "inner" and arm.inner_reach == 0.0:
             continue  # d3 = d5: the inner boundary is the shoulder point itself
 
         def g(s: np.ndarray, boundary: str = boundary) -> np.ndarray:
-            return boundary_function(arm, path(np.atleast_1d(s)), boundary)
+            return boundary_function(arm, path_points(path, np.atleast_1d(s)), boundary)
 
         values = g(grid)
         side = np.where(values > touch, 1, np.where(values < -touch, -1, 0))
@@ -251,10 +297,22 @@ class TangentFactor:
         s_range: tuple[float, float] | None = None,
     ) -> None:
         check_arm(arm)
-        if contact.kind != "tangent":
-            raise InvalidParameterError("contact", contact, "must be a tangent contact")
-        if s4_sign not in (1, -1) or isinstance(s4_sign, bool):
-            raise InvalidParameterError("s4_sign", s4_sign, "must be +1 or -1")
+        if not callable(path):
+            raise InvalidParameterError("path", path, "must be callable: s (N,) -> points (N, 3)")
+        if not isinstance(contact, BoundaryContact) or contact.kind != "tangent":
+            raise InvalidParameterError("contact", contact, "must be a tangent BoundaryContact")
+        _check_sign(s4_sign)
+        if derivative is not None and not callable(derivative):
+            raise InvalidParameterError("derivative", derivative, "must be callable or None")
+        if s_range is not None:
+            try:
+                low, high = s_range
+            except (TypeError, ValueError):
+                raise InvalidParameterError("s_range", s_range, "must be (low, high)") from None
+            low = check_real(low, "s_range[0]", minimum=-math.inf)
+            s_range = (low, check_real(high, "s_range[1]", minimum=low))
+        if band is not None:
+            band = check_real(band, "band", minimum=0.0)
         self.arm, self.path, self.contact, self.s4_sign = arm, path, contact, int(s4_sign)
         self._derivative = derivative
         self.s_range = (-math.inf, math.inf) if s_range is None else s_range
@@ -471,6 +529,9 @@ class TangentWristPath:
         *,
         samples: int = 4001,
     ) -> None:
+        _check_sign(s4_sign)
+        if not callable(derivative):
+            raise InvalidParameterError("derivative", derivative, "must be callable")
         contacts = find_boundary_contacts(arm, path, s_start, s_end, samples=samples)
         if len(contacts) != 1 or contacts[0].kind != "tangent":
             raise InvalidParameterError(

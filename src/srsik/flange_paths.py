@@ -14,15 +14,22 @@ with its derivative w' = p' - omega x (p - w): what the boundary analysis
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik._validation import as_vector, check_arm, check_real
+from srsik._validation import (
+    MAX_MAGNITUDE,
+    as_array,
+    as_vector,
+    check_arm,
+    check_entries,
+    check_real,
+)
 from srsik.arm import SRSArm
-from srsik.exceptions import InvalidParameterError
+from srsik.exceptions import InvalidParameterError, ShapeError, SrsikError
 from srsik.rotations import (
     cross,
     exp_so3,
@@ -39,8 +46,11 @@ if TYPE_CHECKING:
 def check_pose(pose: ArrayLike, name: str) -> np.ndarray:
     """``pose`` as a (4, 4) float array if it is a finite rigid transform (rotation to 1e-9,
     last row [0, 0, 0, 1]); InvalidParameterError naming ``name`` otherwise."""
-    matrix = np.array(pose, dtype=float)
-    if matrix.shape != (4, 4) or not np.all(np.isfinite(matrix)):
+    try:
+        matrix = as_array(pose, name, "(4, 4)").astype(float)
+    except SrsikError:  # ragged, complex, strings, None, ...
+        raise InvalidParameterError(name, pose, "must be a (4, 4) array of real numbers") from None
+    if matrix.shape != (4, 4) or not np.all(np.abs(matrix) <= MAX_MAGNITUDE):
         raise InvalidParameterError(name, pose, "must be a finite (4, 4) transform")
     rotation = matrix[:3, :3]
     if (
@@ -50,6 +60,19 @@ def check_pose(pose: ArrayLike, name: str) -> np.ndarray:
     ):
         raise InvalidParameterError(name, pose, "is not a rigid transform (rotation, then 0 0 0 1)")
     return matrix
+
+
+def check_flange_path(path: object, name: str) -> None:
+    """Check that ``path`` has the :class:`FlangePath` interface: callable ``pose`` and
+    ``tangent`` and real s_start < s_end (each within +-1e100); InvalidParameterError naming
+    ``name`` otherwise."""
+    missing = [m for m in ("pose", "tangent") if not callable(getattr(path, m, None))]
+    if missing:
+        raise InvalidParameterError(
+            name, path, f"must be a flange path (no callable {' or '.join(missing)})"
+        )
+    start = check_real(getattr(path, "s_start", None), f"{name}.s_start", minimum=-math.inf)
+    check_real(getattr(path, "s_end", None), f"{name}.s_end", minimum=start)
 
 
 class FlangePath(Protocol):
@@ -165,7 +188,14 @@ class ArcPath:
 
 class CallablePath:
     """A user's path: ``pose(s) -> (4, 4)`` on [s_start, s_end]; its tangent by central
-    differences (step ``step`` in s) unless ``tangent(s) -> (6,)`` is given."""
+    differences (step ``step`` in s) unless ``tangent(s) -> (6,)`` is given.
+
+    Every pose the callable returns must be a finite rigid transform (:func:`check_pose`) and
+    every tangent a finite (6,) twist; otherwise :meth:`pose` / :meth:`tangent` raise an
+    SrsikError naming the call (``pose(s=...)``: InvalidParameterError; ``tangent(s=...)``:
+    an InvalidInputError). The ends and the tangent at s_start are checked when the path is
+    built.
+    """
 
     def __init__(
         self,
@@ -175,16 +205,23 @@ class CallablePath:
         tangent: Callable[[float], np.ndarray] | None = None,
         step: float = 1e-6,
     ) -> None:
+        if not callable(pose):
+            raise InvalidParameterError("pose", pose, "must be callable: s -> (4, 4) pose")
+        if tangent is not None and not callable(tangent):
+            raise InvalidParameterError("tangent", tangent, "must be callable (s -> (6,)) or None")
         self._pose, self._tangent, self.step = pose, tangent, check_real(step, "step", minimum=0)
         self.s_start = check_real(s_start, "s_start", minimum=-math.inf)
         self.s_end = check_real(s_end, "s_end", minimum=self.s_start)
+        for end in (self.s_start, self.s_end):
+            self.pose(end)
+        self.tangent(self.s_start)
 
     def pose(self, s: float) -> np.ndarray:
-        return np.asarray(self._pose(s), dtype=float)
+        return check_pose(self._pose(s), f"pose(s={s!r})")
 
     def tangent(self, s: float) -> np.ndarray:
         if self._tangent is not None:
-            return np.asarray(self._tangent(s), dtype=float)
+            return as_vector(self._tangent(s), f"tangent(s={s!r})", (6,)).copy()
         ahead, behind = self.pose(s + self.step), self.pose(s - self.step)
         velocity = (ahead[:3, 3] - behind[:3, 3]) / (2.0 * self.step)
         rate = log_so3(ahead[:3, :3] @ behind[:3, :3].T) / (2.0 * self.step)
@@ -198,9 +235,13 @@ class CompositePath:
     one-sided tangents are those just before and at ``corners``)."""
 
     def __init__(self, segments: Sequence[FlangePath], *, tolerance: float = 1e-9) -> None:
+        if isinstance(segments, (str, bytes)) or not isinstance(segments, Iterable):
+            raise InvalidParameterError("segments", segments, "must be a sequence of flange paths")
         self.segments = tuple(segments)
         if not self.segments:
             raise InvalidParameterError("segments", segments, "must not be empty")
+        for k, segment in enumerate(self.segments):
+            check_flange_path(segment, f"segments[{k}]")
         tolerance = check_real(tolerance, "tolerance", minimum=0.0, allow_minimum=True)
         for k in range(1, len(self.segments)):
             end = self.segments[k - 1].pose(self.segments[k - 1].s_end)
@@ -215,6 +256,8 @@ class CompositePath:
                 )
         lengths = [segment.s_end - segment.s_start for segment in self.segments]
         self._offsets = np.concatenate([[0.0], np.cumsum(lengths)])
+        if not self._offsets[-1] <= MAX_MAGNITUDE:
+            raise InvalidParameterError("segments", segments, "are longer than 1e100 together")
         self.s_start, self.s_end = 0.0, float(self._offsets[-1])
 
     @property
@@ -270,7 +313,8 @@ class SplinePath:
     is singular at |phi| = 2 pi).
 
     Args:
-        positions: Waypoint positions (N, 3), world frame, m, N >= 2, no two consecutive equal.
+        positions: Waypoint positions (N, 3), world frame, m, N >= 2, consecutive ones at least
+            1e-9 m apart.
         orientations: One rotation (3, 3) held along the path, or one per waypoint (N, 3, 3).
         bc_type: The splines' end conditions (``CubicSpline``'s ``bc_type``; N = 2: natural).
     """
@@ -280,20 +324,33 @@ class SplinePath:
     ) -> None:
         from scipy.interpolate import CubicSpline
 
-        points = np.array(positions, dtype=float)
+        points = _real_parameter(positions, "positions")
         if points.ndim != 2 or points.shape[1] != 3 or len(points) < 2:
             raise InvalidParameterError("positions", positions, "must have shape (N >= 2, 3)")
-        if not np.all(np.isfinite(points)):
-            raise InvalidParameterError("positions", positions, "must be finite")
+        if not np.all(np.abs(points) <= MAX_MAGNITUDE):
+            raise InvalidParameterError("positions", positions, "must be finite (within 1e100)")
         chords = np.linalg.norm(np.diff(points, axis=0), axis=1)
-        if np.any(chords == 0.0):
-            raise InvalidParameterError("positions", positions, "has two equal consecutive points")
+        if np.any(chords < MIN_CHORD):
+            raise InvalidParameterError(
+                "positions",
+                positions,
+                f"has two equal consecutive points (< {MIN_CHORD:g} m apart)",
+            )
         knots = np.concatenate([[0.0], np.cumsum(chords)])
+        if not np.all(np.diff(knots) > 0.0):  # a chord lost in the round-off of a long path
+            raise InvalidParameterError(
+                "positions", positions, "has consecutive points too close for the path's length"
+            )
         self.knots = knots
         self.s_start, self.s_end = 0.0, float(knots[-1])
         end_conditions = bc_type if len(points) > 2 else "natural"
-        self._positions = _Cubic(CubicSpline(knots, points, bc_type=end_conditions))
-        rotations = np.array(orientations, dtype=float)
+        try:
+            self._positions = _Cubic(CubicSpline(knots, points, bc_type=end_conditions))
+        except (ValueError, TypeError) as error:
+            raise InvalidParameterError(
+                "bc_type", bc_type, f"refused by CubicSpline: {error}"
+            ) from None
+        rotations = _real_parameter(orientations, "orientations")
         if rotations.shape == (3, 3):
             rotations = np.repeat(rotations[None], len(points), axis=0)
         if rotations.shape != (len(points), 3, 3) or not np.all(np.isfinite(rotations)):
@@ -339,6 +396,19 @@ class SplinePath:
         return np.concatenate([velocity, left_jacobian_so3(self._turns(s)) @ self._turns(s, 1)])
 
 
+#: Smallest distance between consecutive waypoints of a :class:`SplinePath`, m.
+MIN_CHORD = 1e-9
+
+
+def _real_parameter(value: ArrayLike, name: str) -> np.ndarray:
+    """``value`` as a float array, or InvalidParameterError naming ``name`` (complex numbers,
+    strings, None, ragged sequences: never a silently dropped imaginary part)."""
+    try:
+        return as_array(value, name).astype(float)
+    except SrsikError:
+        raise InvalidParameterError(name, value, "must be an array of real numbers") from None
+
+
 def _unwrapped_rotation_vectors(rotations: np.ndarray) -> np.ndarray:
     """phi_i with exp(phi_i) R_0 = R_i, each the equivalent (theta + 2 pi k) a nearest
     phi_(i-1) (phi_0 = 0), (N, 3)."""
@@ -381,16 +451,26 @@ def pose_distance(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
     )
 
 
+def _parameters(s: ArrayLike) -> np.ndarray:
+    """Path parameters as a finite float (N,) array (a scalar gives N = 1)."""
+    values = np.atleast_1d(as_array(s, "s", "() or (N,)")).astype(float)
+    if values.ndim != 1:
+        raise ShapeError("s", "() or (N,)", values.shape)
+    check_entries(values, "s")
+    return values
+
+
 class WristPath:
     """The wrist-centre path w(s) = p(s) - d_wf z(s) of a flange path for ``arm`` (module
     docstring): ``path(s)`` and ``derivative(s)`` map parameters (N,) to (N, 3), world, m."""
 
     def __init__(self, arm: SRSArm, path: FlangePath) -> None:
         check_arm(arm)
+        check_flange_path(path, "path")
         self.arm, self.flange_path = arm, path
 
     def __call__(self, s: np.ndarray) -> np.ndarray:
-        values = np.atleast_1d(np.asarray(s, dtype=float))
+        values = _parameters(s)
         batch = getattr(self.flange_path, "poses", None)
         if batch is not None and len(values) > 1:
             poses = batch(values)
@@ -400,7 +480,7 @@ class WristPath:
         ).reshape(len(values), 3)
 
     def derivative(self, s: np.ndarray) -> np.ndarray:
-        values = np.atleast_1d(np.asarray(s, dtype=float))
+        values = _parameters(s)
         rows = []
         for x in values:
             pose = self.flange_path.pose(float(x))

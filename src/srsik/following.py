@@ -55,6 +55,7 @@ from srsik.flange_paths import (
     SplinePath,
     StraightPath,
     WristPath,
+    check_flange_path,
     check_pose,
 )
 from srsik.rotations import cross, log_so3
@@ -256,8 +257,11 @@ class PathFollower:
             raise InvalidParameterError(
                 "solver", solver, "must be a SingularityConsistentSolver with the SC rule"
             )
-        if at_boundary not in POLICIES:
+        if not isinstance(at_boundary, str) or at_boundary not in POLICIES:
             raise InvalidParameterError("at_boundary", at_boundary, f"must be one of {POLICIES}")
+        check_flange_path(path, "path")
+        if not isinstance(path_factor, bool):
+            raise InvalidParameterError("path_factor", path_factor, "must be True or False")
         self.solver, self.path, self.at_boundary = solver, path, at_boundary
         self.arm = solver.arm
         self.gain = check_real(gain, "gain", minimum=0.0, allow_minimum=True)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import zipfile
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,15 +25,34 @@ from tqdm import tqdm
 
 from srsik._validation import as_vector, check_real
 from srsik.arm import SRSArm
-from srsik.exceptions import InvalidParameterError, UnsupportedConfigurationError
+from srsik.exceptions import (
+    InvalidParameterError,
+    TrajectoryFileError,
+    UnsupportedConfigurationError,
+)
 from srsik.paths import Command, CommandSample
 from srsik.solvers.base import Solution, Solver
 
 METHODS = ("rk4", "euler")
 #: Default joint rate (rad/s) above which a run is stopped as diverged.
 MAX_JOINT_RATE = 1e3
+#: Most steps one run may take (duration / dt), so that a typo cannot start an endless run.
+MAX_STEPS = 10**8
 
 #: Per-sample measures recorded from ``Solution.measures`` (positioning runs have no s6, c5).
+#: The entries every file written by Trajectory.save holds.
+_REQUIRED_ENTRIES = (
+    "meta",
+    "time",
+    "q",
+    "qdot",
+    "command",
+    "achieved",
+    "scale",
+    "exact",
+    "wrist_center",
+)
+
 MEASURE_FIELDS = ("s4", "r_s", "boundary_distance", "s2", "c3", "shoulder_index", "s6", "c5")
 
 
@@ -127,40 +147,73 @@ class Trajectory:
 
     @classmethod
     def load(cls, path: str | Path) -> Trajectory:
-        """Read a trajectory written by :meth:`save`."""
-        with np.load(Path(path), allow_pickle=False) as data:
-            meta = json.loads(str(data["meta"]))
-            measures = {
-                key.removeprefix("measure_"): data[key]
-                for key in data.files
-                if key.startswith("measure_")
-            }
-            return cls(
-                time=data["time"],
-                q=data["q"],
-                qdot=data["qdot"],
-                command=data["command"],
-                achieved=data["achieved"],
-                scale=data["scale"],
-                # Files written before the limits existed have neither field.
-                limit_scale=data["limit_scale"]
-                if "limit_scale" in data.files
-                else np.ones(data["time"].shape[0]),
-                limit_active=data["limit_active"]
-                if "limit_active" in data.files
-                else np.zeros(data["time"].shape[0], dtype=bool),
-                exact=data["exact"],
-                measures=measures,
-                wrist_center=data["wrist_center"],
-                flange_pose=data["flange_pose"] if "flange_pose" in data.files else None,
-                solver_name=meta["solver_name"],
-                method=meta["method"],
-                dt=float(meta["dt"]),
-                status=meta["status"],
-                message=meta["message"],
-                stop_joint_rate=meta["stop_joint_rate"],
-                stop_time=meta["stop_time"],
-            )
+        """Read a trajectory written by :meth:`save`.
+
+        Raises:
+            InvalidParameterError: ``path`` is not a str or Path.
+            TrajectoryFileError: the file is not a trajectory written by :meth:`save` (not an
+                ``.npz`` archive, or entries missing or inconsistent).
+            OSError: the file cannot be read (e.g. it does not exist).
+        """
+        if not isinstance(path, (str, Path)):
+            raise InvalidParameterError("path", path, "must be a str or pathlib.Path")
+        path = Path(path)
+        with path.open("rb") as handle:  # closed also when numpy refuses the content
+            try:
+                data = np.load(handle, allow_pickle=False)
+            except (ValueError, EOFError, OSError, zipfile.BadZipFile) as error:
+                raise TrajectoryFileError(str(path), f"not an .npz archive ({error})") from None
+            if not isinstance(data, np.lib.npyio.NpzFile):
+                raise TrajectoryFileError(str(path), "a single .npy array, not an .npz archive")
+            with data:
+                try:
+                    return cls._from_archive(data)
+                except (KeyError, ValueError, TypeError, IndexError) as error:
+                    missing = sorted(set(_REQUIRED_ENTRIES) - set(data.files))
+                    reason = f"missing {missing}" if missing else f"unreadable ({error!r})"
+                    raise TrajectoryFileError(str(path), reason) from None
+
+    @classmethod
+    def _from_archive(cls, data: Any) -> Trajectory:
+        meta = json.loads(str(data["meta"][()]))
+        measures = {
+            key.removeprefix("measure_"): data[key]
+            for key in data.files
+            if key.startswith("measure_")
+        }
+        count = data["time"].shape[0]
+        trajectory = cls(
+            time=data["time"],
+            q=data["q"],
+            qdot=data["qdot"],
+            command=data["command"],
+            achieved=data["achieved"],
+            scale=data["scale"],
+            # Files written before the limits existed have neither field.
+            limit_scale=data["limit_scale"] if "limit_scale" in data.files else np.ones(count),
+            limit_active=data["limit_active"]
+            if "limit_active" in data.files
+            else np.zeros(count, dtype=bool),
+            exact=data["exact"],
+            measures=measures,
+            wrist_center=data["wrist_center"],
+            flange_pose=data["flange_pose"] if "flange_pose" in data.files else None,
+            solver_name=str(meta["solver_name"]),
+            method=str(meta["method"]),
+            dt=float(meta["dt"]),
+            status=str(meta["status"]),
+            message=str(meta["message"]),
+            stop_joint_rate=meta["stop_joint_rate"],
+            stop_time=meta["stop_time"],
+        )
+        arrays = [trajectory.q, trajectory.qdot, trajectory.command, trajectory.achieved]
+        arrays += [trajectory.scale, trajectory.limit_scale, trajectory.limit_active]
+        arrays += [trajectory.exact, trajectory.wrist_center, *measures.values()]
+        if trajectory.flange_pose is not None:
+            arrays.append(trajectory.flange_pose)
+        if trajectory.time.ndim != 1 or any(a.ndim < 1 or a.shape[0] != count for a in arrays):
+            raise ValueError("entries of different lengths")
+        return trajectory
 
     def to_csv(self, path: str | Path) -> Path:
         """Write one row per sample: time, q, qdot, command, achieved, scale, exact, measures."""
@@ -351,15 +404,26 @@ def simulate(
         The recorded :class:`Trajectory`, one sample per step plus the final state.
 
     Raises:
-        InvalidParameterError: bad duration, dt, method or max_joint_rate.
+        InvalidParameterError: a bad solver, command (not callable), duration, dt (also more
+            than ``MAX_STEPS`` steps), method or max_joint_rate.
         UnsupportedConfigurationError: the solver refuses q0 itself.
     """
-    if not callable(getattr(solver, "solve", None)):
-        raise InvalidParameterError("solver", solver, "must have a solve(q, command) method")
-    if method not in METHODS:
+    if not callable(getattr(solver, "solve", None)) or not isinstance(
+        getattr(solver, "name", None), str
+    ):
+        raise InvalidParameterError(
+            "solver", solver, "must have a solve(q, command) method and a str name"
+        )
+    if not callable(command):
+        raise InvalidParameterError("command", command, "must be callable: command(t, q)")
+    if not isinstance(method, str) or method not in METHODS:
         raise InvalidParameterError("method", method, f"must be one of {METHODS}")
     duration = check_real(duration, "duration", minimum=0.0)
     dt = check_real(dt, "dt", minimum=0.0, maximum=duration)
+    if _step_count(duration, dt) > MAX_STEPS:
+        raise InvalidParameterError(
+            "dt", dt, f"makes duration / dt = {duration / dt:.3g} steps, more than {MAX_STEPS:g}"
+        )
     max_joint_rate = check_real(max_joint_rate, "max_joint_rate", minimum=0.0)
     q = as_vector(q0, "q0", (4, 7))
 

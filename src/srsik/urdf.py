@@ -35,6 +35,7 @@ from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
+from srsik._validation import check_arm, check_real
 from srsik.arm import SRSArm
 from srsik.exceptions import InvalidParameterError, SrsikError
 from srsik.rotations import rot_y, rot_z
@@ -476,16 +477,24 @@ def to_urdf(
             two coordinates (Pinocchio's cos/sin); a one-sided limit needs it.
 
     Raises:
-        InvalidParameterError: a bad ``unlimited_range``, or a joint with a one-sided limit
-            and no ``unlimited_range``.
+        InvalidParameterError: ``arm`` not an SRSArm, a name or link name that is not a
+            non-empty str (or links that clash with each other or with ``link0`` ...
+            ``link7``), a bad ``unlimited_range``, or a joint with a one-sided limit and no
+            ``unlimited_range``.
     """
-    if unlimited_range is not None and not (
-        isinstance(unlimited_range, (int, float))
-        and not isinstance(unlimited_range, bool)
-        and math.isfinite(unlimited_range)
-        and unlimited_range > 0
-    ):
-        raise InvalidParameterError("unlimited_range", unlimited_range, "must be finite and > 0")
+    check_arm(arm)
+    if name is not None and not (isinstance(name, str) and name):
+        raise InvalidParameterError("name", name, "must be a non-empty str or None")
+    internal = {f"link{i}" for i in range(8)}
+    for parameter, link in (("base_link", base_link), ("tip_link", tip_link)):
+        if not (isinstance(link, str) and link):
+            raise InvalidParameterError(parameter, link, "must be a non-empty str")
+        if link in internal:
+            raise InvalidParameterError(parameter, link, "clashes with the links link0 ... link7")
+    if base_link == tip_link:
+        raise InvalidParameterError("tip_link", tip_link, "must differ from base_link")
+    if unlimited_range is not None:
+        unlimited_range = check_real(unlimited_range, "unlimited_range", minimum=0.0)
     joints = _export_joints(arm, base_link, tip_link)
     links = [base_link] + [joint.child for joint in joints]
     lines = [
