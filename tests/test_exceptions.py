@@ -355,6 +355,10 @@ def test_simulate_refuses_a_command_that_is_not_callable():
         srsik.simulate(solver, Q, 5, 0.01, progress=False)
     with pytest.raises(exc.InvalidParameterError, match=r"dt=1e-09: makes .* more than 1e\+08"):
         srsik.simulate(solver, Q, srsik.ConstantTwist(TWIST), 1.0, 1e-9, progress=False)
+    path = srsik.StraightPath(ARM.fk(Q), ARM.fk(Q + 0.01))
+    follower = srsik.PathFollower(solver, path, 0.1, contact_samples=11)
+    with pytest.raises(exc.InvalidParameterError, match=r"dt=1.0: makes .* 1e\+100 steps"):
+        follower.run(Q, 1e100, 1.0, progress=False)
 
 
 def test_trajectory_load_refuses_an_unrelated_archive(tmp_path):

@@ -139,8 +139,8 @@ def test_the_follower_refuses_bad_arguments():
         PathFollower(solver, path, 0.1).run(Q0, 0.01, s0=path.s_end + 0.1)
     with pytest.raises(InvalidParameterError, match="must return a number"):
         PathFollower(solver, path, lambda s: None).run(Q0, 0.01)
-    scaled = CallablePath(lambda s: np.diag([1.5, 1.5, 1.5, 1.0]) @ START, 0.0, 1.0)
-    with pytest.raises(InvalidParameterError, match="rigid transform"):
+    with pytest.raises(InvalidParameterError, match="rigid transform"):  # refused when built
+        scaled = CallablePath(lambda s: np.diag([1.5, 1.5, 1.5, 1.0]) @ START, 0.0, 1.0)
         PathFollower(solver, scaled, 0.1)
     with pytest.raises(InvalidParameterError, match="end_pose"):
         StraightPath(START, START)

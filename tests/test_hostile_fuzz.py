@@ -372,3 +372,64 @@ def test_trajectory_load_of_other_archives(tmp_path_factory, entries):
     np.savez(path, unrelated=np.ones(2), **entries)
     with pytest.raises(srsik.exceptions.TrajectoryFileError, match="other.npz"):
         srsik.Trajectory.load(path)
+
+
+NEAR_SINGULAR = {
+    "wrist": np.array([0.3, 1.0, 0.4, 0.8, 0.2, 0.0, 0.1]),
+    "folded": np.array([0.3, 0.8, -0.4, math.pi - 1e-9, 0.2, 0.9, 0.1]),
+    "north pole": np.array([1e-9, 1e-9, 0.3, 0.5, 0.2, 0.9, 0.1]),
+    "internal": np.array([0.3, 1e-9, math.pi / 2 - 1e-9, 0.8, 0.1, 0.5, 0.0]),
+    "elbow": np.array([0.3, 1.0, 0.4, 1e-12, 0.2, 0.9, 0.1]),
+    "at limits": np.radians([169.9, 119.9, -169.9, -119.9, 169.9, 119.9, 174.9]),
+    "huge angles": np.full(7, 1e100),
+}
+PARAMETER_EXTREMES = st.sampled_from([1e-12, 1e-6, 1.0, 1e6, 1e100, 5e-324, 1e-300, 0.0])
+
+
+@FUZZ
+@given(
+    threshold=PARAMETER_EXTREMES,
+    gain=PARAMETER_EXTREMES,
+    q=st.sampled_from(sorted(NEAR_SINGULAR)),
+    size=st.sampled_from([1.0, 1e100, 1e-300]),
+    backend=st.sampled_from(["compiled", "numpy"]),
+)
+def test_extreme_parameters_near_singular_configurations(threshold, gain, q, size, backend):
+    """Thresholds, gains and dampings at the ends of their ranges, at configurations next to
+    every singular set and at the joint limits: refused, or finite rates."""
+    iiwa = srsik.SRSArm.kuka_iiwa14()
+    regularization = _call(lambda: srsik.Regularization(threshold, threshold, threshold))
+    policy = _call(lambda: srsik.LimitPolicy(gain, gain, gain))
+    twist = size * TWIST
+    for arm in (ARM, iiwa):
+        if regularization is not None and policy is not None:
+            solver = srsik.SingularityConsistentSolver(
+                arm, regularization=regularization, limits=policy, backend=backend
+            )
+            _call(lambda solver=solver: solver.solve(NEAR_SINGULAR[q], twist).qdot)
+            _call(
+                lambda solver=solver: solver.solve(NEAR_SINGULAR[q], twist, self_motion_rate=size)
+            )
+        damped = _call(
+            lambda arm=arm: srsik.DampedLeastSquaresSolver(
+                arm, damping=threshold, threshold=gain, adaptive=True, backend=backend
+            )
+        )
+        if damped is not None:
+            _call(lambda damped=damped: damped.solve(NEAR_SINGULAR[q], twist).qdot)
+
+
+@FUZZ
+@given(a=GARBAGE, b=GARBAGE, c=GARBAGE)
+def test_follower_run_and_command_curves(a, b, c):
+    line = srsik.StraightPath(POSE, _moved(POSE))
+    follower = srsik.PathFollower(
+        srsik.SingularityConsistentSolver(ARM), line, 0.1, contact_samples=11
+    )
+    _call(lambda: follower.run(a, 0.002, progress=False).q)
+    _call(lambda: follower.run(Q, a, b, progress=False).q)
+    _call(lambda: follower.run(Q, 0.002, 1e-3, c, progress=False).q)
+    twist = srsik.ConstantTwist(TWIST)
+    _call(lambda: twist.wrist_centers(a, POSE, [0.0, 0.1]))
+    _call(lambda: twist.wrist_centers(ARM, b, [0.0, 0.1]))
+    _call(lambda: twist.wrist_centers(ARM, POSE, c))

@@ -24,6 +24,9 @@ MAX_MAGNITUDE = 1e100
 #: Valid range of a link length, metres: a 1 um to 1000 km arm. Outside it the products and
 #: squares of lengths in the kinematics overflow or underflow (1e150, 5e-324).
 MIN_LENGTH, MAX_LENGTH = 1e-6, 1e6
+#: Most steps one integration run may take (duration / dt), so that a typo in a duration or a
+#: step cannot start a run that never ends (or a step count that overflows).
+MAX_STEPS = 10**8
 
 
 def as_array(value: object, argument: str, expected: str = "numeric") -> np.ndarray:
@@ -216,6 +219,14 @@ def check_length(value: object, parameter: str, *, allow_zero: bool = False) -> 
         zero = " (or 0)" if allow_zero else ""
         raise InvalidParameterError(parameter, value, f"must be >= {MIN_LENGTH:g} m{zero}")
     return length
+
+
+def check_step_count(duration: float, dt: float) -> None:
+    """Refuse (naming dt) a run of more than MAX_STEPS steps of dt for ``duration``, seconds."""
+    if duration / dt > MAX_STEPS:
+        raise InvalidParameterError(
+            "dt", dt, f"makes duration / dt = {duration / dt:.3g} steps, more than {MAX_STEPS:g}"
+        )
 
 
 def check_integer(value: object, parameter: str, minimum: int, maximum: int) -> int:

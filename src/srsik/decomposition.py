@@ -202,7 +202,8 @@ class Regularization:
     """Thresholds below which a bounded inverse replaces an exact one (``srsik.linalg``).
 
     Away from the ERRATA-5 sets none of them acts and the solution is exact. All are
-    dimensionless, in (0, 1].
+    dimensionless, in [1e-12, 1] (smaller ones underflow in the filtered inverse, whose
+    denominator is the threshold to the fourth power).
 
     Attributes:
         shoulder: on |n_sm| / r_s (north pole, internal shoulder singularity).
@@ -217,7 +218,9 @@ class Regularization:
 
     def __post_init__(self) -> None:
         for name in ("shoulder", "planar", "wrist"):
-            value = check_real(getattr(self, name), name, minimum=0.0, maximum=1.0)
+            value = check_real(
+                getattr(self, name), name, minimum=1e-12, allow_minimum=True, maximum=1.0
+            )
             object.__setattr__(self, name, value)
 
 

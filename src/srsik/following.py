@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike
 from tqdm import tqdm
 
 from srsik import compiled
-from srsik._validation import as_vector, check_integer, check_real
+from srsik._validation import MAX_MAGNITUDE, as_vector, check_integer, check_real, check_step_count
 from srsik.arm import SRSArm
 from srsik.boundary import (
     BoundaryContact,
@@ -353,8 +353,10 @@ class PathFollower:
         except (TypeError, ValueError):
             message = f"must return a number (at s = {s:g})"
             raise InvalidParameterError("speed", raw, message) from None
-        if not (math.isfinite(value) and value >= 0.0):
-            raise InvalidParameterError("speed", value, f"must be finite and >= 0 (at s = {s:g})")
+        if not 0.0 <= value <= MAX_MAGNITUDE:
+            raise InvalidParameterError(
+                "speed", value, f"must be finite, >= 0 and <= 1e100 (at s = {s:g})"
+            )
         return value
 
     def _clamp(self, mode: _Mode, s: float) -> float | None:
@@ -659,6 +661,7 @@ class PathFollower:
         q = as_vector(q0, "q0", (7,)).copy()
         duration = check_real(duration, "duration", minimum=0.0)
         dt = check_real(dt, "dt", minimum=0.0, maximum=max(duration, 1e-300))
+        check_step_count(duration, dt)
         s = self.path.s_start if s0 is None else check_real(s0, "s0", minimum=-math.inf)
         if not self.path.s_start <= s <= self.path.s_end:
             raise InvalidParameterError(

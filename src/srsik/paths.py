@@ -22,9 +22,16 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik._validation import as_vector, check_arm, check_real
+from srsik._validation import (
+    as_array,
+    as_pose,
+    as_vector,
+    check_arm,
+    check_entries,
+    check_real,
+)
 from srsik.arm import SRSArm
-from srsik.exceptions import InvalidInputError, InvalidParameterError
+from srsik.exceptions import InvalidInputError, InvalidParameterError, ShapeError
 from srsik.rotations import exp_so3, skew
 
 
@@ -72,7 +79,12 @@ class ConstantTwist:
         """Wrist centres (N, 3) on the commanded curve at path parameters ``s`` (N,), world
         frame, m: the flange moved by v s and the wrist-flange lever turned by exp([omega] s)
         (Rodrigues), so a solver-independent wrist path (e.g. for srsik.boundary)."""
-        s = np.atleast_1d(np.asarray(s, dtype=float))
+        check_arm(arm)
+        s = np.atleast_1d(as_array(s, "s", "() or (N,)")).astype(float)
+        if s.ndim != 1:
+            raise ShapeError("s", "() or (N,)", s.shape)
+        check_entries(s, "s")
+        start_pose = as_pose(start_pose, "start_pose")
         velocity, omega = self.twist[:3], self.twist[3:]
         lever0 = start_pose[:3, 3] - arm.wrist_center_from_flange(start_pose)  # wrist -> flange
         rate = float(np.linalg.norm(omega))

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from tqdm import tqdm
 
-from srsik._validation import as_vector, check_real
+from srsik._validation import as_vector, check_real, check_step_count
 from srsik.arm import SRSArm
 from srsik.exceptions import (
     InvalidParameterError,
@@ -36,8 +36,6 @@ from srsik.solvers.base import Solution, Solver
 METHODS = ("rk4", "euler")
 #: Default joint rate (rad/s) above which a run is stopped as diverged.
 MAX_JOINT_RATE = 1e3
-#: Most steps one run may take (duration / dt), so that a typo cannot start an endless run.
-MAX_STEPS = 10**8
 
 #: Per-sample measures recorded from ``Solution.measures`` (positioning runs have no s6, c5).
 #: The entries every file written by Trajectory.save holds.
@@ -405,7 +403,7 @@ def simulate(
 
     Raises:
         InvalidParameterError: a bad solver, command (not callable), duration, dt (also more
-            than ``MAX_STEPS`` steps), method or max_joint_rate.
+            than 1e8 steps), method or max_joint_rate.
         UnsupportedConfigurationError: the solver refuses q0 itself.
     """
     if not callable(getattr(solver, "solve", None)) or not isinstance(
@@ -420,10 +418,7 @@ def simulate(
         raise InvalidParameterError("method", method, f"must be one of {METHODS}")
     duration = check_real(duration, "duration", minimum=0.0)
     dt = check_real(dt, "dt", minimum=0.0, maximum=duration)
-    if _step_count(duration, dt) > MAX_STEPS:
-        raise InvalidParameterError(
-            "dt", dt, f"makes duration / dt = {duration / dt:.3g} steps, more than {MAX_STEPS:g}"
-        )
+    check_step_count(duration, dt)
     max_joint_rate = check_real(max_joint_rate, "max_joint_rate", minimum=0.0)
     q = as_vector(q0, "q0", (4, 7))
 
