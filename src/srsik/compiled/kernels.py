@@ -18,6 +18,8 @@ import math
 import numpy as np
 from numba import njit, prange, types
 
+# A compile-time constant of the kernels: numba caches them per file, so a change of it
+# needs this file touched (or __pycache__ cleared) to take effect.
 from srsik._validation import MAX_MAGNITUDE
 from srsik.compiled.layout import (
     AVOIDANCE_RATE,
