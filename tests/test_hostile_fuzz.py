@@ -293,6 +293,8 @@ def test_flange_paths(a, b, c):
     _call(lambda: wrist.derivative(a))
     _call(lambda: srsik.flange_paths.WristPath(a, srsik.StraightPath(POSE, _moved(POSE))))
     _call(lambda: srsik.flange_paths.WristPath(ARM, a))
+    _call(lambda: srsik.flange_paths.pose_distance(a, POSE))
+    _call(lambda: srsik.flange_paths.pose_distance(POSE, b))
 
 
 def _moved(pose: np.ndarray) -> np.ndarray:
@@ -310,6 +312,8 @@ def test_boundary_functions(a, b, c):
     _call(lambda: boundary.find_boundary_contacts(ARM, line, 0.0, 0.05, samples=a, touch=b))
     _call(lambda: boundary.find_boundary_contacts(a, line, 0.0, 0.05, samples=11))
     _call(lambda: boundary.boundary_function(ARM, a, b))
+    _call(lambda: boundary.path_points(a, np.zeros(2)))
+    _call(lambda: boundary.path_points(line, a))
     _call(lambda: boundary.TangentFactor(ARM, line, a, b))
     _call(lambda: boundary.TangentWristPath(ARM, line, a, 0.0, 0.05, 1.0, samples=11))
     _call(lambda: boundary.TangentWristPath(ARM, line, line.derivative, a, b, c, samples=11))

@@ -95,6 +95,11 @@ def path_points(path: WristPath, s: np.ndarray, name: str = "path") -> np.ndarra
     """``path(s)`` for parameters ``s`` (N,), checked: a finite (N, 3) array of real numbers;
     otherwise an InvalidInputError naming the path and the first bad parameter
     (``path(s=0.5)``)."""
+    if not callable(path):
+        raise InvalidParameterError(name, path, "must be callable: s (N,) -> points (N, 3)")
+    s = np.atleast_1d(as_array(s, "s", "(N,)")).astype(float)
+    if s.ndim != 1:
+        raise ShapeError("s", "(N,)", s.shape)
     expected = f"({len(s)}, 3)"
     points = as_array(path(s), name, expected)
     if points.shape != (len(s), 3):

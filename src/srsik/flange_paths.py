@@ -443,8 +443,19 @@ class _Cubic:
         return (3.0 * c3 * x + 2.0 * c2) * x + c1
 
 
+def _finite_matrix(value: ArrayLike, name: str, shape: tuple[int, int]) -> np.ndarray:
+    """``value`` as a finite float array of ``shape``, or the matching InvalidInputError."""
+    matrix = as_array(value, name, str(shape))
+    if matrix.shape != shape:
+        raise ShapeError(name, str(shape), matrix.shape)
+    matrix = matrix.astype(float)
+    check_entries(matrix, name)
+    return matrix
+
+
 def pose_distance(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
     """(|p_a - p_b| in m, angle of R_a R_b^T in rad) of two poses (4, 4)."""
+    a, b = _finite_matrix(a, "a", (4, 4)), _finite_matrix(b, "b", (4, 4))
     return (
         float(np.linalg.norm(a[:3, 3] - b[:3, 3])),
         float(np.linalg.norm(log_so3(a[:3, :3] @ b[:3, :3].T))),
