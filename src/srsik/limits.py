@@ -297,14 +297,16 @@ def _best_motion(
     if _feasible(a, b, c, np.array([1.0]), np.array([desired]))[0]:
         return 1.0, desired, ()
     upward = np.flatnonzero(a > 0.0)
-    single_mu = desired - b[upward] / (a[upward] * weight)
-    single_kappa = (c[upward] - b[upward] * single_mu) / a[upward]
     first, second = np.triu_indices(rows.size, 1)
-    det = a[first] * b[second] - a[second] * b[first]
-    pairs = det != 0.0
-    first, second, det = first[pairs], second[pairs], det[pairs]
-    pair_kappa = (c[first] * b[second] - c[second] * b[first]) / det
-    pair_mu = (a[first] * c[second] - a[second] * c[first]) / det
+    # Tiny or huge rows can overflow a candidate: it is then infinite and never feasible.
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore", under="ignore"):
+        single_mu = desired - b[upward] / (a[upward] * weight)
+        single_kappa = (c[upward] - b[upward] * single_mu) / a[upward]
+        det = a[first] * b[second] - a[second] * b[first]
+        pairs = det != 0.0
+        first, second, det = first[pairs], second[pairs], det[pairs]
+        pair_kappa = (c[first] * b[second] - c[second] * b[first]) / det
+        pair_mu = (a[first] * c[second] - a[second] * c[first]) / det
     kappas = np.concatenate([single_kappa, pair_kappa])
     mus = np.concatenate([single_mu, pair_mu])
     active = np.concatenate(

@@ -15,15 +15,23 @@ measured (:mod:`srsik.metrics`).
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik._validation import as_vector, check_arm, check_real
+from srsik._validation import (
+    as_array,
+    as_pose,
+    as_vector,
+    check_arm,
+    check_entries,
+    check_real,
+)
 from srsik.arm import SRSArm
-from srsik.exceptions import InvalidInputError, InvalidParameterError
+from srsik.exceptions import InvalidInputError, InvalidParameterError, ShapeError
 from srsik.rotations import exp_so3, skew
 
 
@@ -72,7 +80,12 @@ class ConstantTwist:
         frame, m: the flange moved by v s and the wrist-flange lever turned by exp([omega] s)
         (Rodrigues), so a solver-independent wrist path (e.g. for srsik.boundary). With a tool
         the twist and ``start_pose`` are the TCP's and the lever is wrist-TCP."""
-        s = np.atleast_1d(np.asarray(s, dtype=float))
+        check_arm(arm)
+        s = np.atleast_1d(as_array(s, "s", "() or (N,)")).astype(float)
+        if s.ndim != 1:
+            raise ShapeError("s", "() or (N,)", s.shape)
+        check_entries(s, "s")
+        start_pose = as_pose(start_pose, "start_pose")
         velocity, omega = self.twist[:3], self.twist[3:]
         lever0 = start_pose[:3, 3] - arm.wrist_center_from_tcp(start_pose)  # wrist -> TCP
         rate = float(np.linalg.norm(omega))
@@ -191,7 +204,8 @@ class CircularWristPath:
         self.gamma_start = check_real(gamma_start, "gamma_start", minimum=-math.inf)
         self.gamma_end = check_real(gamma_end, "gamma_end", minimum=-math.inf)
         self.duration = check_real(duration, "duration", minimum=0.0)
-        if s4_sign not in (1, -1) or isinstance(s4_sign, bool):
+        sign: object = s4_sign  # any object may come in: checked before the tuple test
+        if isinstance(sign, bool) or not isinstance(sign, numbers.Integral) or sign not in (1, -1):
             raise InvalidParameterError("s4_sign", s4_sign, "must be +1 or -1")
         self.s4_sign = int(s4_sign)
         self.as_twist = bool(as_twist)
