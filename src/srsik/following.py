@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike
 from tqdm import tqdm
 
 from srsik import compiled
+from srsik._events import _root_bracket_end
 from srsik._validation import as_vector, check_integer, check_real
 from srsik.arm import SRSArm
 from srsik.boundary import (
@@ -80,42 +81,6 @@ POLICIES = ("reflect", "hold", "pass")
 
 #: Events (path ends, a waiting corner, joints of a CompositePath) one step may split at.
 MAX_SPLITS = 64
-
-
-def _root_bracket_end(
-    function: Callable[[float], float],
-    low: float,
-    high: float,
-    f_low: float,
-    f_high: float,
-    *,
-    width: float,
-    tolerance: float | None = None,
-) -> float:
-    """Regula falsi (Illinois) on a sign change of ``function`` in [low, high]: the end of the
-    final bracket on ``f_high``'s side (the first point known past the root) once the bracket
-    is narrower than ``width``, or a point where |function| <= ``tolerance``."""
-    side = 0
-    for _ in range(60):
-        if high - low <= width:
-            break
-        middle = (low * f_high - high * f_low) / (f_high - f_low)
-        if not low < middle < high:
-            middle = 0.5 * (low + high)
-        f_middle = function(middle)
-        if tolerance is not None and abs(f_middle) <= tolerance:
-            return middle
-        if (f_middle > 0.0) == (f_low > 0.0):
-            low, f_low = middle, f_middle
-            if side == -1:
-                f_high *= 0.5  # Illinois: the end that stays is halved
-            side = -1
-        else:
-            high, f_high = middle, f_middle
-            if side == 1:
-                f_low *= 0.5
-            side = 1
-    return high
 
 
 def _s4(arm: SRSArm, q: np.ndarray) -> float:

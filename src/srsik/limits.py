@@ -219,3 +219,36 @@ def _best_scale(
     mu_low = float(np.max((low_bound - kappa * tm) / nm))
     mu_high = float(np.min((high_bound - kappa * tm) / nm))
     return kappa, mu_low, max(mu_low, mu_high), tuple(binding)
+
+
+def bound_pattern(
+    arm: SRSArm, q: np.ndarray, rates: np.ndarray, policy: LimitPolicy
+) -> tuple[int, ...]:
+    """Which rate bound each joint is on at robot angles q with joint rates ``rates`` (rad/s).
+
+    Per joint: 0 strictly inside its bounds; +1 / -1 on the upper / lower bound where the
+    velocity limit sets it, +2 / -2 where the position term (``position_gain`` times the
+    distance left) sets it, +3 / -3 where that bound is 0 (at or past the position limit).
+    "On" means within 1e-9 (relative, at least 1e-9 rad/s) of the bound. The pattern is
+    constant while the limits' active set is, and changes where a joint reaches or leaves a
+    bound or a bound changes its form, i.e. where the joint rates can have a kink or a jump in
+    q: an integrator that splits its step there keeps its order. () without limits.
+    """
+    bounds = rate_bounds(arm, q, policy)
+    if bounds is None:
+        return ()
+    lower, upper = bounds
+    n = rates.shape[0]
+    speeds = arm.max_joint_rates
+    speed = np.full(n, math.inf) if speeds is None else speeds[:n]
+    pattern = []
+    for i in range(n):
+        rate = float(rates[i])
+        for sign, bound in ((1, float(upper[i])), (-1, float(lower[i]))):
+            if abs(rate - bound) <= 1e-9 * max(1.0, abs(bound)):
+                form = 3 if bound == 0.0 else 1 if abs(bound) == speed[i] else 2
+                pattern.append(sign * form)
+                break
+        else:
+            pattern.append(0)
+    return tuple(pattern)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import csv
 import json
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,15 +22,22 @@ import numpy as np
 from numpy.typing import ArrayLike
 from tqdm import tqdm
 
+from srsik._events import _root_bracket_end
 from srsik._validation import as_vector, check_real
 from srsik.arm import SRSArm
 from srsik.exceptions import InvalidParameterError, UnsupportedConfigurationError
+from srsik.limits import LimitPolicy, bound_pattern
 from srsik.paths import Command, CommandSample
 from srsik.solvers.base import Solution, Solver
 
 METHODS = ("rk4", "euler")
 #: Default joint rate (rad/s) above which a run is stopped as diverged.
 MAX_JOINT_RATE = 1e3
+
+#: Limit events (a joint reaching or leaving a rate bound) one step may be split at.
+MAX_LIMIT_SPLITS = 16
+#: A limit event is located to this fraction of the step (bisection on the sub-step length).
+LIMIT_EVENT_WIDTH = 1e-10
 
 #: Per-sample measures recorded from ``Solution.measures`` (positioning runs have no s6, c5).
 MEASURE_FIELDS = ("s4", "r_s", "boundary_distance", "s2", "c3", "shoulder_index", "s6", "c5")
@@ -333,6 +340,7 @@ def simulate(
     *,
     max_joint_rate: float = MAX_JOINT_RATE,
     progress: bool = True,
+    limit_events: bool = True,
 ) -> Trajectory:
     """Integrate q' = solver.solve(q, command(t, q)).qdot from q0 for ``duration`` seconds.
 
@@ -346,6 +354,13 @@ def simulate(
         max_joint_rate: Stop the run as ``"diverged"`` when any joint rate (at any RK stage)
             exceeds this, rad/s.
         progress: Show a progress bar (tqdm) if the run takes longer than about a second.
+        limit_events: With RK4 on an arm with joint limits, split a step where a joint reaches
+            or leaves a rate bound (:func:`srsik.limits.bound_pattern` changes): the rates
+            have a kink or a jump there, and RK4 across it is only first or second order. The
+            point is located by bisection on the sub-step length (to 1e-10 of the step) and
+            RK4 restarts from it; the samples stay on the dt grid. A limit set that switches
+            back and forth at once (the rates pointing into a switching surface from both
+            sides) is not split (see ``docs/derivation.md``). False: plain RK4.
 
     Returns:
         The recorded :class:`Trajectory`, one sample per step plus the final state.
@@ -391,22 +406,40 @@ def simulate(
         disable=not progress,
         leave=False,
     )
+
+    def rk4(t: float, x: np.ndarray, h: float, k1: np.ndarray) -> np.ndarray:
+        k2 = rates(t + 0.5 * h, x + 0.5 * h * k1)
+        k3 = rates(t + 0.5 * h, x + 0.5 * h * k2)
+        k4 = rates(t + h, x + h * k3)
+        return x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    policy = _limit_policy(solver) if limit_events and method == "rk4" else None
+    events = None if policy is None else _LimitEvents(policy, evaluate, check, rk4)
+    # The solution at the end of a located step is the next sample's: (t, q, solution, command).
+    ahead: tuple[float, np.ndarray, Solution, np.ndarray] | None = None
+
+    def sample(t: float, x: np.ndarray) -> tuple[Solution, np.ndarray]:
+        if ahead is not None and ahead[0] == t and ahead[1] is x:
+            return ahead[2], ahead[3]
+        return evaluate(t, x)
+
     try:
-        for t, h in _steps(duration, dt):
+        for k, (t, h) in enumerate(_steps(duration, dt)):
             # The k1 stage is the recorded sample (recorded before it is checked, so a run
             # always holds at least its first state).
-            solution, commanded = evaluate(t, q)
+            solution, commanded = sample(t, q)
             recorder.add(t, commanded, solution)
             k1 = check(solution, t)
             if method == "euler":
                 q = q + h * k1
+            elif events is None:
+                q = rk4(t, q, h, k1)
             else:
-                k2 = rates(t + 0.5 * h, q + 0.5 * h * k1)
-                k3 = rates(t + 0.5 * h, q + 0.5 * h * k2)
-                k4 = rates(t + h, q + h * k3)
-                q = q + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                t_next = min((k + 1) * dt, duration)  # where the next sample is evaluated
+                q, end, end_command = events.step(t, q, h, solution, t_next)
+                ahead = (t_next, q, end, end_command)
             bar.update()
-        solution, commanded = evaluate(duration, q)
+        solution, commanded = sample(duration, q)
         recorder.add(duration, commanded, solution)
     except _Diverged as error:
         status, stop_rate, stop_time = "diverged", error.rate, error.t
@@ -424,3 +457,119 @@ def simulate(
 class _Diverged(Exception):
     def __init__(self, rate: float, t: float) -> None:
         self.rate, self.t = rate, t
+
+
+def _limit_policy(solver: Solver) -> LimitPolicy | None:
+    """The solver's limit policy if it acts (an arm with position or velocity limits)."""
+    policy, arm = getattr(solver, "limits", None), getattr(solver, "arm", None)
+    if not isinstance(policy, LimitPolicy) or not isinstance(arm, SRSArm):
+        return None
+    if arm.position_limits is None and arm.velocity_limits is None:
+        return None
+    return policy
+
+
+_Signature = tuple[tuple[int, ...], tuple[int, ...], bool]
+
+
+class _LimitEvents:
+    """RK4 steps split where the joint limits' active set changes (``simulate``'s
+    ``limit_events``).
+
+    The active set of a solution is its signature: the joints that bound kappa, which rate
+    bound each joint is on (:func:`srsik.limits.bound_pattern`) and whether the avoidance
+    self-motion is at its speed. Inside a step over which it is constant the rates are smooth
+    in q and RK4 keeps its order. When the solution at the step's end has another signature,
+    the sub-step length at which it changes is bisected (two-valued regula falsi, the
+    integrators' one root finder), the state is taken just past it, and RK4 restarts there
+    with fresh rates for the rest of the step.
+
+    A change undone at once (the next change, back to the previous signature, located within
+    1e-6 of the step) is a switching surface the rates point into from both sides: the exact
+    motion slides along it and no split restores the order, so the two signatures are marked
+    and steps between them run plain RK4 until the signature has stayed put for three steps.
+    """
+
+    def __init__(
+        self,
+        policy: LimitPolicy,
+        evaluate: Callable[[float, np.ndarray], tuple[Solution, np.ndarray]],
+        check: Callable[[Solution, float], np.ndarray],
+        rk4: Callable[[float, np.ndarray, float, np.ndarray], np.ndarray],
+    ) -> None:
+        self.policy, self.evaluate, self.check, self.rk4 = policy, evaluate, check, rk4
+        self.last: tuple[_Signature, _Signature, float] | None = None  # last located change
+        self.chattering: set[_Signature] = set()
+        self.quiet = 0  # steps in a row without a change
+        self.splits = 0  # located changes (for the measurements in the docs)
+
+    def signature(self, solution: Solution) -> _Signature:
+        limits = solution.limits
+        pattern = bound_pattern(solution.arm, solution.q, solution.qdot, self.policy)
+        speed = self.policy.self_motion_speed
+        saturated = speed > 0.0 and abs(limits.self_motion_rate) == speed
+        return limits.limiting_joints, pattern, saturated
+
+    def step(
+        self, t: float, q: np.ndarray, h: float, solution: Solution, t_next: float
+    ) -> tuple[np.ndarray, Solution, np.ndarray]:
+        """One RK4 step of length h from (t, q), whose solution is ``solution``; returns the
+        state at its end and the solution and command there (evaluated at ``t_next``)."""
+        evaluate, check, rk4 = self.evaluate, self.check, self.rk4
+        start, k1, before = t, check(solution, t), self.signature(solution)
+        for _ in range(MAX_LIMIT_SPLITS):
+            remaining = h - (start - t)
+            q_end = rk4(start, q, remaining, k1)
+            end, end_command = evaluate(t_next, q_end)
+            after = self.signature(end)
+            if after == before:
+                self.quiet += 1
+                if self.quiet >= 3:
+                    self.chattering.clear()
+                return q_end, end, end_command
+            self.quiet = 0
+            if before in self.chattering and after in self.chattering:
+                return q_end, end, end_command
+            found = self._locate(start, q, remaining, k1, before, LIMIT_EVENT_WIDTH * h)
+            if found is None:  # the change is at the step's very end: the next step's start
+                return q_end, end, end_command
+            length, q, solution = found
+            start += length
+            after = self.signature(solution)
+            self.splits += 1
+            last, self.last = self.last, (before, after, start)
+            if last is not None and last[:2] == (after, before) and start - last[2] <= 1e-6 * h:
+                self.chattering |= {before, after}
+            k1, before = check(solution, start), after
+            if h - (start - t) <= LIMIT_EVENT_WIDTH * h:
+                break
+        # Too many changes in one step (or the last one at its end): finish it plainly.
+        q_end = rk4(start, q, h - (start - t), k1)
+        end, end_command = evaluate(t_next, q_end)
+        return q_end, end, end_command
+
+    def _locate(
+        self,
+        start: float,
+        q: np.ndarray,
+        length: float,
+        k1: np.ndarray,
+        before: _Signature,
+        width: float,
+    ) -> tuple[float, np.ndarray, Solution] | None:
+        """The sub-step length (0, length) just past which (within ``width``) the signature
+        first differs from ``before``, with the state and solution there; None if that is
+        within ``width`` of ``length`` itself."""
+        tried: dict[float, tuple[np.ndarray, Solution]] = {}
+
+        def changed(sub: float) -> float:
+            x = self.rk4(start, q, sub, k1)
+            found = self.evaluate(start + sub, x)[0]
+            self.check(found, start + sub)
+            tried[sub] = (x, found)
+            return 1.0 if self.signature(found) == before else -1.0
+
+        sub = _root_bracket_end(changed, 0.0, length, 1.0, -1.0, width=width)
+        if sub not in tried:
+            return None
+        return (sub, *tried[sub])
