@@ -466,3 +466,20 @@ def test_a_tangent_contact_at_the_end_of_a_path_defined_only_on_its_range():
         run = follower.run(q0, arc.s_end / 0.2 + 0.1, dt=2e-3)
         assert np.all(run.scale == 1.0) and run.s[-1] == pytest.approx(arc.s_end, abs=1e-12)
         assert run.position_error.max() < 1e-8
+
+
+def test_a_reflection_is_stamped_at_the_located_crossing():
+    """A line leaving the workspace at dt = 4 ms where the crossing search lands on S4 = +0.0
+    exactly: the reflection is stamped where S4 changes sign (the samples' S4 interpolated
+    linearly agrees to 1e-9 s), not at the next sample (2 ms later)."""
+    direction = np.array([0.32068649, 0.5409631, -0.77750826])
+    path, q0 = following_cases.exit_line(ARM, direction, depth=0.17489935311757648)
+    follower = PathFollower(srsik.SingularityConsistentSolver(ARM), path, 0.2898268817821439)
+    dt = 4e-3
+    run = follower.run(q0, 2.79, dt=dt, progress=False)
+    assert [e.kind for e in run.events] == ["reflect"]
+    s4, t = run.elbow_index, run.time
+    k = int(np.flatnonzero(s4[:-1] * s4[1:] < 0.0)[0])
+    crossing = t[k] + dt * s4[k] / (s4[k] - s4[k + 1])
+    assert run.events[0].time == pytest.approx(crossing, abs=1e-7)
+    assert run.scale[k + 1] < 0.0 and run.s[-1] == 0.0  # reflected, back at the start

@@ -169,3 +169,116 @@ def test_a_run_diverging_at_once_still_holds_its_first_state(paper_arm):
         progress=False,
     )
     assert run.status == "diverged" and len(run) == 1 and run.stop_time == 0.0
+
+
+# ---------------------------------------------------------------- joint limits inside a step
+IIWA = srsik.SRSArm.kuka_iiwa14()
+Q_A = np.radians([70.0, 20.0, 20.0, 50.0, 50.0, 20.0, 0.0])  # experiment A's start
+TWIST_A = np.array([0.0, 0.4, 0.0, 0.2, 0.0, 0.0])
+
+
+def _iiwa_solver(reflected: bool) -> srsik.SingularityConsistentSolver:
+    """The SC solver on the iiwa 14 (its limits) whose scale at Q_A is -1 (reflected) or +1;
+    chosen by that effect, not by the value of elbow_sign."""
+    for sign in (1, -1):
+        solver = srsik.SingularityConsistentSolver(IIWA, elbow_sign=sign)
+        if (solver.solve(Q_A, TWIST_A).scale < 0.0) == reflected:
+            return solver
+    raise AssertionError("no elbow branch with that scale")
+
+
+class _Counting:
+    """A solver wrapper that counts its solves."""
+
+    def __init__(self, solver: srsik.SingularityConsistentSolver) -> None:
+        self.solver, self.arm, self.limits, self.name = solver, solver.arm, solver.limits, "c"
+        self.calls = 0
+
+    def solve(self, q, twist):
+        self.calls += 1
+        return self.solver.solve(q, twist)
+
+
+def test_rk4_keeps_its_order_while_joint_limits_switch():
+    """Experiment A's twist on the iiwa 14 for 2.5 s: the joint limits' active set changes
+    several times (kappa leaves and reaches 1, the binding pair changes, and at S6 = 0 two
+    joint rates jump by 3 rad/s). Against an independent adaptive integrator (DOP853, tolerance
+    1e-12) RK4 with the located limit events is fourth order; plain RK4 is not."""
+    from scipy.integrate import solve_ivp
+
+    solver = _iiwa_solver(reflected=True)
+    reference = solve_ivp(
+        lambda t, q: solver.solve(q, TWIST_A).qdot,
+        (0.0, 2.5),
+        Q_A,
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+    ).y[:, -1]
+    command = ConstantTwist(TWIST_A)
+
+    def error(dt: float, located: bool) -> float:
+        run = simulate(solver, Q_A, command, 2.5, dt, progress=False, limit_events=located)
+        assert run.completed
+        return float(np.linalg.norm(run.q[-1] - reference))
+
+    run = simulate(solver, Q_A, command, 2.5, 4e-3, progress=False)
+    binding = {solver.solve(q, TWIST_A).limits.limiting_joints for q in run.q}
+    assert len(binding) >= 4 and run.limit_active.any() and not run.limit_active.all()
+    located = [error(dt, True) for dt in (4e-3, 2e-3)]
+    assert located[0] < 1e-8 and located[1] < 1e-9
+    assert located[0] / located[1] > 8.0  # third order or better
+    assert error(2e-3, False) > 100.0 * located[1]
+
+
+def test_limit_events_keep_the_samples_on_the_grid_and_the_rows_the_solver_s():
+    solver = _iiwa_solver(reflected=True)
+    command = ConstantTwist(TWIST_A)
+    run = simulate(solver, Q_A, command, 0.6, 4e-3, progress=False)
+    plain = simulate(solver, Q_A, command, 0.6, 4e-3, progress=False, limit_events=False)
+    assert np.array_equal(run.time, plain.time)
+    assert not np.array_equal(run.q[-1], plain.q[-1])  # kappa leaves 1 at 0.49 s
+    for k in (0, 100, 122, 123, 150):
+        solution = solver.solve(run.q[k], TWIST_A)
+        assert np.array_equal(run.qdot[k], solution.qdot)
+        assert run.limit_scale[k] == solution.limits.velocity_scale
+
+
+class _SlidingLimit:
+    """Joint 1 driven towards 0.3 rad from both sides at 0.5 rad/s, "limited" above 0.3 rad:
+    the rates switch on the surface q1 = 0.3 and point into it from both sides (the exact
+    motion reaches it at 0.6 s and stays)."""
+
+    def __init__(self, arm: srsik.SRSArm) -> None:
+        self.arm, self.limits, self.name, self.calls = arm, srsik.LimitPolicy(), "sliding", 0
+
+    def solve(self, q, twist):
+        self.calls += 1
+        above = q[0] > 0.3
+        qdot = np.zeros(7)
+        qdot[0] = -0.5 if above else 0.5
+        return srsik.Solution(
+            qdot=qdot,
+            scale=1.0,
+            command=np.asarray(twist, dtype=float),
+            measures=srsik.singularity_measures(self.arm, q),
+            method="sliding",
+            arm=self.arm,
+            q=q,
+            limits=srsik.LimitStatus(0.5 if above else 1.0, (0,) if above else ()),
+        )
+
+
+def test_a_limit_switch_undone_at_once_is_not_chased():
+    """A switching surface the rates point into from both sides (a sliding motion no split can
+    make smooth): the steps do not chase it (each restart would cross it back at once), a step
+    costs what plain RK4 costs plus a few located events, and the state stays within one
+    step's motion of the surface."""
+    solver = _SlidingLimit(IIWA)
+    q0 = np.array([0.0, 0.3, 0.2, -0.5, 0.1, 0.4, 0.0])
+    run = simulate(solver, q0, lambda t, q: np.zeros(6), 2.0, 4e-3, progress=False)
+    assert run.completed and np.abs(run.q[200:, 0] - 0.3).max() <= 0.5 * 4e-3
+    assert solver.calls < 6 * (len(run) - 1)
+    plain = _SlidingLimit(IIWA)  # plain RK4: 4 solves a step and the final sample
+    simulate(plain, q0, lambda t, q: np.zeros(6), 2.0, 4e-3, progress=False, limit_events=False)
+    assert plain.calls == 4 * (len(run) - 1) + 1

@@ -358,9 +358,7 @@ def simulate(
             or leaves a rate bound (:func:`srsik.limits.bound_pattern` changes): the rates
             have a kink or a jump there, and RK4 across it is only first or second order. The
             point is located by bisection on the sub-step length (to 1e-10 of the step) and
-            RK4 restarts from it; the samples stay on the dt grid. A limit set that switches
-            back and forth at once (the rates pointing into a switching surface from both
-            sides) is not split (see ``docs/derivation.md``). False: plain RK4.
+            RK4 restarts from it; the samples stay on the dt grid. False: plain RK4.
 
     Returns:
         The recorded :class:`Trajectory`, one sample per step plus the final state.
@@ -484,10 +482,9 @@ class _LimitEvents:
     integrators' one root finder), the state is taken just past it, and RK4 restarts there
     with fresh rates for the rest of the step.
 
-    A change undone at once (the next change, back to the previous signature, located within
-    1e-6 of the step) is a switching surface the rates point into from both sides: the exact
-    motion slides along it and no split restores the order, so the two signatures are marked
-    and steps between them run plain RK4 until the signature has stayed put for three steps.
+    Where the rates point into a switching surface from both sides (the exact motion slides
+    along it) no split restores the order; there RK4's stages straddle the surface and its
+    samples settle next to it, and each step makes at most ``MAX_LIMIT_SPLITS`` splits.
     """
 
     def __init__(
@@ -498,9 +495,6 @@ class _LimitEvents:
         rk4: Callable[[float, np.ndarray, float, np.ndarray], np.ndarray],
     ) -> None:
         self.policy, self.evaluate, self.check, self.rk4 = policy, evaluate, check, rk4
-        self.last: tuple[_Signature, _Signature, float] | None = None  # last located change
-        self.chattering: set[_Signature] = set()
-        self.quiet = 0  # steps in a row without a change
         self.splits = 0  # located changes (for the measurements in the docs)
 
     def signature(self, solution: Solution) -> _Signature:
@@ -523,24 +517,14 @@ class _LimitEvents:
             end, end_command = evaluate(t_next, q_end)
             after = self.signature(end)
             if after == before:
-                self.quiet += 1
-                if self.quiet >= 3:
-                    self.chattering.clear()
-                return q_end, end, end_command
-            self.quiet = 0
-            if before in self.chattering and after in self.chattering:
                 return q_end, end, end_command
             found = self._locate(start, q, remaining, k1, before, LIMIT_EVENT_WIDTH * h)
             if found is None:  # the change is at the step's very end: the next step's start
                 return q_end, end, end_command
             length, q, solution = found
             start += length
-            after = self.signature(solution)
             self.splits += 1
-            last, self.last = self.last, (before, after, start)
-            if last is not None and last[:2] == (after, before) and start - last[2] <= 1e-6 * h:
-                self.chattering |= {before, after}
-            k1, before = check(solution, start), after
+            k1, before = check(solution, start), self.signature(solution)
             if h - (start - t) <= LIMIT_EVENT_WIDTH * h:
                 break
         # Too many changes in one step (or the last one at its end): finish it plainly.
