@@ -483,3 +483,26 @@ def test_a_reflection_is_stamped_at_the_located_crossing():
     crossing = t[k] + dt * s4[k] / (s4[k] - s4[k + 1])
     assert run.events[0].time == pytest.approx(crossing, abs=1e-7)
     assert run.scale[k + 1] < 0.0 and run.s[-1] == 0.0  # reflected, back at the start
+
+
+def test_on_the_iiwa_the_follower_keeps_its_order_while_its_limits_switch():
+    """The iiwa tangent circle at 1 m/s: kappa leaves 1, the binding joints change and kappa
+    returns to 1 during the run. With the steps split where the limits' active set changes
+    the joint angles converge at fourth order (errors at dt = 4 and 2 ms against 1 ms); RK4
+    across those changes is second order."""
+    arm = srsik.SRSArm.kuka_iiwa14()
+    path, q0 = following_cases.tangent_circle(
+        arm, 0.25, [0.5, 0.3, 0.8], [0.3, -1.0, 0.2], angle_before=1.0, angle_after=1.0
+    )
+    follower = PathFollower(srsik.SingularityConsistentSolver(arm), path, 1.0)
+
+    def errors(follower: PathFollower) -> list[float]:
+        runs = [follower.run(q0, 1.5, dt=dt, progress=False) for dt in (4e-3, 2e-3, 1e-3)]
+        assert all(run.scale.min() < 0.5 for run in runs)  # the limits bind
+        return [float(np.abs(run.q[-1] - runs[-1].q[-1]).max()) for run in runs[:2]]
+
+    located = errors(follower)
+    assert located[0] < 1e-8 and located[0] / located[1] > 10.0
+    follower._limit_policy = None  # RK4 straight across the changes
+    plain = errors(follower)
+    assert plain[0] / plain[1] < 6.0 and plain[1] > 100.0 * located[1]

@@ -38,7 +38,14 @@ from numpy.typing import ArrayLike
 from tqdm import tqdm
 
 from srsik import compiled
-from srsik._events import _root_bracket_end
+from srsik._events import (
+    LIMIT_EVENT_WIDTH,
+    MAX_LIMIT_SPLITS,
+    LimitSignature,
+    _root_bracket_end,
+    limit_policy,
+    limit_signature,
+)
 from srsik._validation import as_vector, check_integer, check_real
 from srsik.arm import SRSArm
 from srsik.boundary import (
@@ -60,6 +67,7 @@ from srsik.flange_paths import (
 )
 from srsik.rotations import cross, log_so3
 from srsik.scaling import region_threshold
+from srsik.solvers.base import Solution
 from srsik.solvers.singularity_consistent import SingularityConsistentSolver
 
 __all__ = [
@@ -183,6 +191,10 @@ class _Mode:
     segment: int | None = None  # a CompositePath's segment the step reads (continued past it)
 
 
+#: rates() at a state (q, s), with its solution: (q, s, (qdot, s-dot, scale), solution).
+_Ahead = tuple[np.ndarray, float, tuple[np.ndarray, float, float], Solution | None]
+
+
 class PathFollower:
     """Closed-loop following of a flange path through the elbow boundary (module docstring).
 
@@ -248,6 +260,12 @@ class PathFollower:
             **options,  # type: ignore[arg-type]
         )
         self.threshold = region_threshold(solver.n)
+        # The limits' active set is located inside a step where it changes (as in simulate).
+        self._limit_policy = limit_policy(solver)
+        self._solved: Solution | None = None  # the solution of the last rates() call
+        # rates() at the end of a step, already evaluated by the limit split: (q, s, rates,
+        # solution), for the next sample in the same mode.
+        self._ahead: _Ahead | None = None
         self._flange_pose = compiled.flange_pose_function(self.arm, solver.backend)
         for end in (path.s_start, path.s_end):
             check_pose(path.pose(end), f"path.pose({end:g})")
@@ -353,6 +371,7 @@ class PathFollower:
             # sign(b) keeps the correction stabilising when the motion runs reflected (b < 0).
             feedback = self.gain * (1.0 if b >= 0.0 else -1.0) * error
             solution = solver.solve(q, speed * tangent + feedback)
+            self._solved = solution
             s_rate = solution.scale * speed
             if mode.ends and clamp is not None and s >= clamp and s_rate > 0.0:
                 s_rate = 0.0  # at the corner: wait there until the elbow has crossed
@@ -373,6 +392,7 @@ class PathFollower:
         solution = self._path_factor.solve(
             q, s_rate * tangent + feedback, radial_velocity_over_s4=ratio
         )
+        self._solved = solution
         return solution.qdot, solution.scale * s_rate, direction * solution.scale
 
     def _radial_feedback_over_s4(
@@ -602,6 +622,71 @@ class PathFollower:
             return q, s
         return self._advance(q, s, h - high, self.rates(q, s, mode)[:2], mode)
 
+    def _limit_state(self) -> LimitSignature | None:
+        """The limits' active set of the last rates() call, or None without limits."""
+        if self._limit_policy is None or self._solved is None:
+            return None
+        return limit_signature(self._solved, self._limit_policy)
+
+    def _limit_split(
+        self,
+        q: np.ndarray,
+        s: float,
+        h: float,
+        k1: tuple[np.ndarray, float],
+        mode: _Mode,
+        before: LimitSignature,
+        q_next: np.ndarray,
+        s_next: float,
+    ) -> tuple[np.ndarray, float]:
+        """The step (q, s) -> (q_next, s_next) of length h, split where the joint limits'
+        active set changes inside it (as ``simulate`` does: bisection on the sub-step length
+        to 1e-10 of the step, RK4 restarted just past the change with fresh rates)."""
+        remaining = h
+        for _ in range(MAX_LIMIT_SPLITS):
+            rates = self.rates(q_next, s_next, mode)
+            if self._limit_state() == before:
+                self._ahead = (q_next, s_next, rates, self._solved)  # the next sample's
+                return q_next, s_next
+            found = self._locate_limit(q, s, k1, mode, before, remaining, LIMIT_EVENT_WIDTH * h)
+            if found is None:  # at the step's very end: the next step starts there
+                return q_next, s_next
+            length, q, s, k1, before = found
+            remaining -= length
+            if remaining <= LIMIT_EVENT_WIDTH * h:
+                return q, s
+            q_next, s_next = self._advance(q, s, remaining, k1, mode)
+        return q_next, s_next
+
+    def _locate_limit(
+        self,
+        q: np.ndarray,
+        s: float,
+        k1: tuple[np.ndarray, float],
+        mode: _Mode,
+        before: LimitSignature,
+        length: float,
+        width: float,
+    ) -> tuple[float, np.ndarray, float, tuple[np.ndarray, float], LimitSignature] | None:
+        """The sub-step length (0, length) just past which (within ``width``) the limits'
+        active set first differs from ``before``, with (q, s), the rates and the active set
+        there; None if that is within ``width`` of ``length`` itself."""
+        tried: dict[float, tuple[np.ndarray, float, tuple[np.ndarray, float], LimitSignature]]
+        tried = {}
+
+        def changed(sub: float) -> float:
+            x, y = self._advance(q, s, sub, k1, mode)
+            rates = self.rates(x, y, mode)[:2]
+            signature = self._limit_state()
+            assert signature is not None
+            tried[sub] = (x, y, rates, signature)
+            return 1.0 if signature == before else -1.0
+
+        sub = _root_bracket_end(changed, 0.0, length, 1.0, -1.0, width=width)
+        if sub not in tried:
+            return None
+        return (sub, *tried[sub])
+
     def _nearest_contact(self, s: float) -> float | None:
         degenerate = [c.s for c in self.contacts if c.kind != "tangent"]
         return min(degenerate, key=lambda c: abs(c - s)) if degenerate else None
@@ -645,7 +730,11 @@ class PathFollower:
             for k in range(steps + 1):
                 t = min(k * dt, duration)
                 if not mode.held:
-                    qdot, s_rate, b = self.rates(q, s, mode)
+                    ahead, self._ahead = self._ahead, None
+                    if ahead is not None and ahead[0] is q and ahead[1] == s:
+                        (qdot, s_rate, b), self._solved = ahead[2], ahead[3]
+                    else:
+                        qdot, s_rate, b = self.rates(q, s, mode)
                     s_new, changed = self._update_mode(mode, q, s, b, t, events)
                     if changed and not mode.held:
                         s = s_new
@@ -663,9 +752,14 @@ class PathFollower:
                     continue  # held: q and s stay
                 h = min(dt, duration - t)
                 first_stage = (qdot, s_rate)
+                before = self._limit_state()
                 q_next, s_next = self._advance(q, s, h, first_stage, mode)
                 if mode.window is None and _s4(self.arm, q_next) * _s4(self.arm, q) < 0.0:
                     q_next, s_next = self._through_crossing(q, s, h, first_stage, mode, t, events)
+                elif before is not None:
+                    q_next, s_next = self._limit_split(
+                        q, s, h, first_stage, mode, before, q_next, s_next
+                    )
                 q, s = q_next, s_next
         finally:
             bar.close()

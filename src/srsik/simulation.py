@@ -22,22 +22,24 @@ import numpy as np
 from numpy.typing import ArrayLike
 from tqdm import tqdm
 
-from srsik._events import _root_bracket_end
+from srsik._events import (
+    LIMIT_EVENT_WIDTH,
+    MAX_LIMIT_SPLITS,
+    LimitSignature,
+    _root_bracket_end,
+    limit_policy,
+    limit_signature,
+)
 from srsik._validation import as_vector, check_real
 from srsik.arm import SRSArm
 from srsik.exceptions import InvalidParameterError, UnsupportedConfigurationError
-from srsik.limits import LimitPolicy, bound_pattern
+from srsik.limits import LimitPolicy
 from srsik.paths import Command, CommandSample
 from srsik.solvers.base import Solution, Solver
 
 METHODS = ("rk4", "euler")
 #: Default joint rate (rad/s) above which a run is stopped as diverged.
 MAX_JOINT_RATE = 1e3
-
-#: Limit events (a joint reaching or leaving a rate bound) one step may be split at.
-MAX_LIMIT_SPLITS = 16
-#: A limit event is located to this fraction of the step (bisection on the sub-step length).
-LIMIT_EVENT_WIDTH = 1e-10
 
 #: Per-sample measures recorded from ``Solution.measures`` (positioning runs have no s6, c5).
 MEASURE_FIELDS = ("s4", "r_s", "boundary_distance", "s2", "c3", "shoulder_index", "s6", "c5")
@@ -411,7 +413,7 @@ def simulate(
         k4 = rates(t + h, x + h * k3)
         return x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
-    policy = _limit_policy(solver) if limit_events and method == "rk4" else None
+    policy = limit_policy(solver) if limit_events and method == "rk4" else None
     events = None if policy is None else _LimitEvents(policy, evaluate, check, rk4)
     # The solution at the end of a located step is the next sample's: (t, q, solution, command).
     ahead: tuple[float, np.ndarray, Solution, np.ndarray] | None = None
@@ -457,30 +459,16 @@ class _Diverged(Exception):
         self.rate, self.t = rate, t
 
 
-def _limit_policy(solver: Solver) -> LimitPolicy | None:
-    """The solver's limit policy if it acts (an arm with position or velocity limits)."""
-    policy, arm = getattr(solver, "limits", None), getattr(solver, "arm", None)
-    if not isinstance(policy, LimitPolicy) or not isinstance(arm, SRSArm):
-        return None
-    if arm.position_limits is None and arm.velocity_limits is None:
-        return None
-    return policy
-
-
-_Signature = tuple[tuple[int, ...], tuple[int, ...], bool]
-
-
 class _LimitEvents:
     """RK4 steps split where the joint limits' active set changes (``simulate``'s
     ``limit_events``).
 
-    The active set of a solution is its signature: the joints that bound kappa, which rate
-    bound each joint is on (:func:`srsik.limits.bound_pattern`) and whether the avoidance
-    self-motion is at its speed. Inside a step over which it is constant the rates are smooth
-    in q and RK4 keeps its order. When the solution at the step's end has another signature,
-    the sub-step length at which it changes is bisected (two-valued regula falsi, the
-    integrators' one root finder), the state is taken just past it, and RK4 restarts there
-    with fresh rates for the rest of the step.
+    The active set of a solution is its signature (:func:`srsik._events.limit_signature`).
+    Inside a step over which it is constant the rates are smooth in q and RK4 keeps its
+    order. When the solution at the step's end has another signature, the sub-step length at
+    which it changes is bisected (two-valued regula falsi, the integrators' one root finder),
+    the state is taken just past it, and RK4 restarts there with fresh rates for the rest of
+    the step.
 
     Where the rates point into a switching surface from both sides (the exact motion slides
     along it) no split restores the order; there RK4's stages straddle the surface and its
@@ -497,12 +485,8 @@ class _LimitEvents:
         self.policy, self.evaluate, self.check, self.rk4 = policy, evaluate, check, rk4
         self.splits = 0  # located changes (for the measurements in the docs)
 
-    def signature(self, solution: Solution) -> _Signature:
-        limits = solution.limits
-        pattern = bound_pattern(solution.arm, solution.q, solution.qdot, self.policy)
-        speed = self.policy.self_motion_speed
-        saturated = speed > 0.0 and abs(limits.self_motion_rate) == speed
-        return limits.limiting_joints, pattern, saturated
+    def signature(self, solution: Solution) -> LimitSignature:
+        return limit_signature(solution, self.policy)
 
     def step(
         self, t: float, q: np.ndarray, h: float, solution: Solution, t_next: float
@@ -538,7 +522,7 @@ class _LimitEvents:
         q: np.ndarray,
         length: float,
         k1: np.ndarray,
-        before: _Signature,
+        before: LimitSignature,
         width: float,
     ) -> tuple[float, np.ndarray, Solution] | None:
         """The sub-step length (0, length) just past which (within ``width``) the signature
