@@ -269,7 +269,7 @@ class _SlidingLimit:
         )
 
 
-def test_a_limit_switch_undone_at_once_is_not_chased():
+def test_a_sliding_switching_surface_is_not_chased():
     """A switching surface the rates point into from both sides (a sliding motion no split can
     make smooth): the steps do not chase it (each restart would cross it back at once), a step
     costs what plain RK4 costs plus a few located events, and the state stays within one
