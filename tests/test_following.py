@@ -466,3 +466,44 @@ def test_a_tangent_contact_at_the_end_of_a_path_defined_only_on_its_range():
         run = follower.run(q0, arc.s_end / 0.2 + 0.1, dt=2e-3)
         assert np.all(run.scale == 1.0) and run.s[-1] == pytest.approx(arc.s_end, abs=1e-12)
         assert run.position_error.max() < 1e-8
+
+
+def test_a_reflection_is_stamped_at_the_located_crossing():
+    """A line leaving the workspace at dt = 4 ms where the crossing search lands on S4 = +0.0
+    exactly: the reflection is stamped where S4 changes sign (the samples' S4 interpolated
+    linearly agrees to 1e-9 s), not at the next sample (2 ms later)."""
+    direction = np.array([0.32068649, 0.5409631, -0.77750826])
+    path, q0 = following_cases.exit_line(ARM, direction, depth=0.17489935311757648)
+    follower = PathFollower(srsik.SingularityConsistentSolver(ARM), path, 0.2898268817821439)
+    dt = 4e-3
+    run = follower.run(q0, 2.79, dt=dt, progress=False)
+    assert [e.kind for e in run.events] == ["reflect"]
+    s4, t = run.elbow_index, run.time
+    k = int(np.flatnonzero(s4[:-1] * s4[1:] < 0.0)[0])
+    crossing = t[k] + dt * s4[k] / (s4[k] - s4[k + 1])
+    assert run.events[0].time == pytest.approx(crossing, abs=1e-7)
+    assert run.scale[k + 1] < 0.0 and run.s[-1] == 0.0  # reflected, back at the start
+
+
+def test_on_the_iiwa_the_follower_keeps_its_order_while_its_limits_switch():
+    """The iiwa tangent circle at 1 m/s: kappa leaves 1, the binding joints change and kappa
+    returns to 1 during the run. With the steps split where the limits' active set changes
+    the joint angles converge at fourth order (errors at dt = 8, 4 and 2 ms against 0.5 ms:
+    2.7e-10, 1.7e-11, 1.1e-12 rad); RK4 across those changes shows no order (2.5e-6, 1.1e-7,
+    2.2e-7 rad)."""
+    arm = srsik.SRSArm.kuka_iiwa14()
+    path, q0 = following_cases.tangent_circle(
+        arm, 0.25, [0.5, 0.3, 0.8], [0.3, -1.0, 0.2], angle_before=1.0, angle_after=1.0
+    )
+    follower = PathFollower(srsik.SingularityConsistentSolver(arm), path, 1.0)
+
+    def errors(follower: PathFollower) -> list[float]:
+        runs = [follower.run(q0, 1.5, dt=dt, progress=False) for dt in (8e-3, 4e-3, 2e-3, 5e-4)]
+        assert all(run.scale.min() < 0.5 for run in runs)  # the limits bind
+        return [float(np.abs(run.q[-1] - runs[-1].q[-1]).max()) for run in runs[:3]]
+
+    located = errors(follower)
+    assert located[0] < 1e-8 and located[0] / located[1] > 10.0 and located[1] / located[2] > 8.0
+    follower._limit_policy = None  # RK4 straight across the changes
+    plain = errors(follower)
+    assert plain[1] / plain[2] < 4.0 and plain[2] > 100.0 * located[2]

@@ -12,6 +12,7 @@ fails the test.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -144,8 +145,11 @@ def _call(function: Callable[[], object]) -> object:
     return result
 
 
+# Derandomized: the suite (and CI) runs the same examples every time; a longer random search
+# is `SRSIK_FUZZ_EXAMPLES=2000 pytest tests/test_hostile_fuzz.py`.
 FUZZ = settings(
-    max_examples=60,
+    max_examples=int(os.environ.get("SRSIK_FUZZ_EXAMPLES", "60")),
+    derandomize="SRSIK_FUZZ_EXAMPLES" not in os.environ,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
 )

@@ -360,8 +360,10 @@ class SplinePath:
                 "orientations", orientations, f"must have shape (3, 3) or ({len(points)}, 3, 3)"
             )
         for k, rotation in enumerate(rotations):
-            if not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-9) or (
-                np.linalg.det(rotation) < 0.0
+            if (
+                not np.all(np.abs(rotation) <= 1.0 + 1e-9)  # a rotation's entries, before products
+                or not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-9)
+                or np.linalg.det(rotation) < 0.0
             ):
                 raise InvalidParameterError("orientations", orientations, f"[{k}] is no rotation")
         self._first = rotations[0]

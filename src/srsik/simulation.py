@@ -14,7 +14,7 @@ import csv
 import json
 import math
 import zipfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,6 +23,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 from tqdm import tqdm
 
+from srsik._events import (
+    LIMIT_EVENT_WIDTH,
+    MAX_LIMIT_SPLITS,
+    LimitSignature,
+    _root_bracket_end,
+    limit_policy,
+    limit_signature,
+)
 from srsik._validation import as_vector, check_real, check_step_count
 from srsik.arm import SRSArm
 from srsik.exceptions import (
@@ -30,6 +38,7 @@ from srsik.exceptions import (
     TrajectoryFileError,
     UnsupportedConfigurationError,
 )
+from srsik.limits import LimitPolicy
 from srsik.paths import Command, CommandSample
 from srsik.solvers.base import Solution, Solver
 
@@ -385,6 +394,7 @@ def simulate(
     *,
     max_joint_rate: float = MAX_JOINT_RATE,
     progress: bool = True,
+    limit_events: bool = True,
 ) -> Trajectory:
     """Integrate q' = solver.solve(q, command(t, q)).qdot from q0 for ``duration`` seconds.
 
@@ -398,6 +408,11 @@ def simulate(
         max_joint_rate: Stop the run as ``"diverged"`` when any joint rate (at any RK stage)
             exceeds this, rad/s.
         progress: Show a progress bar (tqdm) if the run takes longer than about a second.
+        limit_events: With RK4 on an arm with joint limits, split a step where a joint reaches
+            or leaves a rate bound (:func:`srsik.limits.bound_pattern` changes): the rates
+            have a kink or a jump there, and RK4 across it is only first or second order. The
+            point is located by bisection on the sub-step length (to 1e-10 of the step) and
+            RK4 restarts from it; the samples stay on the dt grid. False: plain RK4.
 
     Returns:
         The recorded :class:`Trajectory`, one sample per step plus the final state.
@@ -454,22 +469,40 @@ def simulate(
         disable=not progress,
         leave=False,
     )
+
+    def rk4(t: float, x: np.ndarray, h: float, k1: np.ndarray) -> np.ndarray:
+        k2 = rates(t + 0.5 * h, x + 0.5 * h * k1)
+        k3 = rates(t + 0.5 * h, x + 0.5 * h * k2)
+        k4 = rates(t + h, x + h * k3)
+        return x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    policy = limit_policy(solver) if limit_events and method == "rk4" else None
+    events = None if policy is None else _LimitEvents(policy, evaluate, check, rk4)
+    # The solution at the end of a located step is the next sample's: (t, q, solution, command).
+    ahead: tuple[float, np.ndarray, Solution, np.ndarray] | None = None
+
+    def sample(t: float, x: np.ndarray) -> tuple[Solution, np.ndarray]:
+        if ahead is not None and ahead[0] == t and ahead[1] is x:
+            return ahead[2], ahead[3]
+        return evaluate(t, x)
+
     try:
-        for t, h in _steps(duration, dt):
+        for k, (t, h) in enumerate(_steps(duration, dt)):
             # The k1 stage is the recorded sample (recorded before it is checked, so a run
             # always holds at least its first state).
-            solution, commanded = evaluate(t, q)
+            solution, commanded = sample(t, q)
             recorder.add(t, commanded, solution)
             k1 = check(solution, t)
             if method == "euler":
                 q = q + h * k1
+            elif events is None:
+                q = rk4(t, q, h, k1)
             else:
-                k2 = rates(t + 0.5 * h, q + 0.5 * h * k1)
-                k3 = rates(t + 0.5 * h, q + 0.5 * h * k2)
-                k4 = rates(t + h, q + h * k3)
-                q = q + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                t_next = min((k + 1) * dt, duration)  # where the next sample is evaluated
+                q, end, end_command = events.step(t, q, h, solution, t_next)
+                ahead = (t_next, q, end, end_command)
             bar.update()
-        solution, commanded = evaluate(duration, q)
+        solution, commanded = sample(duration, q)
         recorder.add(duration, commanded, solution)
     except _Diverged as error:
         status, stop_rate, stop_time = "diverged", error.rate, error.t
@@ -487,3 +520,87 @@ def simulate(
 class _Diverged(Exception):
     def __init__(self, rate: float, t: float) -> None:
         self.rate, self.t = rate, t
+
+
+class _LimitEvents:
+    """RK4 steps split where the joint limits' active set changes (``simulate``'s
+    ``limit_events``).
+
+    The active set of a solution is its signature (:func:`srsik._events.limit_signature`).
+    Inside a step over which it is constant the rates are smooth in q and RK4 keeps its
+    order. When the solution at the step's end has another signature, the sub-step length at
+    which it changes is bisected (two-valued regula falsi, the integrators' one root finder),
+    the state is taken just past it, and RK4 restarts there with fresh rates for the rest of
+    the step.
+
+    Where the rates point into a switching surface from both sides (the exact motion slides
+    along it) no split restores the order; there RK4's stages straddle the surface and its
+    samples settle next to it, and each step makes at most ``MAX_LIMIT_SPLITS`` splits.
+    """
+
+    def __init__(
+        self,
+        policy: LimitPolicy,
+        evaluate: Callable[[float, np.ndarray], tuple[Solution, np.ndarray]],
+        check: Callable[[Solution, float], np.ndarray],
+        rk4: Callable[[float, np.ndarray, float, np.ndarray], np.ndarray],
+    ) -> None:
+        self.policy, self.evaluate, self.check, self.rk4 = policy, evaluate, check, rk4
+        self.splits = 0  # located changes (for the measurements in the docs)
+
+    def signature(self, solution: Solution) -> LimitSignature:
+        return limit_signature(solution, self.policy)
+
+    def step(
+        self, t: float, q: np.ndarray, h: float, solution: Solution, t_next: float
+    ) -> tuple[np.ndarray, Solution, np.ndarray]:
+        """One RK4 step of length h from (t, q), whose solution is ``solution``; returns the
+        state at its end and the solution and command there (evaluated at ``t_next``)."""
+        evaluate, check, rk4 = self.evaluate, self.check, self.rk4
+        start, k1, before = t, check(solution, t), self.signature(solution)
+        for _ in range(MAX_LIMIT_SPLITS):
+            remaining = h - (start - t)
+            q_end = rk4(start, q, remaining, k1)
+            end, end_command = evaluate(t_next, q_end)
+            after = self.signature(end)
+            if after == before:
+                return q_end, end, end_command
+            found = self._locate(start, q, remaining, k1, before, LIMIT_EVENT_WIDTH * h)
+            if found is None:  # the change is at the step's very end: the next step's start
+                return q_end, end, end_command
+            length, q, solution = found
+            start += length
+            self.splits += 1
+            k1, before = check(solution, start), self.signature(solution)
+            if h - (start - t) <= LIMIT_EVENT_WIDTH * h:
+                break
+        # Too many changes in one step (or the last one at its end): finish it plainly.
+        q_end = rk4(start, q, h - (start - t), k1)
+        end, end_command = evaluate(t_next, q_end)
+        return q_end, end, end_command
+
+    def _locate(
+        self,
+        start: float,
+        q: np.ndarray,
+        length: float,
+        k1: np.ndarray,
+        before: LimitSignature,
+        width: float,
+    ) -> tuple[float, np.ndarray, Solution] | None:
+        """The sub-step length (0, length) just past which (within ``width``) the signature
+        first differs from ``before``, with the state and solution there; None if that is
+        within ``width`` of ``length`` itself."""
+        tried: dict[float, tuple[np.ndarray, Solution]] = {}
+
+        def changed(sub: float) -> float:
+            x = self.rk4(start, q, sub, k1)
+            found = self.evaluate(start + sub, x)[0]
+            self.check(found, start + sub)
+            tried[sub] = (x, found)
+            return 1.0 if self.signature(found) == before else -1.0
+
+        sub = _root_bracket_end(changed, 0.0, length, 1.0, -1.0, width=width)
+        if sub not in tried:
+            return None
+        return (sub, *tried[sub])
