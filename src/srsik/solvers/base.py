@@ -168,9 +168,9 @@ class Solution:
     @property
     def unexpected_reversal(self) -> bool:
         """True when this step moves the arm against the command (scale < 0) although the
-        solver has not seen the arm on its elbow branch since the start: no boundary passage
-        explains it (an explicit ``elbow_sign`` other than the start's branch). The paper's
-        reflection after a passage is not reported here."""
+        solver has not seen the arm on its elbow branch (or on S4 = 0) since the start: no
+        boundary passage explains it (an explicit ``elbow_sign`` other than the start's
+        branch). The paper's reflection after a passage is not reported here."""
         try:
             return self._unexpected_reversal
         except AttributeError:

@@ -187,8 +187,9 @@ class _PaperSolver(ABC):
         """Report a motion against the command before the arm was seen on its branch: the
         elbow has not passed the boundary, so the reversal is not the paper's reflection."""
         s4 = solution.measures.s4
-        if s4 * self._model_sign > 0.0:
-            self._watching = False  # on the branch: a later reversal follows a passage
+        if s4 * self._model_sign >= 0.0:
+            # On the branch or on the boundary itself: a later reversal follows a passage.
+            self._watching = False
         elif solution.scale < 0.0:
             solution._unexpected_reversal = True
             if not self._warned:
