@@ -22,7 +22,7 @@ For an arm with position and velocity limits (``SRSArm.position_limits``,
    only at w/2 rad/s of task joint speed per (rad/s)^2: the problem is strictly concave in mu,
    so its unique maximiser varies continuously (Lipschitz) with q, unlike the vertex of the
    linear programme "largest kappa" that jumps where a joint's null component changes sign
-   (docs/notes/limits.md has what this costs against it). Direction preserved: the arm moves
+   (docs/derivation.md section 23 has what this costs against it). Direction preserved: the arm moves
    with kappa * scale * twist, like the SC factor itself, instead of one clipped joint
    distorting the motion. The rates are never clipped beyond round-off; where round-off would
    need more, (kappa, mu) shrink towards (0, 0), which stays exact.
@@ -45,7 +45,7 @@ from srsik.arm import SRSArm
 from srsik.exceptions import InvalidParameterError, JointLimitError
 
 #: How far (rad) a joint may be past a position limit and still count as at it (round-off and
-#: the integrators' overshoot stay far below it, docs/notes/limits.md); beyond it the
+#: the integrators' overshoot stay far below it, docs/derivation.md section 23); beyond it the
 #: configuration is outside the limits (an error, or a recovery).
 OUTSIDE_TOLERANCE = 1e-6
 #: What a solver does with a configuration outside the position limits.

@@ -5,8 +5,10 @@ The numpy implementation (:mod:`srsik.state`, :mod:`srsik.decomposition`, :mod:`
 :mod:`srsik.solvers`) is the reference; every function here names the one it mirrors, and
 ``tests/test_compiled.py`` compares the two (to 1e-12 in general; docs/derivation.md section 16
 has where round-off allows more). The SC step works on scalars and scratch slots of its result
-array (no heap allocation) except near the ERRATA-5 sets, where a bounded inverse may act:
-there it calls the same SVD-based filter as the reference (:func:`srsik.linalg.filtered_pinv`).
+array (no heap allocation) except where a joint limit binds (the limits' candidate search
+allocates two small arrays) and near the sets where the decomposition has no exact answer
+(derivation section 9), where a bounded inverse may act: there it calls the same SVD-based
+filter as the reference (:func:`srsik.linalg.filtered_pinv`).
 
 Importing this module imports numba; ``srsik.compiled.load`` does so on first use only.
 """
