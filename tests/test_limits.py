@@ -352,7 +352,7 @@ def test_the_outside_mode_is_checked():
 def test_the_tolerance_is_far_above_what_runs_overshoot():
     """simulate's RK4 with the default policy (position_gain dt <= 0.04) brings a joint onto
     its limit without crossing it: a joint pushed against its limit for 3 s, and experiment
-    A's twist on the iiwa 14 for 20 s, at dt = 4 ms (docs/derivation.md section 23 has all cases)."""
+    A's twist on the iiwa 14 for 20 s, at dt = 4 ms (derivation section 23 has all cases)."""
     q0 = np.radians([10.0, 118.0, -20.0, -60.0, 30.0, 50.0, 10.0])
     column = IIWA14.jacobian(q0)[:3, 1]
     push = np.concatenate([0.15 * column / np.linalg.norm(column), np.zeros(3)])

@@ -22,8 +22,8 @@ For an arm with position and velocity limits (``SRSArm.position_limits``,
    only at w/2 rad/s of task joint speed per (rad/s)^2: the problem is strictly concave in mu,
    so its unique maximiser varies continuously (Lipschitz) with q, unlike the vertex of the
    linear programme "largest kappa" that jumps where a joint's null component changes sign
-   (docs/derivation.md section 23 has what this costs against it). Direction preserved: the arm moves
-   with kappa * scale * twist, like the SC factor itself, instead of one clipped joint
+   (docs/derivation.md section 23 has what this costs against it). Direction preserved: the arm
+   moves with kappa * scale * twist, like the SC factor itself, instead of one clipped joint
    distorting the motion. The rates are never clipped beyond round-off; where round-off would
    need more, (kappa, mu) shrink towards (0, 0), which stays exact.
 
