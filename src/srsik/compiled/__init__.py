@@ -8,6 +8,7 @@ the two.
 
 from __future__ import annotations
 
+import os
 import warnings
 from collections.abc import Callable
 from functools import lru_cache
@@ -17,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from srsik._validation import check_integer
 from srsik.compiled import layout
 from srsik.exceptions import InvalidParameterError
 from srsik.scaling import region_threshold
@@ -178,3 +180,150 @@ def batch_parameters(step: np.ndarray) -> np.ndarray:
     p[layout.DIAGNOSTICS] = 0.0
     p.flags.writeable = False
     return p
+
+
+# ------------------------------------------------------------------------------ the batch
+#: Rows below which ``solve_batch`` stays on the calling thread whatever the machine does: the
+#: wake-up and join of numba's threads cost more than the rows they share (the crossover, 300 to
+#: 1000 rows on an idle 2-core machine and beyond 1e4 on a busy one, is in docs/notes/batch.md).
+SERIAL_ROWS = 4096
+#: Rows of one parallel task (:data:`srsik.compiled.kernels._ROWS_PER_TASK`).
+ROWS_PER_TASK = 256
+
+
+def usable_cores() -> int:
+    """CPUs this process may run on (its affinity mask where the system has one)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def pool_size() -> int:
+    """Threads in numba's pool (``NUMBA_NUM_THREADS``): the most a batch can use."""
+    import numba
+
+    return int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+
+
+def _running_now() -> int | None:
+    """Runnable threads on the whole machine at this instant (Linux ``/proc/loadavg``, field 4:
+    running/total; the reading thread counts), or None where the system does not say."""
+    try:
+        with open("/proc/loadavg") as handle:
+            return int(handle.read().split()[3].split("/")[0])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _own_running() -> int:
+    """Threads of this process that are runnable now (the calling thread, and numba's workers
+    while they spin after a parallel call)."""
+    running = 0
+    try:
+        tasks = os.listdir("/proc/self/task")
+    except OSError:
+        return 1
+    for task in tasks:
+        try:
+            with open(f"/proc/self/task/{task}/stat") as handle:
+                stat = handle.read()
+        except OSError:  # the thread ended meanwhile
+            continue
+        end = stat.rfind(")")  # the state follows the command name, which may hold ")"
+        if end >= 0 and stat[end + 2 : end + 3] == "R":
+            running += 1
+    return max(1, running)
+
+
+def busy_elsewhere() -> int:
+    """Runnable threads of other processes now: the machine's running count less this
+    process's running threads (0 where the system does not say, e.g. without ``/proc``).
+
+    An instant, not the 1-minute load average: that one lags a minute behind a change of load
+    and counts this process's own past batches, which would keep a busy-looking machine busy.
+    """
+    running = _running_now()
+    if running is None or running <= 1:
+        return 0
+    return max(0, running - _own_running())
+
+
+def check_threads(threads: object) -> int | None:
+    """``threads`` of ``solve_batch``: None, or an integer from 1 to :func:`pool_size` (to the
+    usable cores where numba is missing).
+
+    Raises:
+        InvalidParameterError: anything else.
+    """
+    if threads is None:
+        return None
+    return check_integer(threads, "threads", 1, pool_size() if available() else usable_cores())
+
+
+def batch_threads(rows: int, threads: object = None) -> int:
+    """The number of threads a batch of ``rows`` rows runs on.
+
+    ``threads`` given: that many (an integer from 1 to :func:`pool_size`), at most one per
+    task of :data:`ROWS_PER_TASK` rows. None (automatic): 1 below :data:`SERIAL_ROWS` rows;
+    else the usable cores (:func:`usable_cores`) less the runnable threads of other processes
+    (:func:`busy_elsewhere`), at least 1 and at most the number of tasks and the calling
+    thread's ``numba.get_num_threads()`` (a cap set with ``numba.set_num_threads`` holds).
+
+    Raises:
+        InvalidParameterError: ``threads`` not None nor an integer in [1, pool size].
+    """
+    tasks = max(1, -(-rows // ROWS_PER_TASK))
+    requested = check_threads(threads)
+    if requested is not None:
+        return min(requested, tasks)
+    if rows < SERIAL_ROWS:
+        return 1
+    import numba
+
+    free = usable_cores() - busy_elsewhere()
+    return max(1, min(free, numba.get_num_threads(), tasks))
+
+
+@lru_cache(maxsize=1)
+def _threading_layer() -> str:
+    """The threading layer numba launched (``"omp"``, ``"tbb"`` or ``"workqueue"``)."""
+    import numba
+
+    numba.get_num_threads()  # launches the layer if no parallel kernel ran yet
+    return str(numba.threading_layer())
+
+
+def run_batch(
+    q: np.ndarray,
+    twists: np.ndarray,
+    self_motion_rates: np.ndarray,
+    radial_velocities_over_s4: np.ndarray,
+    p: np.ndarray,
+    qdot: np.ndarray,
+    scale: np.ndarray,
+    status: np.ndarray,
+    threads: int,
+) -> None:
+    """``kernels.solve_batch`` on ``threads`` threads (:func:`batch_threads` chooses them).
+
+    One thread runs on the calling thread only: under numba's OpenMP layer the parallel kernel
+    with a team of one (OpenMP runs it on the calling thread; the same machine code, so the
+    same bits, and ~25 % faster than ``solve_batch_serial``, which the compiler optimises less),
+    under the other layers ``solve_batch_serial`` (the workqueue layer hands even a single task
+    to a pool thread and waits for it). More than one: numba's thread count is set for this
+    call and restored after it (numba keeps it per calling thread).
+    """
+    kernels = load()
+    arguments = (q, twists, self_motion_rates, radial_velocities_over_s4, p, qdot, scale, status)
+    if threads == 1 and _threading_layer() != "omp":
+        kernels.solve_batch_serial(*arguments)
+        return
+    import numba
+
+    previous = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        kernels.solve_batch(*arguments)
+    finally:
+        numba.set_num_threads(previous)

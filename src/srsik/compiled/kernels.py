@@ -688,6 +688,34 @@ _BATCH_SIGNATURE = types.void(
 _ROWS_PER_TASK = 256
 
 
+@njit(cache=True)
+def _solve_rows(
+    start: int,
+    stop: int,
+    q: np.ndarray,
+    twists: np.ndarray,
+    self_motion_rates: np.ndarray,
+    radial_velocities_over_s4: np.ndarray,
+    p: np.ndarray,
+    qdot: np.ndarray,
+    scale: np.ndarray,
+    status: np.ndarray,
+    results: np.ndarray,
+) -> None:
+    """Rows start..stop-1 of a batch (``results``: the scratch array of one :func:`solve_step`).
+
+    The one row loop of :func:`solve_batch` and :func:`solve_batch_serial`, so both give the
+    same bits."""
+    for i in range(start, stop):
+        status[i] = solve_step(
+            q[i], twists[i], self_motion_rates[i], radial_velocities_over_s4[i], p, results
+        )
+        solved = status[i] == OK
+        for j in range(7):
+            qdot[i, j] = results[QDOT + j] if solved else np.nan
+        scale[i] = results[SCALE] if solved else np.nan
+
+
 @njit(_BATCH_SIGNATURE, cache=True, parallel=True)
 def solve_batch(
     q: np.ndarray,
@@ -699,7 +727,8 @@ def solve_batch(
     scale: np.ndarray,
     status: np.ndarray,
 ) -> None:
-    """:func:`solve_step` for every row of q (N, 7) and twists (N, 6), in parallel.
+    """:func:`solve_step` for every row of q (N, 7) and twists (N, 6), in parallel (tasks of
+    :data:`_ROWS_PER_TASK` rows on numba's threads, as many as ``numba.get_num_threads()``).
 
     Writes qdot (N, 7), scale (N,) and the status of each row; a row whose status is not OK
     gets NaN (the caller asks the reference about it).
@@ -708,14 +737,49 @@ def solve_batch(
     tasks = (rows + _ROWS_PER_TASK - 1) // _ROWS_PER_TASK
     for task in prange(tasks):
         results = np.empty(OUTPUT_SIZE)
-        for i in range(task * _ROWS_PER_TASK, min(rows, (task + 1) * _ROWS_PER_TASK)):
-            status[i] = solve_step(
-                q[i], twists[i], self_motion_rates[i], radial_velocities_over_s4[i], p, results
-            )
-            solved = status[i] == OK
-            for j in range(7):
-                qdot[i, j] = results[QDOT + j] if solved else np.nan
-            scale[i] = results[SCALE] if solved else np.nan
+        start = task * _ROWS_PER_TASK
+        stop = min(rows, start + _ROWS_PER_TASK)
+        _solve_rows(
+            start,
+            stop,
+            q,
+            twists,
+            self_motion_rates,
+            radial_velocities_over_s4,
+            p,
+            qdot,
+            scale,
+            status,
+            results,
+        )
+
+
+@njit(_BATCH_SIGNATURE, cache=True)
+def solve_batch_serial(
+    q: np.ndarray,
+    twists: np.ndarray,
+    self_motion_rates: np.ndarray,
+    radial_velocities_over_s4: np.ndarray,
+    p: np.ndarray,
+    qdot: np.ndarray,
+    scale: np.ndarray,
+    status: np.ndarray,
+) -> None:
+    """:func:`solve_batch` on the calling thread only (no thread pool, no wake-up, no join)."""
+    results = np.empty(OUTPUT_SIZE)
+    _solve_rows(
+        0,
+        q.shape[0],
+        q,
+        twists,
+        self_motion_rates,
+        radial_velocities_over_s4,
+        p,
+        qdot,
+        scale,
+        status,
+        results,
+    )
 
 
 @njit(cache=True)

@@ -297,11 +297,14 @@ class SingularityConsistentSolver(_PaperSolver):
         *,
         self_motion_rates: ArrayLike = 0.0,
         radial_velocities_over_s4: ArrayLike | None = None,
+        threads: int | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`solve` for many configurations at once (workspace studies, sampling).
 
-        Row i of the result is ``solve(q[i], twists[i], ...)``'s ``qdot`` and ``scale``; the
-        compiled backend runs the rows in parallel on all cores (numba threads).
+        Row i of the result is ``solve(q[i], twists[i], ...)``'s ``qdot`` and ``scale``, bit
+        for bit whatever the thread count. The compiled backend runs small batches on the
+        calling thread and larger ones on the cores other processes leave free
+        (:func:`srsik.compiled.batch_threads`); the numpy backend runs on the calling thread.
 
         Args:
             q: Robot joint angles, (N, 7), radians.
@@ -309,16 +312,20 @@ class SingularityConsistentSolver(_PaperSolver):
             self_motion_rates: rad/s, a scalar or (N,).
             radial_velocities_over_s4: Path-factor rule only (required there), m/s, a scalar
                 or (N,).
+            threads: None (automatic) or the number of numba threads of the compiled
+                backend, 1 to ``NUMBA_NUM_THREADS`` (1: the calling thread only).
 
         Returns:
             (qdot, scale): (N, 7) joint rates in rad/s and the (N,) applied scales.
 
         Raises:
+            InvalidParameterError: ``threads`` not None nor an integer in that range.
             InvalidInputError: bad shapes or non-finite entries (named by their first row).
             UnsupportedConfigurationError: a row on the north pole or the internal shoulder
                 singularity (the message names the row).
         """
         compiled_backend = self.backend == "compiled"
+        compiled.check_threads(threads)
         q = as_rows(q, "q", 7, finite=not compiled_backend)  # the kernel checks its rows
         count = q.shape[0]
         twists = as_rows(twists, "twists", 6, count, finite=not compiled_backend)
@@ -334,8 +341,16 @@ class SingularityConsistentSolver(_PaperSolver):
         qdot, scale = np.empty((count, 7)), np.empty(count)
         if compiled_backend:
             status = np.empty(count, dtype=np.int64)
-            compiled.load().solve_batch(
-                q, twists, rates, ratios, self._batch_parameters, qdot, scale, status
+            compiled.run_batch(
+                q,
+                twists,
+                rates,
+                ratios,
+                self._batch_parameters,
+                qdot,
+                scale,
+                status,
+                compiled.batch_threads(count, threads),
             )
             failed = np.flatnonzero(status != layout.OK)
             if failed.size == 0:
