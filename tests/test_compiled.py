@@ -18,8 +18,10 @@ does not see.
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -345,6 +347,7 @@ def test_batch_rows_the_kernel_does_not_solve_are_decided_by_the_reference(monke
         qdot[forced], scale[forced] = np.nan, np.nan  # what the kernel writes for such rows
 
     monkeypatch.setattr(kernels, "solve_batch", batch_refusing_some_rows)
+    monkeypatch.setattr(kernels, "solve_batch_serial", batch_refusing_some_rows)
     qdot, scale = fast_solver.solve_batch(q, twists)
     reference_qdot, reference_scale = reference_solver.solve_batch(q, twists)
     assert np.isfinite(qdot).all()
@@ -590,3 +593,165 @@ def test_self_motion_where_the_reference_once_depended_on_round_off(q):
         reference = reference_solver.solve(np.array(q), np.zeros(6), self_motion_rate=1.0)
         fast = fast_solver.solve(np.array(q), np.zeros(6), self_motion_rate=1.0)
         _assert_same(fast, reference, arm, fast_solver)
+
+
+# ------------------------------------------------------------------------------ threads
+def _kernel_outputs(kernel, q, twists, rates, ratios, p):
+    count = q.shape[0]
+    qdot, scale, status = np.empty((count, 7)), np.empty(count), np.empty(count, dtype=np.int64)
+    kernel(q, twists, rates, ratios, p, qdot, scale, status)
+    return qdot, scale, status
+
+
+@pytest.mark.parametrize("rule", RULES)
+@pytest.mark.parametrize("name", ["mapped", "iiwa14"])
+def test_the_batch_is_the_same_bits_on_any_number_of_threads(name, rule):
+    """Serial kernel, parallel kernel on 1..pool threads, and solve_batch with every threads=
+    give identical bits, on rows near every singular set (refused rows: NaN in the same
+    places), with a last task shorter than the others."""
+    import numba
+
+    arm = ARMS[name]
+    solver = srsik.SingularityConsistentSolver(arm, rule=rule)
+    kernels = compiled.load()
+    count = 3 * compiled.ROWS_PER_TASK * compiled.pool_size() + 37
+    q = _special_configurations(arm, count, seed=21)
+    # every 97th row on the north pole (the kernel refuses it): model angles all zero
+    q[5::97] = -np.array(arm.joint_offsets) * np.array(arm.joint_signs)
+    rng = np.random.default_rng(3)
+    twists, rates = rng.normal(size=(count, 6)), rng.normal(size=count)
+    ratios = rng.normal(size=count) if rule == "path_factor" else np.zeros(count)
+    p = solver._batch_parameters
+    serial = _kernel_outputs(kernels.solve_batch_serial, q, twists, rates, ratios, p)
+    assert (serial[2] == layout.OK).sum() > count // 2 and (serial[2] != layout.OK).any()
+    previous = numba.get_num_threads()
+    for threads in range(1, compiled.pool_size() + 1):
+        numba.set_num_threads(threads)
+        try:
+            parallel = _kernel_outputs(kernels.solve_batch, q, twists, rates, ratios, p)
+        finally:
+            numba.set_num_threads(previous)
+        for got, expected in zip(parallel, serial, strict=True):
+            assert np.array_equal(got, expected, equal_nan=True)
+    q, twists, rates, ratios = (a[serial[2] == layout.OK] for a in (q, twists, rates, ratios))
+    extra = {"radial_velocities_over_s4": ratios} if rule == "path_factor" else {}
+    results = [
+        solver.solve_batch(q, twists, self_motion_rates=rates, threads=threads, **extra)
+        for threads in (None, *range(1, compiled.pool_size() + 1))
+    ]
+    for qdot, scale in results[1:]:
+        assert np.array_equal(qdot, results[0][0]) and np.array_equal(scale, results[0][1])
+    assert numba.get_num_threads() == previous  # solve_batch restores the thread count
+
+
+def test_the_batch_under_the_workqueue_layer_is_the_same_bits(tmp_path):
+    """Under numba's workqueue layer (which hands every task to a pool thread) one thread
+    means the serial kernel; the bits are those of the OpenMP run in this process."""
+    arm = ARMS["iiwa14"]
+    solver = srsik.SingularityConsistentSolver(arm)
+    q = _special_configurations(arm, 3000, seed=8)
+    q = q[[_supported(solver, row) for row in q]]
+    twists = np.random.default_rng(6).normal(size=(len(q), 6))
+    expected = solver.solve_batch(q, twists, threads=1)
+    code = (
+        "import sys, numpy as np, numba, srsik\n"
+        "from srsik import compiled\n"
+        "data = np.load(sys.argv[1])\n"
+        "solver = srsik.SingularityConsistentSolver(srsik.SRSArm.kuka_iiwa14())\n"
+        "calls = []\n"
+        "kernels = compiled.load()\n"
+        "serial = kernels.solve_batch_serial\n"
+        "kernels.solve_batch_serial = lambda *a: (calls.append(1), serial(*a))\n"
+        "one = solver.solve_batch(data['q'], data['twists'], threads=1)\n"
+        "pool = numba.config.NUMBA_NUM_THREADS\n"
+        "two = solver.solve_batch(data['q'], data['twists'], threads=pool)\n"
+        "np.savez(sys.argv[1], qdot1=one[0], scale1=one[1], qdot2=two[0], scale2=two[1])\n"
+        "print(numba.threading_layer(), len(calls))\n"
+    )  # fmt: skip
+    path = tmp_path / "batch.npz"
+    np.savez(path, q=q, twists=twists)
+    environment = {**os.environ, "NUMBA_THREADING_LAYER": "workqueue"}
+    output = subprocess.run(
+        [sys.executable, "-c", code, str(path)],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=environment,
+        timeout=300,
+    )
+    assert output.stdout.split() == ["workqueue", "1"]
+    with np.load(path) as got:
+        for suffix in ("1", "2"):
+            assert np.array_equal(got["qdot" + suffix], expected[0])
+            assert np.array_equal(got["scale" + suffix], expected[1])
+
+
+@pytest.mark.parametrize("backend", ["compiled", "numpy"])
+@pytest.mark.parametrize("threads", [0, -2, 2.0, True, "2", 10**6])
+def test_a_bad_thread_count_is_refused(backend, threads):
+    solver = srsik.SingularityConsistentSolver(srsik.SRSArm.paper(), backend=backend)
+    q = np.full((3, 7), 0.4)
+    with pytest.raises(InvalidParameterError, match=r"threads=.*must be (an integer|in \[1, )"):
+        solver.solve_batch(q, np.ones(6), threads=threads)
+
+
+def test_the_thread_count_override_is_capped_by_the_pool():
+    pool = compiled.pool_size()
+    with pytest.raises(
+        InvalidParameterError, match=rf"threads={pool + 1}: must be in \[1, {pool}\]"
+    ):
+        compiled.batch_threads(10**6, pool + 1)
+    assert compiled.batch_threads(10**6, np.int64(1)) == 1
+    assert compiled.batch_threads(10**6, pool) == pool
+    # at most one thread per task: one task of ROWS_PER_TASK rows runs on one thread
+    assert compiled.batch_threads(compiled.ROWS_PER_TASK, pool) == 1
+
+
+def test_the_automatic_thread_count_follows_the_rows_and_the_free_cores(monkeypatch):
+    import numba
+
+    busy = {"threads": 0}
+    monkeypatch.setattr(compiled, "usable_cores", lambda: 8)
+    monkeypatch.setattr(compiled, "busy_elsewhere", lambda: busy["threads"])
+    monkeypatch.setattr(numba, "get_num_threads", lambda: 6)
+    large = 100 * compiled.ROWS_PER_TASK
+    assert compiled.batch_threads(compiled.SERIAL_ROWS - 1) == 1  # small: the calling thread
+    assert compiled.batch_threads(large) == 6  # idle: the calling thread's numba cap
+    for others, expected in ((1, 6), (3, 5), (7, 1), (8, 1), (20, 1)):
+        busy["threads"] = others
+        assert compiled.batch_threads(large) == expected, others
+    busy["threads"] = 0
+    rows = 3 * compiled.ROWS_PER_TASK + 1  # 4 tasks
+    monkeypatch.setattr(compiled, "SERIAL_ROWS", 0)
+    assert compiled.batch_threads(rows) == 4
+
+
+def test_busy_elsewhere_sees_busy_processes_and_not_this_ones_threads():
+    """Two busy-loop processes (bounded to 60 s, killed at the end) are counted as at least
+    two runnable threads elsewhere; this process's own running threads are not."""
+    assert compiled.busy_elsewhere() >= 0
+    loop = "import time\nend = time.monotonic() + 60\nwhile time.monotonic() < end: pass"
+    workers = [subprocess.Popen([sys.executable, "-c", loop]) for _ in range(2)]
+    try:
+        deadline = time.monotonic() + 20
+        seen = 0
+        while time.monotonic() < deadline and seen < 2:
+            seen = max(seen, compiled.busy_elsewhere())
+            time.sleep(0.05)
+        assert seen >= 2
+    finally:
+        for worker in workers:
+            worker.kill()
+            worker.wait()
+    # only this process's runnable threads: at least the calling one
+    assert compiled._own_running() >= 1
+
+
+def test_the_busy_count_is_the_machine_running_count_less_this_process(monkeypatch):
+    monkeypatch.setattr(compiled, "_running_now", lambda: 5)
+    monkeypatch.setattr(compiled, "_own_running", lambda: 2)
+    assert compiled.busy_elsewhere() == 3
+    monkeypatch.setattr(compiled, "_own_running", lambda: 7)
+    assert compiled.busy_elsewhere() == 0
+    monkeypatch.setattr(compiled, "_running_now", lambda: None)  # no /proc: assume idle
+    assert compiled.busy_elsewhere() == 0
