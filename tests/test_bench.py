@@ -105,6 +105,7 @@ def test_the_harness_returns_rows_batches_and_skips(monkeypatch):
         batch_sizes=(64,),
         numpy_batch_size=4,
         batch_runs=1,
+        busy=(),
     )
     rows = {row.name: row for row in report.steps}
     assert list(rows) == ["srsik-compiled", "srsik-numpy", "pinocchio", "pinocchio-jacobian"]
@@ -114,6 +115,7 @@ def test_the_harness_returns_rows_batches_and_skips(monkeypatch):
         assert row.ratio == pytest.approx(row.median_us / rows["srsik-compiled"].median_us)
     assert rows["pinocchio"].residual <= 1e-3 and rows["srsik-numpy"].residual <= 1e-9
     assert math.isnan(rows["pinocchio-jacobian"].residual)  # not a step: no joint rates
+    assert report.batch_loads == ()  # busy=(): no batch-under-load table
     assert [(b.name, b.count) for b in report.batches] == [
         ("srsik compiled", 64),
         ("srsik numpy reference", 4),
@@ -159,3 +161,43 @@ def test_importing_srsik_and_its_cli_imports_no_peer():
 def test_unknown_peers_are_refused():
     with pytest.raises(ValueError, match="unknown peers"):
         bench.build_peers(ARM, ["nope"])
+
+
+def test_the_batch_under_load_table(monkeypatch):
+    """Every (busy, N) row is there, measured with its busy loops running (they are runnable
+    threads elsewhere at the measurement) and gone afterwards; the table prints."""
+    started = []
+    busy_loops = bench._busy_loops
+
+    def recording(count):
+        loops = busy_loops(count)
+        started.extend(loops)
+        return loops
+
+    monkeypatch.setattr(bench, "_busy_loops", recording)
+    monkeypatch.setattr(bench, "_ROUND_SECONDS", 0.001)
+    results = bench.batch_under_load(sizes=(64, 600), busy=(0, 2), rounds=1)
+    assert [(r.busy, r.count) for r in results] == [(0, 64), (0, 600), (2, 64), (2, 600)]
+    assert len(started) == 2 and all(loop.poll() is not None for loop in started)
+    for r in results:
+        assert r.elsewhere >= r.busy and 1 <= r.threads <= r.pool
+        assert r.threads == 1  # below SERIAL_ROWS: the calling thread
+        for rate in (r.serial, r.automatic, r.all_threads):
+            assert math.isfinite(rate) and rate > 0
+        assert r.automatic_ratio == pytest.approx(r.automatic / r.serial)
+    text = "\n".join(bench.format_batch_loads(results))
+    assert "batch under load" in text and "x serial" in text and "threads=1" in text
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"rounds": 0}, r"rounds=0: must be in \[1, "),
+        ({"sizes": (10, 0)}, r"sizes=0: must be in \[1, "),
+        ({"busy": (-1,)}, r"busy=-1: must be in \[0, 64\]"),
+        ({"busy": (1.5,)}, r"busy=1.5: must be an integer"),
+    ],
+)
+def test_the_batch_under_load_arguments_are_checked(options, match):
+    with pytest.raises(srsik.exceptions.InvalidParameterError, match=match):
+        bench.batch_under_load(**options)

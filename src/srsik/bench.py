@@ -41,6 +41,8 @@ import gc
 import math
 import os
 import platform
+import subprocess
+import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -49,6 +51,8 @@ from typing import Any
 
 import numpy as np
 
+from srsik import compiled
+from srsik._validation import check_integer
 from srsik.arm import SRSArm
 from srsik.singularity import singularity_measures
 from srsik.solvers import SingularityConsistentSolver
@@ -132,6 +136,36 @@ class BatchResult:
 
 
 @dataclass(frozen=True)
+class BatchLoadResult:
+    """``solve_batch`` at ``count`` rows with ``busy`` busy-loop processes running (started by
+    the benchmark; 0: only what else runs on the machine), steps/s of three thread choices
+    measured in the same rounds: ``threads=1`` (the serial baseline), ``threads=None`` (the
+    automatic choice, which picked ``threads``) and every thread of numba's pool (``pool``).
+    ``load`` is the 1-minute load average and ``elsewhere`` the runnable threads of other
+    processes (:func:`srsik.compiled.busy_elsewhere`), both read at the measurement."""
+
+    busy: int
+    count: int
+    serial: float
+    automatic: float
+    all_threads: float
+    threads: int
+    pool: int
+    load: float
+    elsewhere: int
+
+    @property
+    def automatic_ratio(self) -> float:
+        """Automatic over serial throughput."""
+        return self.automatic / self.serial
+
+    @property
+    def all_threads_ratio(self) -> float:
+        """All-threads over serial throughput."""
+        return self.all_threads / self.serial
+
+
+@dataclass(frozen=True)
 class Skipped:
     """A peer that did not run, and why."""
 
@@ -150,6 +184,7 @@ class BenchReport:
     machine: dict[str, str]
     steps: tuple[StepResult, ...]
     batches: tuple[BatchResult, ...] = ()
+    batch_loads: tuple[BatchLoadResult, ...] = ()
     skipped: tuple[Skipped, ...] = ()
     notes: tuple[str, ...] = field(default=())
 
@@ -540,6 +575,133 @@ def _batch_throughput(
     return q.shape[0] / seconds
 
 
+#: Bound on the life of a busy-loop process of :func:`batch_under_load`, s (it is killed as soon
+#: as its measurement ends; the bound only matters if the benchmark itself is killed).
+BUSY_LOOP_SECONDS = 300.0
+#: Least wall time of one timed round of :func:`batch_under_load`, s (small batches are
+#: called back to back to fill it; several scheduler time slices under load).
+_ROUND_SECONDS = 0.05
+
+
+def _busy_loops(count: int) -> list[subprocess.Popen[bytes]]:
+    """``count`` processes that spin on one core each, ending by themselves after
+    :data:`BUSY_LOOP_SECONDS`; returns once they run (or after 5 s)."""
+    code = (
+        f"import time\nend = time.monotonic() + {BUSY_LOOP_SECONDS}\n"
+        "while time.monotonic() < end: pass"
+    )
+    loops = [subprocess.Popen([sys.executable, "-c", code]) for _ in range(count)]
+    deadline = time.monotonic() + 5.0
+    while count and time.monotonic() < deadline and compiled.busy_elsewhere() < count:
+        time.sleep(0.02)
+    time.sleep(0.2)  # past the interpreter start-up of the loops
+    return loops
+
+
+def _stop(loops: list[subprocess.Popen[bytes]]) -> None:
+    for loop in loops:
+        loop.kill()
+    for loop in loops:
+        loop.wait()
+
+
+def batch_under_load(
+    arm: SRSArm | None = None,
+    *,
+    sizes: Sequence[int] = (100, 1_000, 10_000, 100_000),
+    busy: Sequence[int] = (0, 3),
+    rounds: int = 5,
+    seed: int = 0,
+) -> tuple[BatchLoadResult, ...]:
+    """Throughput of the compiled ``solve_batch`` with the machine as it is (``busy`` 0) and
+    with ``busy`` busy-loop processes started here (each spins on a core; all are killed when
+    the measurement of their load ends).
+
+    For each load and number of rows, ``rounds`` rounds each time ``threads=1``,
+    ``threads=None`` and ``threads=`` the pool size, in turn (calls back to back for at least
+    50 ms a round); the median round gives each one's steps/s. The rows are the benchmark's
+    problems (:func:`sample_problems`), repeated.
+    """
+    check_integer(rounds, "rounds", 1, 10**6)
+    for count in sizes:
+        check_integer(count, "sizes", 1, 10**8)
+    for processes in busy:
+        check_integer(processes, "busy", 0, 64)
+    arm = SRSArm.kuka_iiwa14() if arm is None else arm
+    solver = SingularityConsistentSolver(arm, backend="compiled")
+    q, twists = sample_problems(arm, 300, seed)
+    solver.solve_batch(q, twists, threads=1)  # loads the kernels and numba's thread pool
+    pool = compiled.pool_size()
+    inputs = {}
+    for count in sizes:
+        rows = np.resize(np.arange(len(q)), int(count))
+        inputs[int(count)] = (np.ascontiguousarray(q[rows]), np.ascontiguousarray(twists[rows]))
+    results = []
+    for processes in busy:
+        loops = _busy_loops(int(processes))
+        try:
+            for count, (q_rows, twist_rows) in inputs.items():
+                calls = 1
+                choices: tuple[int | None, ...] = (1, None, pool)
+                times: dict[int | None, list[float]] = {choice: [] for choice in choices}
+                for choice in choices:  # warm-up; sizes the rounds
+                    start = time.perf_counter()
+                    solver.solve_batch(q_rows, twist_rows, threads=choice)
+                    elapsed = time.perf_counter() - start
+                    calls = max(calls, min(10_000, math.ceil(_ROUND_SECONDS / max(elapsed, 1e-7))))
+                chosen, elsewhere = compiled.batch_threads(count), compiled.busy_elsewhere()
+                load = os.getloadavg()[0] if hasattr(os, "getloadavg") else math.nan
+                for _ in range(rounds):
+                    for choice in choices:
+                        start = time.perf_counter()
+                        for _ in range(calls):
+                            solver.solve_batch(q_rows, twist_rows, threads=choice)
+                        times[choice].append((time.perf_counter() - start) / calls)
+                rate = {choice: count / float(np.median(times[choice])) for choice in choices}
+                results.append(
+                    BatchLoadResult(
+                        busy=int(processes),
+                        count=count,
+                        serial=rate[1],
+                        automatic=rate[None],
+                        all_threads=rate[pool],
+                        threads=chosen,
+                        pool=pool,
+                        load=load,
+                        elsewhere=elsewhere,
+                    )
+                )
+        finally:
+            _stop(loops)
+    return tuple(results)
+
+
+def format_batch_loads(results: Sequence[BatchLoadResult]) -> list[str]:
+    """The table of :func:`batch_under_load` (lines)."""
+    if not results:
+        return []
+    pool = results[0].pool
+    lines = [
+        f"batch under load: solve_batch(Q, twists), steps/s (median of rounds); ratios to "
+        f"threads=1 in the same rounds; numba pool {pool} threads",
+        f"{'busy':>4s} {'load':>5s} {'others':>6s} {'N':>7s} {'threads=1':>10s} "
+        f"{'automatic':>10s} {'(thr.)':>6s} {'x serial':>8s} {f'threads={pool}':>10s} "
+        f"{'x serial':>8s}",
+    ]
+    for r in results:
+        lines.append(
+            f"{r.busy:4d} {r.load:5.2f} {r.elsewhere:6d} {r.count:7d} {r.serial:10.3g} "
+            f"{r.automatic:10.3g} {r.threads:6d} {r.automatic_ratio:8.2f} "
+            f"{r.all_threads:10.3g} {r.all_threads_ratio:8.2f}"
+        )
+    lines.append(
+        "(busy: busy-loop processes started by the benchmark; load: 1-min load average; "
+        "others: runnable threads of other processes at the measurement; thr.: threads the "
+        "automatic choice took)"
+    )
+    return lines
+
+
 def _load_average() -> str:
     """The 1-minute load average (other work on the machine disturbs the timings)."""
     try:
@@ -593,6 +755,8 @@ def run_bench(
     numpy_batch_size: int = 1_000,
     skip_batch: bool = False,
     batch_runs: int = 5,
+    busy: Sequence[int] = (0, 3),
+    load_sizes: Sequence[int] = (100, 1_000, 10_000, 100_000),
 ) -> BenchReport:
     """Time every available peer on the same ``samples`` problems (:func:`sample_problems`).
 
@@ -614,6 +778,9 @@ def run_bench(
         skip_batch: Skip the batch runs.
         batch_runs: Timed calls per compiled batch size (the numpy reference: 1); the fastest
             gives the throughput.
+        busy: Busy-loop processes of the batch-under-load table (:func:`batch_under_load`),
+            one column of conditions each; () skips the table.
+        load_sizes: Rows of the batch-under-load table.
     """
     if samples < 1 or repeats < 1 or rounds < 1:
         raise ValueError("samples, repeats and rounds must be >= 1")
@@ -638,6 +805,9 @@ def run_bench(
                 solver, q[rows], twists[rows], batch_runs if backend == "compiled" else 1
             )
             batch_throughputs.append((label, count, throughput))
+    batch_loads: tuple[BatchLoadResult, ...] = ()
+    if not skip_batch and busy:
+        batch_loads = batch_under_load(arm, sizes=load_sizes, busy=busy, seed=seed)
     built, skipped = build_peers(arm, peers)
     residuals = {}
     for peer in built:
@@ -687,6 +857,7 @@ def run_bench(
         machine=machine,
         steps=steps,
         batches=tuple(batches),
+        batch_loads=batch_loads,
         skipped=tuple(skipped),
         notes=tuple(notes),
     )
@@ -739,6 +910,8 @@ def format_report(report: BenchReport) -> str:
             "(fastest of the runs, measured before any peer is loaded; x single: steps/s / "
             "srsik compiled's single-step rate, 1e6 / median)"
         )
+    if report.batch_loads:
+        lines += ["", *format_batch_loads(report.batch_loads)]
     lines += ["", "a timed step:"]
     lines += [f"  {row.label.strip()}: {row.includes}" for row in report.steps]
     lines += list(report.notes)

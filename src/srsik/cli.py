@@ -29,6 +29,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         seed=args.seed,
         peers=args.peers,
         skip_batch=args.skip_batch,
+        busy=args.busy,
     )
     print(format_report(report))
     return 0
@@ -92,6 +93,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--peers", nargs="+", choices=PEER_NAMES, default=None, help="rows to run (default: all)"
     )
     bench.add_argument("--skip-batch", action="store_true", help="skip the solve_batch runs")
+    bench.add_argument(
+        "--busy",
+        nargs="*",
+        type=int,
+        default=[0, 3],
+        help="busy-loop processes started for the batch-under-load table, one run each "
+        "(default: 0 3; none: skip the table)",
+    )
     bench.set_defaults(func=_cmd_bench)
     return parser
 
