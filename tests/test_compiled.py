@@ -711,6 +711,9 @@ def test_the_automatic_thread_count_follows_the_rows_and_the_free_cores(monkeypa
     import numba
 
     busy = {"threads": 0}
+    clock = {"now": 1000.0}
+    monkeypatch.setattr(compiled, "_busy_samples", compiled.deque(maxlen=64))
+    monkeypatch.setattr(compiled, "_clock", lambda: clock["now"])
     monkeypatch.setattr(compiled, "usable_cores", lambda: 8)
     monkeypatch.setattr(compiled, "busy_elsewhere", lambda: busy["threads"])
     monkeypatch.setattr(numba, "get_num_threads", lambda: 6)
@@ -719,8 +722,14 @@ def test_the_automatic_thread_count_follows_the_rows_and_the_free_cores(monkeypa
     assert compiled.batch_threads(large) == 6  # idle: the calling thread's numba cap
     for others, expected in ((1, 6), (3, 5), (7, 1), (8, 1), (20, 1)):
         busy["threads"] = others
+        clock["now"] += 1.0  # past the memory of the previous count
         assert compiled.batch_threads(large) == expected, others
+    # a busy count is remembered for BUSY_MEMORY_SECONDS, then forgotten
     busy["threads"] = 0
+    clock["now"] += 0.5 * compiled.BUSY_MEMORY_SECONDS
+    assert compiled.batch_threads(large) == 1  # 20 busy a moment ago
+    clock["now"] += 0.6 * compiled.BUSY_MEMORY_SECONDS
+    assert compiled.batch_threads(large) == 6
     rows = 3 * compiled.ROWS_PER_TASK + 1  # 4 tasks
     monkeypatch.setattr(compiled, "SERIAL_ROWS", 0)
     assert compiled.batch_threads(rows) == 4

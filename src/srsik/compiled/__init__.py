@@ -9,7 +9,9 @@ the two.
 from __future__ import annotations
 
 import os
+import time
 import warnings
+from collections import deque
 from collections.abc import Callable
 from functools import lru_cache
 from importlib.util import find_spec
@@ -189,6 +191,12 @@ def batch_parameters(step: np.ndarray) -> np.ndarray:
 SERIAL_ROWS = 4096
 #: Rows of one parallel task (:data:`srsik.compiled.kernels._ROWS_PER_TASK`).
 ROWS_PER_TASK = 256
+#: How long a count of busy threads elsewhere is remembered, s: the automatic choice takes the
+#: largest count of the automatic calls of that last stretch, so that one sample taken while
+#: bursty work pauses does not send a batch onto cores that are busy again a moment later.
+BUSY_MEMORY_SECONDS = 0.5
+_busy_samples: deque[tuple[float, int]] = deque(maxlen=64)
+_clock = time.monotonic
 
 
 def usable_cores() -> int:
@@ -267,7 +275,8 @@ def batch_threads(rows: int, threads: object = None) -> int:
     ``threads`` given: that many (an integer from 1 to :func:`pool_size`), at most one per
     task of :data:`ROWS_PER_TASK` rows. None (automatic): 1 below :data:`SERIAL_ROWS` rows;
     else the usable cores (:func:`usable_cores`) less the runnable threads of other processes
-    (:func:`busy_elsewhere`), at least 1 and at most the number of tasks and the calling
+    (:func:`busy_elsewhere`, the most seen by the automatic calls of the last
+    :data:`BUSY_MEMORY_SECONDS`), at least 1 and at most the number of tasks and the calling
     thread's ``numba.get_num_threads()`` (a cap set with ``numba.set_num_threads`` holds).
 
     Raises:
@@ -281,7 +290,10 @@ def batch_threads(rows: int, threads: object = None) -> int:
         return 1
     import numba
 
-    free = usable_cores() - busy_elsewhere()
+    now, others = _clock(), busy_elsewhere()
+    _busy_samples.append((now, others))
+    recent = max(n for t, n in tuple(_busy_samples) if now - t <= BUSY_MEMORY_SECONDS)
+    free = usable_cores() - recent
     return max(1, min(free, numba.get_num_threads(), tasks))
 
 
