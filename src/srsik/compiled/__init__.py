@@ -214,12 +214,20 @@ def pool_size() -> int:
     return int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
 
 
+def _read(path: str) -> bytes:
+    """The first 512 bytes of a small file (``/proc``; os-level reads, faster than ``open``)."""
+    descriptor = os.open(path, os.O_RDONLY)
+    try:
+        return os.read(descriptor, 512)
+    finally:
+        os.close(descriptor)
+
+
 def _running_now() -> int | None:
     """Runnable threads on the whole machine at this instant (Linux ``/proc/loadavg``, field 4:
     running/total; the reading thread counts), or None where the system does not say."""
     try:
-        with open("/proc/loadavg") as handle:
-            return int(handle.read().split()[3].split("/")[0])
+        return int(_read("/proc/loadavg").split()[3].split(b"/")[0])
     except (OSError, ValueError, IndexError):
         return None
 
@@ -234,12 +242,11 @@ def _own_running() -> int:
         return 1
     for task in tasks:
         try:
-            with open(f"/proc/self/task/{task}/stat") as handle:
-                stat = handle.read()
+            stat = _read(f"/proc/self/task/{task}/stat")
         except OSError:  # the thread ended meanwhile
             continue
-        end = stat.rfind(")")  # the state follows the command name, which may hold ")"
-        if end >= 0 and stat[end + 2 : end + 3] == "R":
+        end = stat.rfind(b")")  # the state follows the command name, which may hold ")"
+        if end >= 0 and stat[end + 2 : end + 3] == b"R":
             running += 1
     return max(1, running)
 
