@@ -201,3 +201,11 @@ def test_the_batch_under_load_table(monkeypatch):
 def test_the_batch_under_load_arguments_are_checked(options, match):
     with pytest.raises(srsik.exceptions.InvalidParameterError, match=match):
         bench.batch_under_load(**options)
+
+
+def test_the_cli_busy_option():
+    from srsik.cli import build_parser
+
+    assert build_parser().parse_args(["bench"]).busy == [0, 3]
+    assert build_parser().parse_args(["bench", "--busy"]).busy == []  # no table
+    assert build_parser().parse_args(["bench", "--busy", "2"]).busy == [2]
