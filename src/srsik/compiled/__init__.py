@@ -186,9 +186,10 @@ def batch_parameters(step: np.ndarray) -> np.ndarray:
 
 # ------------------------------------------------------------------------------ the batch
 #: Rows below which ``solve_batch`` stays on the calling thread whatever the machine does: the
-#: wake-up and join of numba's threads cost more than the rows they share (the crossover, 300 to
-#: 1000 rows on an idle 2-core machine and beyond 1e4 on a busy one, is in docs/notes/batch.md).
-SERIAL_ROWS = 4096
+#: wake-up and join of numba's threads cost more than the rows they share. Three 256-row tasks;
+#: on an idle 2-core machine 2 threads lose at 300 rows (0.25x) and win at 1000 (1.9x)
+#: (docs/notes/batch.md). Above it, the free cores decide (:func:`batch_threads`).
+SERIAL_ROWS = 768
 #: Rows of one parallel task (:data:`srsik.compiled.kernels._ROWS_PER_TASK`).
 ROWS_PER_TASK = 256
 #: How long a count of busy threads elsewhere is remembered, s: the automatic choice takes the
