@@ -33,6 +33,11 @@ Timing: per problem, the mean of back-to-back calls, the best of a few rounds th
 peers (so that other work on the machine disturbs them alike); the table gives the median and
 the 90th percentile over the problems, and the load average before and after the run.
 The peers are imported only here, when the benchmark runs; a missing one is skipped.
+
+The batch tables time ``solve_batch``: its throughput against one step, and under load
+(:func:`batch_under_load`): with the machine as it is and with busy-loop processes the
+benchmark starts (and kills), ``threads=1`` against the automatic thread count and against
+numba's whole pool, with the load average of each measurement.
 """
 
 from __future__ import annotations
