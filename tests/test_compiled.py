@@ -730,6 +730,16 @@ def test_the_automatic_thread_count_follows_the_rows_and_the_free_cores(monkeypa
     assert compiled.batch_threads(large) == 1  # 20 busy a moment ago
     clock["now"] += 0.6 * compiled.BUSY_MEMORY_SECONDS
     assert compiled.batch_threads(large) == 6
+    # pinned to 2 of 8 CPUs: the share of the machine's busy threads on them, rounded up
+    monkeypatch.setattr(compiled, "usable_cores", lambda: 2)
+    monkeypatch.setattr(compiled.os, "cpu_count", lambda: 8)
+    for others, expected in ((0, 2), (1, 1), (4, 1), (20, 1)):
+        busy["threads"] = others
+        clock["now"] += 1.0
+        assert compiled.batch_threads(large) == expected, others
+    monkeypatch.setattr(compiled, "usable_cores", lambda: 8)
+    busy["threads"] = 0
+    clock["now"] += 1.0
     rows = 3 * compiled.ROWS_PER_TASK + 1  # 4 tasks
     monkeypatch.setattr(compiled, "SERIAL_ROWS", 0)
     assert compiled.batch_threads(rows) == 4

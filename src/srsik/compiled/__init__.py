@@ -8,6 +8,7 @@ the two.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 import warnings
@@ -284,8 +285,10 @@ def batch_threads(rows: int, threads: object = None) -> int:
     task of :data:`ROWS_PER_TASK` rows. None (automatic): 1 below :data:`SERIAL_ROWS` rows;
     else the usable cores (:func:`usable_cores`) less the runnable threads of other processes
     (:func:`busy_elsewhere`, the most seen by the automatic calls of the last
-    :data:`BUSY_MEMORY_SECONDS`), at least 1 and at most the number of tasks and the calling
-    thread's ``numba.get_num_threads()`` (a cap set with ``numba.set_num_threads`` holds).
+    :data:`BUSY_MEMORY_SECONDS`; where the affinity mask holds fewer CPUs than the machine,
+    their share of it, rounded up), at least 1 and at most the number of tasks and the
+    calling thread's ``numba.get_num_threads()`` (a cap set with ``numba.set_num_threads``
+    holds).
 
     Raises:
         InvalidParameterError: ``threads`` not None nor an integer in [1, pool size].
@@ -301,7 +304,9 @@ def batch_threads(rows: int, threads: object = None) -> int:
     now, others = _clock(), busy_elsewhere()
     _busy_samples.append((now, others))
     recent = max(n for t, n in tuple(_busy_samples) if now - t <= BUSY_MEMORY_SECONDS)
-    free = usable_cores() - recent
+    cores, online = usable_cores(), os.cpu_count() or 1
+    # The running count is the machine's: on a subset of its CPUs, their share of it.
+    free = cores - math.ceil(recent * min(1.0, cores / online))
     return max(1, min(free, numba.get_num_threads(), tasks))
 
 
