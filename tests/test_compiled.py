@@ -747,7 +747,7 @@ def test_the_automatic_thread_count_follows_the_rows_and_the_free_cores(monkeypa
 
 def test_busy_elsewhere_sees_busy_processes_and_not_this_ones_threads():
     """Two busy-loop processes (bounded to 60 s, killed at the end) are counted as at least
-    two runnable threads elsewhere; this process's own running threads are not."""
+    two runnable threads elsewhere, and a large automatic batch leaves them their cores."""
     assert compiled.busy_elsewhere() >= 0
     loop = "import time\nend = time.monotonic() + 60\nwhile time.monotonic() < end: pass"
     workers = [subprocess.Popen([sys.executable, "-c", loop]) for _ in range(2)]
@@ -758,6 +758,8 @@ def test_busy_elsewhere_sees_busy_processes_and_not_this_ones_threads():
             seen = max(seen, compiled.busy_elsewhere())
             time.sleep(0.05)
         assert seen >= 2
+        # the automatic choice leaves their cores to them (memory: the count just seen)
+        assert compiled.batch_threads(10**5) <= max(1, compiled.usable_cores() - 2)
     finally:
         for worker in workers:
             worker.kill()
