@@ -3,6 +3,10 @@
 Runs ``srsik bench`` (the harness is ``srsik.bench``); the arguments are the command's, e.g.
 
     python benchmarks/bench_step.py --samples 100 --repeats 10 --skip-batch
+    python benchmarks/bench_step.py --peers srsik-compiled --busy 0 3   # the batch under load
+
+``--busy K ...`` starts K busy-loop processes for each entry of the batch-under-load table
+(killed when its measurement ends); ``--busy`` alone skips that table.
 
 The peers come with ``pip install 'srsik[bench]'``; a missing one is skipped with a message.
 """
