@@ -586,6 +586,9 @@ BUSY_LOOP_SECONDS = 300.0
 #: Least wall time of one timed round of :func:`batch_under_load`, s (small batches are
 #: called back to back to fill it; several scheduler time slices under load).
 _ROUND_SECONDS = 0.05
+#: Pause before each timed block, s: numba's OpenMP workers spin for up to ~10 ms after a
+#: parallel call, which would slow the block that follows one (a serial one too).
+_SETTLE_SECONDS = 0.02
 
 
 def _busy_loops(count: int) -> list[subprocess.Popen[bytes]]:
@@ -615,7 +618,7 @@ def batch_under_load(
     *,
     sizes: Sequence[int] = (100, 1_000, 10_000, 100_000),
     busy: Sequence[int] = (0, 3),
-    rounds: int = 5,
+    rounds: int = 7,
     seed: int = 0,
 ) -> tuple[BatchLoadResult, ...]:
     """Throughput of the compiled ``solve_batch`` with the machine as it is (``busy`` 0) and
@@ -624,7 +627,8 @@ def batch_under_load(
 
     For each load and number of rows, ``rounds`` rounds each time ``threads=1``,
     ``threads=None`` and ``threads=`` the pool size, in turn (calls back to back for at least
-    50 ms a round); the median round gives each one's steps/s. The rows are the benchmark's
+    50 ms a round, each after a 20 ms pause that lets the previous one's spinning threads
+    settle); the median round gives each one's steps/s. The rows are the benchmark's
     problems (:func:`sample_problems`), repeated.
     """
     check_integer(rounds, "rounds", 1, 10**6)
@@ -658,6 +662,7 @@ def batch_under_load(
                 load = os.getloadavg()[0] if hasattr(os, "getloadavg") else math.nan
                 for _ in range(rounds):
                     for choice in choices:
+                        time.sleep(_SETTLE_SECONDS)
                         start = time.perf_counter()
                         for _ in range(calls):
                             solver.solve_batch(q_rows, twist_rows, threads=choice)
