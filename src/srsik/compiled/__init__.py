@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 import time
 import warnings
 from collections import deque
@@ -237,12 +238,14 @@ def _running_now() -> int | None:
 def _own_running() -> int:
     """Threads of this process that are runnable now (the calling thread, and numba's workers
     while they spin after a parallel call)."""
-    running = 0
+    running, me = 1, str(threading.get_native_id())  # the calling thread runs
     try:
         tasks = os.listdir("/proc/self/task")
     except OSError:
         return 1
     for task in tasks:
+        if task == me:
+            continue
         try:
             stat = _read(f"/proc/self/task/{task}/stat")
         except OSError:  # the thread ended meanwhile
@@ -250,7 +253,7 @@ def _own_running() -> int:
         end = stat.rfind(b")")  # the state follows the command name, which may hold ")"
         if end >= 0 and stat[end + 2 : end + 3] == b"R":
             running += 1
-    return max(1, running)
+    return running
 
 
 def busy_elsewhere() -> int:
