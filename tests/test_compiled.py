@@ -724,12 +724,24 @@ def test_the_automatic_thread_count_follows_the_rows_and_the_free_cores(monkeypa
         busy["threads"] = others
         clock["now"] += 1.0  # past the memory of the previous count
         assert compiled.batch_threads(large) == expected, others
-    # a busy count is remembered for BUSY_MEMORY_SECONDS, then forgotten
+    # a busy count is remembered for BUSY_MEMORY_SECONDS (the mean, rounded half up), then
+    # forgotten
     busy["threads"] = 0
     clock["now"] += 0.5 * compiled.BUSY_MEMORY_SECONDS
-    assert compiled.batch_threads(large) == 1  # 20 busy a moment ago
+    assert compiled.batch_threads(large) == 1  # mean of 20 a moment ago and 0 now: 10
     clock["now"] += 0.6 * compiled.BUSY_MEMORY_SECONDS
     assert compiled.batch_threads(large) == 6
+    # on 2 cores: a blip of one busy thread among idle samples does not count (mean 0.25);
+    # one busy thread half of the time does (mean 0.5, rounded up)
+    monkeypatch.setattr(compiled, "usable_cores", lambda: 2)
+    monkeypatch.setattr(compiled.os, "cpu_count", lambda: 2)
+    for pattern, expected in (((0, 0, 1, 0), 2), ((1, 0, 1, 0), 1), ((0, 1, 0, 0, 0, 0), 2)):
+        clock["now"] += 1.0
+        for others in pattern:
+            busy["threads"] = others
+            clock["now"] += 0.01
+            threads = compiled.batch_threads(large)
+        assert threads == expected, pattern
     # pinned to 2 of 8 CPUs: the share of the machine's busy threads on them, rounded up
     monkeypatch.setattr(compiled, "usable_cores", lambda: 2)
     monkeypatch.setattr(compiled.os, "cpu_count", lambda: 8)
@@ -745,7 +757,7 @@ def test_the_automatic_thread_count_follows_the_rows_and_the_free_cores(monkeypa
     assert compiled.batch_threads(rows) == 4
 
 
-def test_busy_elsewhere_sees_busy_processes_and_not_this_ones_threads():
+def test_busy_elsewhere_sees_busy_processes_and_not_this_ones_threads(monkeypatch):
     """Two busy-loop processes (bounded to 60 s, killed at the end) are counted as at least
     two runnable threads elsewhere, and a large automatic batch leaves them their cores."""
     assert compiled.busy_elsewhere() >= 0
@@ -758,7 +770,8 @@ def test_busy_elsewhere_sees_busy_processes_and_not_this_ones_threads():
             seen = max(seen, compiled.busy_elsewhere())
             time.sleep(0.05)
         assert seen >= 2
-        # the automatic choice leaves their cores to them (memory: the count just seen)
+        # the automatic choice leaves their cores to them (no earlier samples in its memory)
+        monkeypatch.setattr(compiled, "_busy_samples", compiled.deque(maxlen=64))
         assert compiled.batch_threads(10**5) <= max(1, compiled.usable_cores() - 2)
     finally:
         for worker in workers:
@@ -772,6 +785,11 @@ def test_the_busy_count_is_the_machine_running_count_less_this_process(monkeypat
     monkeypatch.setattr(compiled, "_running_now", lambda: 5)
     monkeypatch.setattr(compiled, "_own_running", lambda: 2)
     assert compiled.busy_elsewhere() == 3
+    # a worker of this process that stops spinning between the reads is not another's thread
+    readings = iter([2, 1])
+    monkeypatch.setattr(compiled, "_running_now", lambda: next(readings))
+    assert compiled.busy_elsewhere() == 0
+    monkeypatch.setattr(compiled, "_running_now", lambda: 5)
     monkeypatch.setattr(compiled, "_own_running", lambda: 7)
     assert compiled.busy_elsewhere() == 0
     monkeypatch.setattr(compiled, "_running_now", lambda: None)  # no /proc: assume idle

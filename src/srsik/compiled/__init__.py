@@ -195,8 +195,10 @@ SERIAL_ROWS = 768
 #: Rows of one parallel task (:data:`srsik.compiled.kernels._ROWS_PER_TASK`).
 ROWS_PER_TASK = 256
 #: How long a count of busy threads elsewhere is remembered, s: the automatic choice takes the
-#: largest count of the automatic calls of that last stretch, so that one sample taken while
-#: bursty work pauses does not send a batch onto cores that are busy again a moment later.
+#: mean count of the automatic calls of that last stretch, rounded half up, so that neither a
+#: pause of bursty work nor a blip of a short task decides alone. Work that runs half of the
+#: time counts; on 2 cores that is where 2 threads (1.9x when they get the cores, ~0.1x when
+#: they wait behind another thread) stop paying on average.
 BUSY_MEMORY_SECONDS = 0.5
 _busy_samples: deque[tuple[float, int]] = deque(maxlen=64)
 _clock = time.monotonic
@@ -266,7 +268,10 @@ def busy_elsewhere() -> int:
     running = _running_now()
     if running is None or running <= 1:
         return 0
-    return max(0, running - _own_running())
+    own = _own_running()
+    # Read again after: a worker of this process that stops spinning between the two reads
+    # must not be taken for another process's thread.
+    return max(0, min(running, _running_now() or running) - own)
 
 
 def check_threads(threads: object) -> int | None:
@@ -287,11 +292,11 @@ def batch_threads(rows: int, threads: object = None) -> int:
     ``threads`` given: that many (an integer from 1 to :func:`pool_size`), at most one per
     task of :data:`ROWS_PER_TASK` rows. None (automatic): 1 below :data:`SERIAL_ROWS` rows;
     else the usable cores (:func:`usable_cores`) less the runnable threads of other processes
-    (:func:`busy_elsewhere`, the most seen by the automatic calls of the last
-    :data:`BUSY_MEMORY_SECONDS`; where the affinity mask holds fewer CPUs than the machine,
-    their share of it, rounded up), at least 1 and at most the number of tasks and the
-    calling thread's ``numba.get_num_threads()`` (a cap set with ``numba.set_num_threads``
-    holds).
+    (:func:`busy_elsewhere`, the mean of the automatic calls of the last
+    :data:`BUSY_MEMORY_SECONDS`, rounded half up; where the affinity mask holds fewer CPUs
+    than the machine, their share of it, rounded up), at least 1 and at most the number of
+    tasks and the calling thread's ``numba.get_num_threads()`` (a cap set with
+    ``numba.set_num_threads`` holds).
 
     Raises:
         InvalidParameterError: ``threads`` not None nor an integer in [1, pool size].
@@ -306,7 +311,8 @@ def batch_threads(rows: int, threads: object = None) -> int:
 
     now, others = _clock(), busy_elsewhere()
     _busy_samples.append((now, others))
-    recent = max(n for t, n in tuple(_busy_samples) if now - t <= BUSY_MEMORY_SECONDS)
+    window = [n for t, n in tuple(_busy_samples) if now - t <= BUSY_MEMORY_SECONDS]
+    recent = math.floor(sum(window) / len(window) + 0.5)
     cores, online = usable_cores(), os.cpu_count() or 1
     # The running count is the machine's: on a subset of its CPUs, their share of it.
     free = cores - math.ceil(recent * min(1.0, cores / online))
