@@ -173,7 +173,7 @@ def test_an_explicit_branch_is_kept_and_a_reversal_without_passage_reported(back
     kept = srsik.SingularityConsistentSolver(arm, elbow_sign=+1, backend=backend)
     assert kept.solve(q, twist).scale > 0.0
     solver = srsik.SingularityConsistentSolver(arm, elbow_sign=-1, backend=backend)
-    with pytest.warns(ReversalWarning, match=r"on elbow branch \+1 and elbow_sign is -1"):
+    with pytest.warns(ReversalWarning, match=r"started on elbow branch \+1 and the solver follows -1"):
         first = solver.solve(q, twist)
     assert first.scale == -1.0 and first.unexpected_reversal
     with warnings.catch_warnings():
@@ -239,3 +239,50 @@ def test_bad_elbow_signs_are_refused():
     for bad in (0, 2, True, 1.0, "+1"):
         with pytest.raises(srsik.exceptions.InvalidParameterError, match="elbow_sign"):
             srsik.SingularityConsistentSolver(arm, elbow_sign=bad)  # type: ignore[arg-type]
+
+
+def _outwards(arm: srsik.SRSArm, q: np.ndarray, speed: float = 0.2) -> np.ndarray:
+    flange = arm.fk(q)[:3, 3] - arm.shoulder
+    return np.concatenate([speed * flange / np.linalg.norm(flange), np.zeros(3)])
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_jump_to_the_other_branch_is_reported(backend):
+    """A solver reused for a new motion without start(): the arm is on the other branch
+    without having passed the boundary (a jump of 120 deg in A4 between two solves)."""
+    arm = srsik.SRSArm.kuka_iiwa14()
+    plus = np.radians([0.0, 30.0, 0.0, 60.0, 0.0, -60.0, 0.0])
+    minus = np.radians([0.0, 30.0, 0.0, -60.0, 0.0, 60.0, 0.0])
+    solver = srsik.SingularityConsistentSolver(arm, backend=backend)
+    assert solver.solve(plus, _outwards(arm, plus)).scale == 1.0
+    with pytest.warns(ReversalWarning, match=r"on elbow branch -1 .*solver.start\(q\)"):
+        jumped = solver.solve(minus, _outwards(arm, minus))
+    assert jumped.scale == -1.0 and jumped.unexpected_reversal
+    solver.start(minus)  # what the warning asks for: a new motion, forwards again
+    assert solver.solve(minus, _outwards(arm, minus)).scale == 1.0
+
+
+def test_the_warning_names_the_callers_line():
+    arm = srsik.SRSArm.kuka_iiwa14()
+    q = np.radians([0.0, 30.0, 0.0, 60.0, 0.0, -60.0, 0.0])
+    for twist in (_outwards(arm, q), list(_outwards(arm, q))):  # the short and general paths
+        solver = srsik.SingularityConsistentSolver(arm, elbow_sign=-1)
+        with pytest.warns(ReversalWarning) as caught:
+            solver.solve(q, twist)
+        assert caught[0].filename == __file__
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_refused_first_call_chooses_no_branch(backend):
+    arm = srsik.SRSArm.kuka_iiwa14()
+    plus = np.radians([0.0, 30.0, 0.0, 60.0, 0.0, -60.0, 0.0])
+    outside = np.radians([230.0, 30.0, 0.0, -60.0, 0.0, 60.0, 0.0])  # joint 1 beyond 170 deg
+    solver = srsik.SingularityConsistentSolver(arm, backend=backend)
+    with pytest.raises(srsik.exceptions.JointLimitError, match="joint 1"):
+        solver.solve(outside, _outwards(arm, plus))
+    assert solver.elbow_sign is None
+    assert solver.solve(plus, _outwards(arm, plus)).scale == 1.0 and solver.elbow_sign == 1
+    positioning = srsik.PositioningSolver(arm, backend=backend)
+    with pytest.raises(srsik.exceptions.JointLimitError):
+        positioning.solve(outside[:4], np.array([0.1, 0.0, 0.0]))
+    assert positioning.elbow_sign is None

@@ -216,6 +216,8 @@ def test_both_backends_agree_at_a_tool(rule):
     ratios = rng.normal(size=60) if rule == "path_factor" else None
     for k, (q, twist) in enumerate(zip(qs, twists, strict=True)):
         options = {} if ratios is None else {"radial_velocity_over_s4": float(ratios[k])}
+        fast.start(q)  # every configuration its own motion
+        reference.start(q)
         a, b = fast.solve(q, twist, **options), reference.solve(q, twist, **options)
         tolerance = 1e-12 + 1e-15 / max(b.wrist_sigma_min, 1e-15)
         assert a.regularized == b.regularized

@@ -110,6 +110,7 @@ def test_the_solver_contract_on_the_imported_arm(iiwa):
     solver = srsik.SingularityConsistentSolver(iiwa)
     twist = np.array([0.1, -0.2, 0.05, 0.1, 0.0, -0.2])
     for q in random_angles(iiwa, 30, seed=3):
+        solver.start(q)  # every configuration its own motion
         solution = solver.solve(q, twist)
         if solution.exact:
             residual = iiwa.jacobian(q) @ solution.qdot - solution.scale * twist

@@ -548,6 +548,7 @@ class PathFollower:
                 return s, False
             mode.window = None  # leave: the SC solver takes over on the branch we now run on
             mode.branch = mode.direction * (1 if s4 >= 0.0 else -1)
+            self._sc[mode.branch]._after_passage()  # the window passed the boundary
             mode.moving = mode.direction
             events.append(FollowEvent(t, s, "tangent_done", mode.branch, window.contact.s))
             for other in self.windows:  # two windows that meet: straight into the next one
@@ -571,6 +572,7 @@ class PathFollower:
             mode.passed.add(near[0])  # the corner is resolved: no more waiting there
         if near and self.at_boundary == "pass":
             mode.branch = -mode.branch
+            self._sc[mode.branch]._after_passage()
             # Just past the corner, so that the path's outgoing tangent is used (1e-9 of s:
             # the contact is located to round-off, the step is far below any tracking error).
             s_after = near[0] + 1e-9 * max(1.0, abs(near[0]))

@@ -64,6 +64,7 @@ def run_selfcheck(samples: int = 500, seed: int = 0) -> list[CheckResult]:
             elif case == "s6_zero":
                 q_case[5] = 0.0
             try:
+                solver.start(q_case)  # each configuration is a motion of its own
                 solution = solver.solve(q_case, twist)
             except UnsupportedConfigurationError:
                 continue

@@ -19,6 +19,7 @@ by the arm's self-motion and rate bounds, so the direction stays exact.
 
 from __future__ import annotations
 
+import math
 import numbers
 import warnings
 from abc import ABC, abstractmethod
@@ -52,7 +53,7 @@ from srsik.exceptions import (
     UnsupportedConfigurationError,
 )
 from srsik.limits import DEFAULT_LIMIT_POLICY, LimitPolicy, LimitStatus, apply_limits
-from srsik.scaling import check_region_order, sc_factors
+from srsik.scaling import check_region_order, region_threshold, sc_factors
 from srsik.singularity import SingularityMeasures
 from srsik.solvers.base import CompiledPositioningSolution, CompiledSolution, Solution
 from srsik.state import ArmState, arm_state
@@ -62,6 +63,10 @@ RULES = ("singularity_consistent", "path_factor")
 
 _empty = np.empty
 _OUTPUT_SIZE = layout.OUTPUT_SIZE
+_S4 = layout.S4
+#: A change of the elbow's side between two solves counts as a passage through the boundary
+#: when the configuration before or after it has |S4| within max(eps, PASSAGE_BAND).
+PASSAGE_BAND = 0.25
 assert layout.OK == 0  # the fast path of SingularityConsistentSolver.solve tests "not status"
 
 
@@ -134,8 +139,13 @@ class _PaperSolver(ABC):
             for sign in (1, -1)
         }
         self._branch: int | None = None
-        self._watching = True  # no configuration on the followed branch seen since the start
+        # The reversal report: the side of the boundary (sigma S4: > 0 on the followed branch)
+        # of the last configuration solved at (NaN: none since the start), and whether being
+        # on the other side is explained by a passage through the boundary.
+        self._last_side = math.nan
+        self._explained = False
         self._warned = False
+        self._passage_band = max(region_threshold(self.n), PASSAGE_BAND)
         self._set_branch(self._requested_branch)
 
     # ------------------------------------------------------------------ the elbow branch
@@ -160,6 +170,7 @@ class _PaperSolver(ABC):
     def _set_branch(self, branch: int | None) -> None:
         self._branch = branch
         self._parameters = self._parameter_sets[self._model_sign]
+        self._side_sign = float(self._model_sign)
 
     def start(self, q: ArrayLike | None = None) -> None:
         """Begin a new motion (at ``q``, the robot's joint angles, if given).
@@ -169,12 +180,17 @@ class _PaperSolver(ABC):
         elbow_sign is kept. The reversal report (:attr:`Solution.unexpected_reversal`) starts
         afresh.
         """
-        self._watching, self._warned = True, False
+        self._last_side, self._explained, self._warned = math.nan, False, False
         if self._requested_branch is not None:
             return
         self._set_branch(None)
         if q is not None:
             self._take_branch(as_vector(q, "q", (7, 4)))
+
+    def _after_passage(self) -> None:
+        """The arm comes to this solver across the boundary (a path follower hands a motion
+        over after a tangent window): being on the other side is explained by that passage."""
+        self._last_side, self._explained = -math.inf, True
 
     def _take_branch(self, q: np.ndarray) -> None:
         """Follow the branch of the validated robot angles ``q``; none on the boundary itself
@@ -183,25 +199,36 @@ class _PaperSolver(ABC):
         if branch:
             self._set_branch(branch)
 
-    def _observe(self, solution: Solution) -> Solution:
-        """Report a motion against the command before the arm was seen on its branch: the
-        elbow has not passed the boundary, so the reversal is not the paper's reflection."""
-        s4 = solution.measures.s4
-        if s4 * self._model_sign >= 0.0:
-            # On the branch or on the boundary itself: a later reversal follows a passage.
-            self._watching = False
-        elif solution.scale < 0.0:
+    def _observe(self, solution: Solution, stacklevel: int = 3) -> Solution:
+        """Report a motion against the command that no boundary passage explains.
+
+        The arm is on the other side of the boundary (sigma S4 < 0) either after a passage, a
+        continuous motion through S4 = 0 (the paper's reflection follows), or without one: it
+        started there, or jumped there between two solves. A change of side counts as a
+        passage when the configuration just before or just after it is within
+        |S4| <= max(eps, PASSAGE_BAND) of the boundary."""
+        side = solution.measures.s4 * self._side_sign
+        last, self._last_side = self._last_side, side
+        if side >= 0.0:  # on the followed branch or on the boundary: moves forwards
+            return solution
+        if last >= 0.0:  # just changed side
+            self._explained = min(last, -side) <= self._passage_band
+        elif last != last:  # NaN: the first configuration since the start
+            self._explained = False
+        if solution.scale < 0.0 and not self._explained:
             solution._unexpected_reversal = True
             if not self._warned:
                 self._warned = True
                 branch = -self._model_sign * self._joint4_sign
+                how = "started" if last != last else "is"
                 warnings.warn(
                     f"{self.name}: the arm moves against the command (scale "
-                    f"{solution.scale:+.3g}) without having passed the elbow boundary: it is "
-                    f"on elbow branch {branch:+d} and elbow_sign is {-branch:+d}; leave "
+                    f"{solution.scale:+.3g}) without having passed the elbow boundary: it "
+                    f"{how} on elbow branch {branch:+d} and the solver follows {-branch:+d} "
+                    "forwards; call solver.start(q) when a new motion begins, or leave "
                     "elbow_sign=None to follow the start's branch",
                     ReversalWarning,
-                    stacklevel=3,
+                    stacklevel=stacklevel,
                 )
         return solution
 
@@ -378,9 +405,11 @@ class SingularityConsistentSolver(_PaperSolver):
             except Exception:  # no matching compiled signature (a list, ints, an ndarray
                 status = -1  # subclass...): the general path converts and checks
             if not status:  # layout.OK
-                if self._watching:
-                    return self._observe(CompiledSolution(results, self))
-                return CompiledSolution(results, self)
+                side = results[_S4] * self._side_sign
+                if side >= 0.0:  # on the followed branch: nothing to report (the usual case)
+                    self._last_side = side
+                    return CompiledSolution(results, self)
+                return self._observe(CompiledSolution(results, self))
         return self._solve(q, twist, self_motion_rate, radial_velocity_over_s4)
 
     def _solve(
@@ -393,6 +422,20 @@ class SingularityConsistentSolver(_PaperSolver):
         """:meth:`solve` for any input: converted and checked, compiled where possible."""
         if self._branch is None and self.rule != "path_factor":
             self._take_branch(as_vector(q, "q", (7,)))
+            try:
+                return self._solve_checked(q, twist, self_motion_rate, radial_velocity_over_s4)
+            except Exception:  # a refused call chooses no branch
+                self._set_branch(None)
+                raise
+        return self._solve_checked(q, twist, self_motion_rate, radial_velocity_over_s4)
+
+    def _solve_checked(
+        self,
+        q: ArrayLike,
+        twist: ArrayLike,
+        self_motion_rate: float,
+        radial_velocity_over_s4: float | None,
+    ) -> Solution:
         if self.backend == "compiled":
             step = self._step or self._load_step()
             if self.rule == "path_factor" or radial_velocity_over_s4 is not None:
@@ -411,8 +454,8 @@ class SingularityConsistentSolver(_PaperSolver):
         )
 
     def _observed(self, solution: Solution) -> Solution:
-        if self._watching and self.rule != "path_factor":
-            return self._observe(solution)
+        if self.rule != "path_factor":
+            return self._observe(solution, stacklevel=6)  # user, solve, _solve, _checked
         return solution
 
     def solve_batch(
@@ -693,12 +736,18 @@ class PositioningSolver(_PaperSolver):
             return self._solve_any(
                 q, wrist_velocity, radial_velocity_over_s4, self_motion_coefficient
             )
-        if self._branch is None:
+        taken = self._branch is None
+        if taken:
             self._take_branch(as_vector(q, "q", (4, 7)))
-        solution = self._solve_any(
-            q, wrist_velocity, radial_velocity_over_s4, self_motion_coefficient
-        )
-        return self._observe(solution) if self._watching else solution
+        try:
+            solution = self._solve_any(
+                q, wrist_velocity, radial_velocity_over_s4, self_motion_coefficient
+            )
+        except Exception:  # a refused call chooses no branch
+            if taken:
+                self._set_branch(None)
+            raise
+        return self._observe(solution)
 
     def _solve_any(
         self,
