@@ -173,7 +173,9 @@ def test_an_explicit_branch_is_kept_and_a_reversal_without_passage_reported(back
     kept = srsik.SingularityConsistentSolver(arm, elbow_sign=+1, backend=backend)
     assert kept.solve(q, twist).scale > 0.0
     solver = srsik.SingularityConsistentSolver(arm, elbow_sign=-1, backend=backend)
-    with pytest.warns(ReversalWarning, match=r"started on elbow branch \+1 and the solver follows -1"):
+    with pytest.warns(
+        ReversalWarning, match=r"started on elbow branch \+1 and the solver follows -1"
+    ):
         first = solver.solve(q, twist)
     assert first.scale == -1.0 and first.unexpected_reversal
     with warnings.catch_warnings():
