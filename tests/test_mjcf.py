@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,9 @@ import srsik
 from srsik.exceptions import IdealisationWarning, InvalidParameterError, RobotDescriptionError
 from srsik.mjcf import qpos_addresses
 from srsik.urdf import NotSRSError
+
+# MJCF has no velocity limits: the importer says so each time (tested below).
+pytestmark = pytest.mark.filterwarnings("ignore::srsik.exceptions.PlaceholderVelocityWarning")
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -123,7 +127,7 @@ def test_the_srs_checks_and_tolerances_are_the_urdf_importers():
         srsik.from_mjcf(shifted, BASE, SITE)
     with pytest.warns(IdealisationWarning) as record:
         arm = srsik.from_mjcf(shifted, BASE, SITE, length_tolerance=1e-3, angle_tolerance=1e-3)
-    (report,) = record
+    (report,) = [w for w in record if w.category is IdealisationWarning]
     # MuJoCo's own kinematics of the shifted model, over other random angles.
     model = mujoco.MjModel.from_xml_string(shifted)
     data = mujoco.MjData(model)
@@ -210,3 +214,16 @@ def test_a_joint_without_range_has_no_limits():
     arm = srsik.from_mjcf(text, BASE, SITE)
     assert arm.position_limits[6] == (-math.inf, math.inf)
     assert arm.position_limits[0] == pytest.approx((-2.96706, 2.96706))
+
+
+@pytest.mark.filterwarnings("error::srsik.exceptions.PlaceholderVelocityWarning")
+def test_an_arm_without_velocity_limits_is_announced():
+    with pytest.warns(srsik.exceptions.PlaceholderVelocityWarning, match="MJCF carries no"):
+        arm = srsik.from_mjcf(MENAGERIE, BASE, SITE)
+    assert arm.velocity_limits is None
+    rates = srsik.SRSArm.kuka_iiwa14().velocity_limits
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # given: nothing to say
+        assert (
+            srsik.from_mjcf(MENAGERIE, BASE, SITE, velocity_limits=rates).velocity_limits == rates
+        )

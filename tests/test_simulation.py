@@ -301,3 +301,16 @@ def test_twenty_seconds_along_a_line_with_the_limits_binding_stay_on_it(reflecte
     offsets = positions - positions[0]
     off_line = np.linalg.norm(offsets - np.outer(offsets @ direction, direction), axis=1)
     assert off_line.max() < 1e-6
+
+
+def test_a_step_too_long_for_the_position_limits_is_refused():
+    """position_gain * dt > 1 lets one explicit step carry a joint past its limit: simulate
+    and the follower refuse such a step up front instead of failing mid-run."""
+    solver = srsik.SingularityConsistentSolver(IIWA)
+    with pytest.raises(InvalidParameterError, match=r"dt=0\.2: must be <= 1 / position_gain"):
+        simulate(solver, Q_A, ConstantTwist(TWIST_A), 20.0, 0.2, progress=False)
+    gentle = srsik.SingularityConsistentSolver(IIWA, limits=srsik.LimitPolicy(position_gain=4.0))
+    run = simulate(gentle, Q_A, ConstantTwist(TWIST_A), 0.4, 0.2, progress=False)
+    assert run.completed
+    unlimited = srsik.SingularityConsistentSolver(IIWA, limits=None)
+    assert simulate(unlimited, Q_A, ConstantTwist(TWIST_A), 0.4, 0.2, progress=False).completed

@@ -262,10 +262,13 @@ class JointLimitError(InvalidInputError):
         self, argument: str, joint: int, angle: float, limit: float, tolerance: float
     ) -> None:
         side = "upper" if angle > limit else "lower"
+        excess = abs(angle - limit)
+        # Degrees read as radians put a joint far out; a small excess is a measurement or an
+        # integration step too long for the position gain (position_gain * dt <= 1).
+        hint = "degrees passed as radians?" if excess > 0.5 else "a joint sensor or step past it?"
         message = (
             f"joint {joint + 1} at {angle:.6g} rad is beyond its {side} limit {limit:.6g} rad "
-            f"by {abs(angle - limit):.3g} rad (tolerance {tolerance:g} rad; degrees passed as "
-            "radians?)"
+            f"by {excess:.3g} rad (tolerance {tolerance:g} rad; {hint})"
         )
         super().__init__(argument, message)
         self._arguments = (argument, joint, angle, limit, tolerance)

@@ -66,6 +66,7 @@ from srsik.flange_paths import (
     check_flange_path,
     check_pose,
 )
+from srsik.limits import check_step
 from srsik.rotations import cross, log_so3
 from srsik.scaling import region_threshold
 from srsik.solvers.base import Solution
@@ -718,6 +719,7 @@ class PathFollower:
         q = as_vector(q0, "q0", (7,)).copy()
         duration = check_real(duration, "duration", minimum=0.0)
         dt = check_real(dt, "dt", minimum=0.0, maximum=max(duration, 1e-300))
+        check_step(dt, self.solver.limits, self.arm)
         check_step_count(duration, dt)
         s = self.path.s_start if s0 is None else check_real(s0, "s0", minimum=-math.inf)
         if not self.path.s_start <= s <= self.path.s_end:

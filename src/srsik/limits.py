@@ -395,3 +395,20 @@ def bound_pattern(
         else:
             pattern.append(0)
     return tuple(pattern)
+
+
+def check_step(dt: float, policy: object, arm: SRSArm) -> None:
+    """Refuse a fixed integration step too long for the position limits' rate bound: with
+    position_gain * dt > 1 one explicit step can carry a joint past its limit."""
+    if (
+        isinstance(policy, LimitPolicy)
+        and arm.position_limits is not None
+        and policy.position_gain * dt > 1.0
+    ):
+        raise InvalidParameterError(
+            "dt",
+            dt,
+            f"must be <= 1 / position_gain = {1.0 / policy.position_gain:g} s with the joint "
+            "limits on (a longer step can carry a joint past its limit); use a shorter step "
+            "or a LimitPolicy with a smaller position_gain",
+        )

@@ -19,13 +19,19 @@ joint velocity limits, so the arm has none unless ``velocity_limits=`` gives the
 
 from __future__ import annotations
 
+import math
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from srsik.arm import SRSArm
-from srsik.exceptions import InvalidParameterError, RobotDescriptionError
+from srsik.exceptions import (
+    InvalidParameterError,
+    PlaceholderVelocityWarning,
+    RobotDescriptionError,
+)
 from srsik.urdf import (
     ANGLE_TOLERANCE,
     LENGTH_TOLERANCE,
@@ -239,7 +245,9 @@ def from_mjcf(
         base_body: The body the arm is mounted on (``"world"`` for the world frame).
         tip_site_or_body: The flange frame: a site's name, else a body's.
         length_tolerance, angle_tolerance: As in :func:`srsik.from_urdf` (m, rad).
-        velocity_limits: 7 joint rates, rad/s (inf for none); default none (MJCF has none).
+        velocity_limits: 7 joint rates, rad/s (inf for none). MJCF has none: without this
+            argument the arm has no velocity limits and a
+            :class:`~srsik.exceptions.PlaceholderVelocityWarning` says so.
         name: Label of the arm (default: the model's name).
 
     Raises:
@@ -254,7 +262,7 @@ def from_mjcf(
     model = _model(source)
     joints, tip_pose, _ = _chain(model, base_body, tip_site_or_body)
     label = bytes(model.names).split(b"\0", 1)[0].decode() or "MJCF arm"
-    return _arm_from_chain(
+    arm = _arm_from_chain(
         joints,
         tip_pose,
         tolerances,
@@ -262,6 +270,16 @@ def from_mjcf(
         tip_argument=("tip_site_or_body", tip_site_or_body),
         velocity_limits=override,
     )
+    if override is None:  # an arm without rate limits would run a real robot at any speed
+        warnings.warn(
+            PlaceholderVelocityWarning(
+                tuple(joint.name for joint in joints),
+                (math.inf,) * 7,
+                "none: MJCF carries no joint velocity limits",
+            ),
+            stacklevel=2,
+        )
+    return arm
 
 
 __all__ = ["from_mjcf", "qpos_addresses"]

@@ -38,7 +38,7 @@ from srsik.exceptions import (
     TrajectoryFileError,
     UnsupportedConfigurationError,
 )
-from srsik.limits import LimitPolicy
+from srsik.limits import LimitPolicy, check_step
 from srsik.paths import Command, CommandSample
 from srsik.solvers.base import Solution, Solver
 
@@ -434,6 +434,8 @@ def simulate(
         raise InvalidParameterError("method", method, f"must be one of {METHODS}")
     duration = check_real(duration, "duration", minimum=0.0)
     dt = check_real(dt, "dt", minimum=0.0, maximum=duration)
+    if isinstance(getattr(solver, "arm", None), SRSArm):
+        check_step(dt, getattr(solver, "limits", None), solver.arm)
     check_step_count(duration, dt)
     max_joint_rate = check_real(max_joint_rate, "max_joint_rate", minimum=0.0)
     q = as_vector(q0, "q0", (4, 7))
