@@ -309,17 +309,7 @@ class SRSArm:
         iiwa 7 R800 specification. As for the iiwa 7, d_se = d_ew: the folded arm puts the
         wrist at the shoulder (refused).
         """
-        return cls._preset(
-            overrides,
-            d_bs=0.34,
-            d_se=0.40,
-            d_ew=0.40,
-            d_wf=d_wf,
-            joint_signs=(1, 1, 1, -1, 1, 1, 1),
-            position_limits=_symmetric_limits(170, 120, 170, 120, 170, 120, 175),
-            velocity_limits=_degrees(98, 98, 100, 130, 140, 180, 180),
-            name="KUKA LBR Med 7 R800",
-        )
+        return cls.kuka_iiwa7(d_wf, **({"name": "KUKA LBR Med 7 R800"} | overrides))
 
     @classmethod
     def kuka_med14(cls, d_wf: float = 0.126, **overrides: object) -> SRSArm:
@@ -336,17 +326,7 @@ class SRSArm:
         A2 0.3595 m above the base (0.147 + 0.2125, a CAD extraction), 0.5 mm below the
         iiwa 14's 0.36 m used here.
         """
-        return cls._preset(
-            overrides,
-            d_bs=0.36,
-            d_se=0.42,
-            d_ew=0.40,
-            d_wf=d_wf,
-            joint_signs=(1, 1, 1, -1, 1, 1, 1),
-            position_limits=_symmetric_limits(170, 120, 170, 120, 170, 120, 175),
-            velocity_limits=_degrees(85, 85, 100, 75, 130, 135, 135),
-            name="KUKA LBR Med 14 R820",
-        )
+        return cls.kuka_iiwa14(d_wf, **({"name": "KUKA LBR Med 14 R820"} | overrides))
 
     @classmethod
     def kuka_lwr4(cls, d_wf: float = 0.078, **overrides: object) -> SRSArm:
