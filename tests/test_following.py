@@ -507,3 +507,22 @@ def test_on_the_iiwa_the_follower_keeps_its_order_while_its_limits_switch():
     follower._limit_policy = None  # RK4 straight across the changes
     plain = errors(follower)
     assert plain[1] / plain[2] < 4.0 and plain[2] > 100.0 * located[2]
+
+
+def test_a_start_far_from_the_path_is_refused():
+    """0.5 m off the path the feedback would close the gap at the joints' rate limits: refused
+    with the measured distance; a few degrees off (a few cm) is the feedback's job."""
+    path = StraightPath(START, ARM.fk(Q0 + np.radians([-3.0, 2.0, 0.0, -4.0, 0.0, 0.0, 0.0])))
+    follower = PathFollower(srsik.SingularityConsistentSolver(ARM), path, 0.02)
+    far = Q0 + np.radians([30.0, -20.0, 0.0, 10.0, 0.0, 0.0, 0.0])
+    distance = float(np.linalg.norm(ARM.fk(far)[:3, 3] - START[:3, 3]))
+    assert distance > 0.1
+    with pytest.raises(
+        InvalidParameterError, match=rf"(?s)q0=.*{distance:.3g} m .*start_tolerance"
+    ):
+        follower.run(far, 0.1, dt=1e-3)
+    assert follower.run(far, 0.01, dt=1e-3, start_tolerance=None).position_error[0] > 0.1
+    near = Q0 + np.radians([1.0, -1.0, 0.5, 0.0, 1.0, 0.0, -1.0])
+    assert follower.run(near, 0.01, dt=1e-3).position_error[0] < 0.05
+    with pytest.raises(InvalidParameterError, match="start_tolerance"):
+        follower.run(near, 0.01, dt=1e-3, start_tolerance=0.05)  # type: ignore[arg-type]

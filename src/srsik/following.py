@@ -103,6 +103,10 @@ def pose_error(target: np.ndarray, pose: np.ndarray) -> np.ndarray:
     return np.concatenate([target[:3, 3] - pose[:3, 3], log_so3(target[:3, :3] @ pose[:3, :3].T)])
 
 
+#: How far (m, rad) the flange may start from the path (PathFollower.run's start_tolerance).
+START_TOLERANCE = (0.05, 0.2)
+
+
 @dataclass(frozen=True)
 class TangentWindow:
     """Where the follower uses the path's own factor: s_low < s < s_high around a tangent
@@ -705,6 +709,26 @@ class PathFollower:
         degenerate = [c.s for c in self.contacts if c.kind != "tangent"]
         return min(degenerate, key=lambda c: abs(c - s)) if degenerate else None
 
+    def _check_start(self, q: np.ndarray, s: float, tolerance: tuple[float, float] | None) -> None:
+        if tolerance is None:
+            return
+        if not (isinstance(tolerance, tuple) and len(tolerance) == 2):
+            raise InvalidParameterError(
+                "start_tolerance", tolerance, "must be (metres, radians) or None"
+            )
+        length = check_real(tolerance[0], "start_tolerance", minimum=0.0)
+        angle = check_real(tolerance[1], "start_tolerance", minimum=0.0)
+        error = pose_error(self.path.pose(s), self.arm.fk(q))
+        position, orientation = float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
+        if position > length or orientation > angle:
+            raise InvalidParameterError(
+                "q0",
+                q,
+                f"puts the flange {position:.3g} m and {orientation:.3g} rad from the path's pose "
+                f"at s = {s:g} (start_tolerance = ({length:g} m, {angle:g} rad)); start on the "
+                "path, or pass a larger start_tolerance",
+            )
+
     def run(
         self,
         q0: ArrayLike,
@@ -713,9 +737,14 @@ class PathFollower:
         s0: float | None = None,
         *,
         progress: bool = True,
+        start_tolerance: tuple[float, float] | None = START_TOLERANCE,
     ) -> FollowRun:
         """Integrate (q, s) with RK4 for ``duration`` s from q0 and s0 (default s_start); a
-        progress bar (tqdm, on stderr) for runs longer than about a second."""
+        progress bar (tqdm, on stderr) for runs longer than about a second.
+
+        ``start_tolerance`` (m, rad): how far the flange at q0 may be from the path's pose at
+        s0; the feedback closes a larger gap at the joints' rate limits, which on a robot is
+        a lunge, so it is refused (None: no check)."""
         q = as_vector(q0, "q0", (7,)).copy()
         duration = check_real(duration, "duration", minimum=0.0)
         dt = check_real(dt, "dt", minimum=0.0, maximum=max(duration, 1e-300))
@@ -726,6 +755,7 @@ class PathFollower:
             raise InvalidParameterError(
                 "s0", s0, f"must lie on the path, [{self.path.s_start:g}, {self.path.s_end:g}]"
             )
+        self._check_start(q, s, start_tolerance)
         s4 = math.sin(float(self.arm.to_model(q)[3]))
         tie = (self.solver.elbow_sign or 1) * self.arm.joint_signs[3]  # model sign at S4 = 0
         mode = _Mode(branch=tie if s4 == 0.0 else (1 if s4 > 0.0 else -1))
