@@ -506,3 +506,24 @@ def test_a_tangent_circle_with_velocity_limits_binding_stays_on_the_path():
     run = _run_with_velocity_limits(path, q0, 0.6, path.s_end / 0.6 + 0.25, 4e-3)
     assert np.abs(run.scale).min() < 0.9
     assert run.position_error.max() < 1e-7 and run.orientation_error.max() < 1e-7
+
+
+@pytest.mark.parametrize("backend", ["compiled", "numpy"])
+def test_the_outside_tolerance_is_the_policys(backend):
+    """Measured angles with 1e-5 rad of noise at a limit: refused with the round-off default,
+    accepted (as at the limit) with outside_tolerance=1e-4, on the SC solver and a baseline."""
+    q = np.radians([10.0, 40.0, -20.0, -60.0, 30.0, 50.0, 10.0])
+    q[4] = IIWA14.upper_limits[4] + 1e-5
+    twist = np.array([0.01, 0.0, 0.0, 0.0, 0.0, 0.0])
+    noisy = srsik.LimitPolicy(outside_tolerance=1e-4)
+    for make in (
+        lambda policy: srsik.SingularityConsistentSolver(IIWA14, limits=policy, backend=backend),
+        lambda policy: srsik.DampedLeastSquaresSolver(IIWA14, limits=policy, backend=backend),
+    ):
+        with pytest.raises(JointLimitError, match=r"joint 5 .*tolerance 1e-06 rad"):
+            make(srsik.LimitPolicy()).solve(q, twist)
+        solution = make(noisy).solve(q, twist)
+        assert np.all(np.isfinite(solution.qdot)) and not solution.limits.recovering
+        assert solution.qdot[4] <= 0.0  # nothing moves it further out
+    with pytest.raises(srsik.exceptions.InvalidParameterError, match="outside_tolerance"):
+        srsik.LimitPolicy(outside_tolerance=-1.0)

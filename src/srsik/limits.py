@@ -66,9 +66,12 @@ class LimitPolicy:
             (rad/s)^2 of self-motion away from the avoidance rate (module docstring, step 3);
             larger is smoother in q, smaller gets closer to the largest kappa.
         outside: ``"raise"`` (a JointLimitError when a joint is more than
-            :data:`OUTSIDE_TOLERANCE` past a position limit) or ``"recover"`` (rates that move
+            ``outside_tolerance`` past a position limit) or ``"recover"`` (rates that move
             only those joints back, at most at ``recovery_speed`` and their velocity limit).
         recovery_speed: largest rate of a joint moving back inside, rad/s.
+        outside_tolerance: how far past a position limit (rad) still counts as at it:
+            round-off by default (:data:`OUTSIDE_TOLERANCE`); measured joint angles with
+            sensor noise need the noise's size here.
     """
 
     position_gain: float = 10.0
@@ -77,11 +80,12 @@ class LimitPolicy:
     self_motion_weight: float = 0.02
     outside: str = "raise"
     recovery_speed: float = 0.5
+    outside_tolerance: float = OUTSIDE_TOLERANCE
 
     def __post_init__(self) -> None:
         for name in ("position_gain", "self_motion_weight", "recovery_speed"):
             object.__setattr__(self, name, check_real(getattr(self, name), name, minimum=0.0))
-        for name in ("self_motion_gain", "self_motion_speed"):  # 0 switches the avoidance off
+        for name in ("self_motion_gain", "self_motion_speed", "outside_tolerance"):  # 0 allowed
             value = check_real(getattr(self, name), name, minimum=0.0, allow_minimum=True)
             object.__setattr__(self, name, value)
         if self.outside not in OUTSIDE_MODES:
@@ -154,24 +158,28 @@ def avoidance_rate(arm: SRSArm, q: np.ndarray, null: np.ndarray, policy: LimitPo
     return max(-policy.self_motion_speed, min(policy.self_motion_speed, rate))
 
 
-def outside_joints(arm: SRSArm, q: np.ndarray) -> tuple[int, ...]:
-    """Joints (0-based) of robot angles q (n,) more than OUTSIDE_TOLERANCE past a position
+def outside_joints(
+    arm: SRSArm, q: np.ndarray, tolerance: float = OUTSIDE_TOLERANCE
+) -> tuple[int, ...]:
+    """Joints (0-based) of robot angles q (n,) more than ``tolerance`` (rad) past a position
     limit; () for an arm without position limits."""
     low_limits, high_limits = arm.lower_limits, arm.upper_limits
     if low_limits is None or high_limits is None:
         return ()
     n = q.shape[0]
-    beyond = (q > high_limits[:n] + OUTSIDE_TOLERANCE) | (q < low_limits[:n] - OUTSIDE_TOLERANCE)
+    beyond = (q > high_limits[:n] + tolerance) | (q < low_limits[:n] - tolerance)
     return tuple(int(i) for i in np.flatnonzero(beyond))
 
 
-def joint_limit_error(arm: SRSArm, q: np.ndarray, joint: int, argument: str) -> JointLimitError:
+def joint_limit_error(
+    arm: SRSArm, q: np.ndarray, joint: int, argument: str, tolerance: float = OUTSIDE_TOLERANCE
+) -> JointLimitError:
     """The JointLimitError for joint ``joint`` of q (one of :func:`outside_joints`)."""
     assert arm.lower_limits is not None and arm.upper_limits is not None
     angle = float(q[joint])
     high = float(arm.upper_limits[joint])
     limit = high if angle > high else float(arm.lower_limits[joint])
-    return JointLimitError(argument, joint, angle, limit, OUTSIDE_TOLERANCE)
+    return JointLimitError(argument, joint, angle, limit, tolerance)
 
 
 def recovery_rates(
@@ -211,15 +219,15 @@ def apply_limits(
         (rates, status); ``rates`` is ``task_rates`` itself when no limit applies.
 
     Raises:
-        JointLimitError: a joint is more than OUTSIDE_TOLERANCE past a position limit and
-            ``policy.outside == "raise"``.
+        JointLimitError: a joint is more than ``policy.outside_tolerance`` past a position
+            limit and ``policy.outside == "raise"``.
     """
     if arm.position_limits is None and arm.velocity_limits is None:
         return task_rates, LimitStatus()
-    outside = outside_joints(arm, q)
+    outside = outside_joints(arm, q, policy.outside_tolerance)
     if outside:
         if policy.outside == "raise":
-            raise joint_limit_error(arm, q, outside[0], argument)
+            raise joint_limit_error(arm, q, outside[0], argument, policy.outside_tolerance)
         rates = recovery_rates(arm, q, outside, policy)
         return rates, LimitStatus(velocity_scale=0.0, limiting_joints=outside, recovering=outside)
     bounds = rate_bounds(arm, q, policy)

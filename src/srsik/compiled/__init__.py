@@ -140,6 +140,7 @@ def step_parameters(
         p[layout.SELF_MOTION_GAIN] = limits.self_motion_gain
         p[layout.SELF_MOTION_SPEED] = limits.self_motion_speed
         p[layout.SELF_MOTION_WEIGHT] = limits.self_motion_weight
+        p[layout.OUTSIDE_LIMIT_TOLERANCE] = limits.outside_tolerance
     p.flags.writeable = False
     return p
 
@@ -151,6 +152,7 @@ def arm_parameters(arm: SRSArm, *, limits: LimitPolicy | None = None) -> np.ndar
     if limits is not None:
         p[layout.LIMITS_ON] = 1.0
         p[layout.POSITION_GAIN] = limits.position_gain
+        p[layout.OUTSIDE_LIMIT_TOLERANCE] = limits.outside_tolerance
     p.flags.writeable = False
     return p
 

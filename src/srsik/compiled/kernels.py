@@ -61,6 +61,7 @@ from srsik.compiled.layout import (
     NON_FINITE_INPUT,
     OK,
     OUTPUT_SIZE,
+    OUTSIDE_LIMIT_TOLERANCE,
     OUTSIDE_LIMITS,
     PLANAR_ACTIVE,
     PLANAR_THRESHOLD,
@@ -100,7 +101,6 @@ from srsik.decomposition import SELF_MOTION_DEGENERACY_TOLERANCE
 from srsik.decomposition import SWIVEL_ROUND_OFF as _SWIVEL_ROUND_OFF
 from srsik.decomposition import WRIST_KERNEL_ROUND_OFF as _WRIST_KERNEL_ROUND_OFF
 from srsik.limits import NULL_ROUND_OFF as _NULL_ROUND_OFF
-from srsik.limits import OUTSIDE_TOLERANCE as _OUTSIDE_TOLERANCE
 from srsik.limits import ROUND_OFF as _ROUND_OFF
 from srsik.limits import SHRINK_ROUND_OFF as _SHRINK_ROUND_OFF
 from srsik.solvers.baselines import EXACTNESS_TOLERANCE as _EXACTNESS_TOLERANCE
@@ -452,13 +452,14 @@ def _best_motion(
 
 @njit(cache=True)
 def _outside(q: np.ndarray, p: np.ndarray) -> bool:
-    """Whether a joint of q (7,) is more than srsik.limits.OUTSIDE_TOLERANCE past a limit."""
+    """Whether a joint of q (7,) is more than LimitPolicy.outside_tolerance past a limit."""
     if p[HAS_POSITION_LIMITS] == 0.0:
         return False
+    tolerance = p[OUTSIDE_LIMIT_TOLERANCE]
     for i in range(7):
-        if q[i] > p[UPPER_LIMITS + i] + _OUTSIDE_TOLERANCE:
+        if q[i] > p[UPPER_LIMITS + i] + tolerance:
             return True
-        if q[i] < p[LOWER_LIMITS + i] - _OUTSIDE_TOLERANCE:
+        if q[i] < p[LOWER_LIMITS + i] - tolerance:
             return True
     return False
 

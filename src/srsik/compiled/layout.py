@@ -32,7 +32,8 @@ LIMIT_MIDDLES, LIMIT_WEIGHTS = 64, 71  # 7 entries each
 HAS_TOOL = 78  # 1 when the arm has a tool (SRSArm.tool_pose)
 TOOL_OFFSET = 79  # 3 entries: p_tcp - p_f in the model's flange frame (tip rotation applied)
 SELF_MOTION_WEIGHT = 82  # LimitPolicy.self_motion_weight
-PARAMETER_SIZE = 83
+OUTSIDE_LIMIT_TOLERANCE = 83  # LimitPolicy.outside_tolerance (round-off without a policy)
+PARAMETER_SIZE = 84
 
 RULE_SINGULARITY_CONSISTENT, RULE_PATH_FACTOR = 0.0, 1.0
 

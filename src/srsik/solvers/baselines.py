@@ -121,11 +121,12 @@ class _JacobianSolver:
         damped: bool,
     ) -> Solution:
         qdot = np.zeros_like(q)
-        outside = () if self.limits is None else outside_joints(self.arm, q)
+        tolerance = 0.0 if self.limits is None else self.limits.outside_tolerance
+        outside = () if self.limits is None else outside_joints(self.arm, q, tolerance)
         if outside:  # the same rule as srsik.limits.apply_limits
             assert self.limits is not None
             if self.limits.outside == "raise":
-                raise joint_limit_error(self.arm, q, outside[0], "q")
+                raise joint_limit_error(self.arm, q, outside[0], "q", tolerance)
             qdot = recovery_rates(self.arm, q, outside, self.limits)
             return Solution(
                 qdot=qdot,
