@@ -378,7 +378,7 @@ def _branch(arm, q):
 
 
 # ---------------------------------------------------------------- exact, with limits on
-def test_the_issue_configuration_is_exact_on_both_backends():
+def test_a_configuration_the_last_clip_made_inexact_is_exact_on_both_backends():
     """Near S4 = 0 (q4 = -pi, so joint 4's range is widened to reach it) the limits' vertex
     used to be off its bounds by 1e-8 rad/s and clipped: 1.1e-7 |twist| residual while
     claiming exact. Now exact to round-off, the bounds kept."""
