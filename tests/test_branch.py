@@ -288,3 +288,33 @@ def test_a_refused_first_call_chooses_no_branch(backend):
     with pytest.raises(srsik.exceptions.JointLimitError):
         positioning.solve(outside[:4], np.array([0.1, 0.0, 0.0]))
     assert positioning.elbow_sign is None
+
+
+def test_a_warning_through_simulate_names_the_callers_line_every_time():
+    """Through simulate the warning names this file (not srsik's), so the default filter
+    shows it for each call site rather than once per process."""
+    arm = srsik.SRSArm.kuka_iiwa14()
+    q = np.radians([0.0, 30.0, 0.0, 60.0, 0.0, -60.0, 0.0])
+    solver = srsik.SingularityConsistentSolver(arm, elbow_sign=-1)
+    command = srsik.ConstantTwist(_outwards(arm, q))
+    with pytest.warns(ReversalWarning) as caught:
+        srsik.simulate(solver, q, command, 0.02, 1e-2, progress=False)
+    assert [w.filename for w in caught] == [__file__]
+
+
+def test_a_jump_from_near_the_boundary_is_a_jump():
+    """From A4 = +22 deg (inside the slowed region) to -60 deg in one call: not a passage."""
+    arm = srsik.SRSArm.kuka_iiwa14()
+    near = np.radians([0.0, 30.0, 0.0, 22.0, 0.0, -60.0, 0.0])
+    far = np.radians([0.0, 30.0, 0.0, -60.0, 0.0, 60.0, 0.0])
+    solver = srsik.SingularityConsistentSolver(arm)
+    solver.solve(near, _outwards(arm, near))
+    with pytest.warns(ReversalWarning):
+        assert solver.solve(far, _outwards(arm, far)).unexpected_reversal
+
+
+def test_start_takes_the_solvers_own_length_of_q():
+    arm = srsik.SRSArm.paper()
+    with pytest.raises(srsik.exceptions.ShapeError, match="q"):
+        srsik.SingularityConsistentSolver(arm).start(np.zeros(4))
+    srsik.PositioningSolver(arm).start(np.full(4, 0.4))

@@ -21,9 +21,12 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
+import sys
 import warnings
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable
+from types import FrameType
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -65,8 +68,21 @@ _empty = np.empty
 _OUTPUT_SIZE = layout.OUTPUT_SIZE
 _S4 = layout.S4
 #: A change of the elbow's side between two solves counts as a passage through the boundary
-#: when the configuration before or after it has |S4| within max(eps, PASSAGE_BAND).
+#: when the configurations before and after it have |S4| within max(eps, PASSAGE_BAND).
 PASSAGE_BAND = 0.25
+_PACKAGE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _user_stacklevel() -> int:
+    """The ``stacklevel`` of a warning issued by the caller of this function that names the
+    first frame outside srsik (the user's line, also through simulate or a path follower)."""
+    frame: FrameType | None = sys._getframe(1)  # the warning's caller: stacklevel 1
+    level = 1
+    while frame is not None and frame.f_code.co_filename.startswith(_PACKAGE):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
 assert layout.OK == 0  # the fast path of SingularityConsistentSolver.solve tests "not status"
 
 
@@ -82,6 +98,7 @@ class _PaperSolver(ABC):
     configuration); an explicit +1 / -1 fixes it.
     """
 
+    _widths: tuple[int, ...] = (7,)  # the lengths of q it takes
     arm: SRSArm
     rule: str
     n: int
@@ -144,7 +161,7 @@ class _PaperSolver(ABC):
         # on the other side is explained by a passage through the boundary.
         self._last_side = math.nan
         self._explained = False
-        self._warned = False
+        self._warned = self._batch_warned = False
         self._passage_band = max(region_threshold(self.n), PASSAGE_BAND)
         self._set_branch(self._requested_branch)
 
@@ -181,11 +198,12 @@ class _PaperSolver(ABC):
         afresh.
         """
         self._last_side, self._explained, self._warned = math.nan, False, False
+        self._batch_warned = False
         if self._requested_branch is not None:
             return
         self._set_branch(None)
         if q is not None:
-            self._take_branch(as_vector(q, "q", (7, 4)))
+            self._take_branch(as_vector(q, "q", self._widths))
 
     def _after_passage(self) -> None:
         """The arm comes to this solver across the boundary (a path follower hands a motion
@@ -199,20 +217,20 @@ class _PaperSolver(ABC):
         if branch:
             self._set_branch(branch)
 
-    def _observe(self, solution: Solution, stacklevel: int = 3) -> Solution:
+    def _observe(self, solution: Solution) -> Solution:
         """Report a motion against the command that no boundary passage explains.
 
         The arm is on the other side of the boundary (sigma S4 < 0) either after a passage, a
         continuous motion through S4 = 0 (the paper's reflection follows), or without one: it
         started there, or jumped there between two solves. A change of side counts as a
-        passage when the configuration just before or just after it is within
+        passage when the configurations just before and just after it are within
         |S4| <= max(eps, PASSAGE_BAND) of the boundary."""
         side = solution.measures.s4 * self._side_sign
         last, self._last_side = self._last_side, side
         if side >= 0.0:  # on the followed branch or on the boundary: moves forwards
             return solution
-        if last >= 0.0:  # just changed side
-            self._explained = min(last, -side) <= self._passage_band
+        if last >= 0.0:  # just changed side: through the boundary region, or a jump
+            self._explained = max(last, -side) <= self._passage_band
         elif last != last:  # NaN: the first configuration since the start
             self._explained = False
         if solution.scale < 0.0 and not self._explained:
@@ -228,7 +246,7 @@ class _PaperSolver(ABC):
                     "forwards; call solver.start(q) when a new motion begins, or leave "
                     "elbow_sign=None to follow the start's branch",
                     ReversalWarning,
-                    stacklevel=stacklevel,
+                    stacklevel=_user_stacklevel(),
                 )
         return solution
 
@@ -455,7 +473,7 @@ class SingularityConsistentSolver(_PaperSolver):
 
     def _observed(self, solution: Solution) -> Solution:
         if self.rule != "path_factor":
-            return self._observe(solution, stacklevel=6)  # user, solve, _solve, _checked
+            return self._observe(solution)
         return solution
 
     def solve_batch(
@@ -592,12 +610,12 @@ class SingularityConsistentSolver(_PaperSolver):
         self, q: np.ndarray, qdot: np.ndarray, scale: np.ndarray, signs: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Warn (once per solver start) when rows move against the command off their branch."""
-        if self.rule == "path_factor" or self.follows_start or self._warned or not q.shape[0]:
+        if self.rule == "path_factor" or self.follows_start or self._batch_warned or not q.shape[0]:
             return qdot, scale
         s4 = self._row_s4(q)
         against = int(np.count_nonzero((scale < 0.0) & (s4 * signs < 0.0)))
         if against:
-            self._warned = True
+            self._batch_warned = True
             warnings.warn(
                 f"{self.name}: {against} of {q.shape[0]} rows move against their command "
                 f"(scale < 0): they are on elbow branch {-self._branch:+d} "  # type: ignore[operator]
@@ -687,6 +705,7 @@ class PositioningSolver(_PaperSolver):
     """
 
     RULES = RULES
+    _widths = (4, 7)
 
     def __init__(
         self,
