@@ -197,6 +197,22 @@ def recovery_rates(
     return rates
 
 
+def recovery(
+    arm: SRSArm, q: np.ndarray, policy: LimitPolicy, argument: str = "q"
+) -> tuple[np.ndarray, LimitStatus] | None:
+    """The rule for robot angles q (n,) outside the position limits: None when every joint is
+    within ``policy.outside_tolerance`` of its range; else a JointLimitError naming
+    ``argument`` (``outside="raise"``) or the rates that move only the joints outside back
+    inside and their status (``outside="recover"``)."""
+    outside = outside_joints(arm, q, policy.outside_tolerance)
+    if not outside:
+        return None
+    if policy.outside == "raise":
+        raise joint_limit_error(arm, q, outside[0], argument, policy.outside_tolerance)
+    rates = recovery_rates(arm, q, outside, policy)
+    return rates, LimitStatus(velocity_scale=0.0, limiting_joints=outside, recovering=outside)
+
+
 def apply_limits(
     arm: SRSArm,
     q: np.ndarray,
@@ -224,12 +240,9 @@ def apply_limits(
     """
     if arm.position_limits is None and arm.velocity_limits is None:
         return task_rates, LimitStatus()
-    outside = outside_joints(arm, q, policy.outside_tolerance)
-    if outside:
-        if policy.outside == "raise":
-            raise joint_limit_error(arm, q, outside[0], argument, policy.outside_tolerance)
-        rates = recovery_rates(arm, q, outside, policy)
-        return rates, LimitStatus(velocity_scale=0.0, limiting_joints=outside, recovering=outside)
+    recovering = recovery(arm, q, policy, argument)
+    if recovering is not None:
+        return recovering
     bounds = rate_bounds(arm, q, policy)
     assert bounds is not None
     lower, upper = bounds

@@ -35,10 +35,8 @@ from srsik.limits import (
     DEFAULT_LIMIT_POLICY,
     LimitPolicy,
     LimitStatus,
-    joint_limit_error,
-    outside_joints,
     rate_bounds,
-    recovery_rates,
+    recovery,
 )
 from srsik.singularity import SingularityMeasures, singularity_measures
 from srsik.solvers.base import Solution
@@ -121,15 +119,10 @@ class _JacobianSolver:
         damped: bool,
     ) -> Solution:
         qdot = np.zeros_like(q)
-        tolerance = 0.0 if self.limits is None else self.limits.outside_tolerance
-        outside = () if self.limits is None else outside_joints(self.arm, q, tolerance)
-        if outside:  # the same rule as srsik.limits.apply_limits
-            assert self.limits is not None
-            if self.limits.outside == "raise":
-                raise joint_limit_error(self.arm, q, outside[0], "q", tolerance)
-            qdot = recovery_rates(self.arm, q, outside, self.limits)
+        recovering = None if self.limits is None else recovery(self.arm, q, self.limits)
+        if recovering is not None:  # the rule of srsik.limits.apply_limits
             return Solution(
-                qdot=qdot,
+                qdot=recovering[0],
                 scale=0.0,
                 command=twist,
                 measures=measures,
@@ -137,7 +130,7 @@ class _JacobianSolver:
                 arm=self.arm,
                 q=q,
                 regularized=("limits_recovery",),
-                limits=LimitStatus(0.0, outside, recovering=outside),
+                limits=recovering[1],
             )
         qdot[: rates.shape[0]] = rates
         clipped: tuple[int, ...] = ()
