@@ -210,6 +210,18 @@ class _PaperSolver(ABC):
         over after a tangent window): being on the other side is explained by that passage."""
         self._last_side, self._explained = -math.inf, True
 
+    def _from_start(self, q: ArrayLike, solve: Callable[[], Solution]) -> Solution:
+        """``solve()``, with the branch of ``q`` taken first when none is chosen yet; a call
+        that raises chooses none."""
+        if self._branch is not None or self.rule == "path_factor":
+            return solve()
+        self._take_branch(as_vector(q, "q", self._widths))
+        try:
+            return solve()
+        except Exception:
+            self._set_branch(None)
+            raise
+
     def _take_branch(self, q: np.ndarray) -> None:
         """Follow the branch of the validated robot angles ``q``; none on the boundary itself
         (S4 = 0 exactly), where the next configuration off it decides."""
@@ -358,10 +370,10 @@ class SingularityConsistentSolver(_PaperSolver):
         limits: LimitPolicy | None = DEFAULT_LIMIT_POLICY,
         backend: str = "auto",
     ) -> None:
+        self._step: Callable[..., int] | None = None
+        self._fast_step: Callable[..., int] | None = None  # the SC rule's, once a branch is set
         super().__init__(arm, rule, n, elbow_sign, regularization, limits, backend)
         self._name = f"srsik {self._suffix()}"
-        self._step: Callable[..., int] | None = None
-        self._fast_step: Callable[..., int] | None = None  # set by _load_step (SC rule)
         self._batch_parameter_sets = {
             sign: compiled.batch_parameters(parameters)
             for sign, parameters in self._parameter_sets.items()
@@ -379,13 +391,12 @@ class SingularityConsistentSolver(_PaperSolver):
         return self._step
 
     def _update_fast_step(self) -> None:
-        known = self._branch is not None or self.rule == "path_factor"
-        self._fast_step = self._step if known and self.rule != "path_factor" else None
+        fast = self._branch is not None and self.rule != "path_factor"
+        self._fast_step = self._step if fast else None
 
     def _set_branch(self, branch: int | None) -> None:
         super()._set_branch(branch)
-        if getattr(self, "_step", None) is not None:
-            self._update_fast_step()
+        self._update_fast_step()
 
     def solve(
         self,
@@ -438,14 +449,9 @@ class SingularityConsistentSolver(_PaperSolver):
         radial_velocity_over_s4: float | None,
     ) -> Solution:
         """:meth:`solve` for any input: converted and checked, compiled where possible."""
-        if self._branch is None and self.rule != "path_factor":
-            self._take_branch(as_vector(q, "q", (7,)))
-            try:
-                return self._solve_checked(q, twist, self_motion_rate, radial_velocity_over_s4)
-            except Exception:  # a refused call chooses no branch
-                self._set_branch(None)
-                raise
-        return self._solve_checked(q, twist, self_motion_rate, radial_velocity_over_s4)
+        return self._from_start(
+            q, lambda: self._solve_checked(q, twist, self_motion_rate, radial_velocity_over_s4)
+        )
 
     def _solve_checked(
         self,
@@ -530,37 +536,16 @@ class SingularityConsistentSolver(_PaperSolver):
         qdot, scale = np.empty((count, 7)), np.empty(count)
         if compiled_backend:
             status = np.empty(count, dtype=np.int64)
-            groups = [int(sign) for sign in np.unique(signs)]
-            for sign in groups:
-                parameters = self._batch_parameter_sets[sign]
-                if len(groups) == 1:
-                    compiled.run_batch(
-                        q,
-                        twists,
-                        rates,
-                        ratios,
-                        parameters,
-                        qdot,
-                        scale,
-                        status,
-                        compiled.batch_threads(count, threads),
-                    )
-                    break
-                rows_ = np.flatnonzero(signs == sign)
-                part_qdot, part_scale = np.empty((rows_.size, 7)), np.empty(rows_.size)
-                part_status = np.empty(rows_.size, dtype=np.int64)
-                compiled.run_batch(
-                    q[rows_],
-                    twists[rows_],
-                    rates[rows_],
-                    ratios[rows_],
-                    parameters,
-                    part_qdot,
-                    part_scale,
-                    part_status,
-                    compiled.batch_threads(rows_.size, threads),
-                )
-                qdot[rows_], scale[rows_], status[rows_] = part_qdot, part_scale, part_status
+            for sign in np.unique(signs):  # one kernel call per elbow branch
+                mine = signs == sign
+                part = slice(None) if mine.all() else np.flatnonzero(mine)  # views, or copies
+                outputs = qdot[part], scale[part], status[part]
+                inputs = q[part], twists[part], rates[part], ratios[part]
+                parameters = self._batch_parameter_sets[int(sign)]
+                threads_ = compiled.batch_threads(outputs[1].size, threads)
+                compiled.run_batch(*inputs, parameters, *outputs, threads_)
+                if not isinstance(part, slice):
+                    qdot[part], scale[part], status[part] = outputs
             failed = np.flatnonzero(status != layout.OK)
             if failed.size == 0:
                 return self._checked_batch(q, qdot, scale, signs)
@@ -596,11 +581,10 @@ class SingularityConsistentSolver(_PaperSolver):
         """The model sign of S4 on the branch each row follows: its own with
         ``elbow_sign=None`` (every row is a start; +1 physical on the boundary), else the
         solver's."""
-        count = q.shape[0]
         if self.rule == "path_factor" or not self.follows_start:
-            return np.full(count, self._model_sign if self.rule != "path_factor" else 1)
+            return np.full(q.shape[0], self._model_sign)
         s4 = self._row_s4(q)
-        return np.where(s4 < 0.0, -1, 1) * np.where(s4 == 0.0, self._joint4_sign, 1)
+        return np.where(s4 < 0.0, -1, np.where(s4 > 0.0, 1, self._joint4_sign))
 
     def _row_s4(self, q: np.ndarray) -> np.ndarray:
         """Model S4 of rows of robot angles (N, 7)."""
@@ -622,7 +606,7 @@ class SingularityConsistentSolver(_PaperSolver):
                 f"and elbow_sign is {self._branch:+d}; leave elbow_sign=None to follow each "
                 "row's own branch",
                 ReversalWarning,
-                stacklevel=3,
+                stacklevel=_user_stacklevel(),
             )
         return qdot, scale
 
@@ -755,17 +739,12 @@ class PositioningSolver(_PaperSolver):
             return self._solve_any(
                 q, wrist_velocity, radial_velocity_over_s4, self_motion_coefficient
             )
-        taken = self._branch is None
-        if taken:
-            self._take_branch(as_vector(q, "q", (4, 7)))
-        try:
-            solution = self._solve_any(
+        solution = self._from_start(
+            q,
+            lambda: self._solve_any(
                 q, wrist_velocity, radial_velocity_over_s4, self_motion_coefficient
-            )
-        except Exception:  # a refused call chooses no branch
-            if taken:
-                self._set_branch(None)
-            raise
+            ),
+        )
         return self._observe(solution)
 
     def _solve_any(
