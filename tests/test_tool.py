@@ -133,9 +133,8 @@ def test_the_jacobian_is_the_derivative_of_fk(name):
 def test_compiled_kinematics_have_the_tool():
     """flange_pose_function (the follower's FK) and flange_jacobians (the baselines') with a
     tool, against the arm."""
-    compiled = pytest.importorskip("srsik.compiled")
-    if not compiled.available():
-        pytest.skip("numba is not installed")
+    from srsik import compiled  # numba is a dependency: the kernels are always there
+
     arm = TOOLED["mapped"]
     kernels, parameters = compiled.load(), compiled.arm_parameters(arm)
     pose_of = compiled.flange_pose_function(arm)
