@@ -2,7 +2,7 @@
 
 Sweeps the batch sizes, timing ``threads=1`` and ``threads=`` numba's pool size (and the
 automatic ``threads=None``) back to back, and keeps a sweep only when no other process had a
-runnable thread before and after it (:func:`srsik.compiled.busy_elsewhere`); otherwise it waits
+runnable thread before and after it (:func:`srsik._kernels.busy_elsewhere`); otherwise it waits
 and tries again, for at most ``seconds``. Prints the median steps/s of the kept sweeps.
 
     python benchmarks/batch_crossover.py [seconds]
@@ -22,7 +22,7 @@ except ImportError:  # run from a checkout without installing: use its src/
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
     import srsik
 
-from srsik import compiled
+from srsik import _kernels as compiled
 from srsik.bench import sample_problems
 
 SIZES = (128, 256, 384, 512, 768, 1024, 1536, 2048, 4096, 10_000)

@@ -1,7 +1,7 @@
 """A flange path whose wrist path reaches the outer boundary at a corner, under each policy.
 
 Two straight flange segments (orientation held) take the wrist centre of the paper's arm out to
-the sphere r_s = d3 + d5 and back inside (:func:`srsik.following_cases.corner_path`): at the
+the sphere r_s = d3 + d5 and back inside (:func:`srsik.reproduce.cases.corner_path`): at the
 corner the wrist arrives with a radial speed and leaves inward, a *turning* contact. It is
 degenerate like a path leaving the workspace, since the stretched arm (S4 = 0) cannot move the
 wrist radially, so the singularity-consistent scale b falls to 0 there, and
@@ -26,7 +26,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import srsik
-from srsik import following_cases
+from srsik.reproduce import cases as following_cases
 
 POLICIES = ("reflect", "hold", "pass")
 
@@ -60,7 +60,7 @@ def main(
         print(f"at_boundary={policy!r}: (path end {path.s_end:.4f} m)")
         print(run.summary(indent="  "))
     if figure is not None:
-        from srsik import plots
+        from srsik.reproduce import plots
 
         title = "Corner on the outer boundary (turning contact): reflect, hold, pass"
         drawing = plots.following_figure(runs, arm, contacts, title=title)

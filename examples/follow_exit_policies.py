@@ -1,6 +1,6 @@
 """A straight flange line whose wrist line leaves the workspace, under each policy (issue 6).
 
-The wrist line (:func:`srsik.following_cases.exit_line`) starts 0.2 m inside the outer
+The wrist line (:func:`srsik.reproduce.cases.exit_line`) starts 0.2 m inside the outer
 boundary r_s = d3 + d5 of the paper's arm and runs radially out to 0.2 m beyond it: a
 *transversal* contact at s = 0.2 m, where the arm is stretched (S4 = 0) and the rest of the path
 is out of reach. The singularity-consistent scale b falls to 0 there and
@@ -25,7 +25,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import srsik
-from srsik import following_cases
+from srsik.reproduce import cases as following_cases
 
 POLICIES = ("reflect", "hold", "pass")
 
@@ -55,7 +55,7 @@ def main(
         print(f"at_boundary={policy!r}: (path end {path.s_end:.4f} m)")
         print(run.summary(indent="  "))
     if figure is not None:
-        from srsik import plots
+        from srsik.reproduce import plots
 
         title = "Line leaving the workspace (transversal contact): reflect, hold, pass"
         drawing = plots.following_figure(runs, arm, contacts, title=title)

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 import srsik
-from srsik import following_cases
+from srsik.reproduce import cases as following_cases
 
 
 def main(speed: float = 0.1, dt: float = 2e-3, figure: str | Path | None = None) -> srsik.FollowRun:
@@ -58,7 +58,7 @@ def main(speed: float = 0.1, dt: float = 2e-3, figure: str | Path | None = None)
     )
     print(f"largest joint rate: {np.abs(run.qdot).max():.3f} rad/s")
     if figure is not None:
-        from srsik import plots
+        from srsik.reproduce import plots
 
         name = f"{speed} m/s"
         title = "Straight wrist line tangent to the inner boundary (folded arm)"

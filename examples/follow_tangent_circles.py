@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 import srsik
-from srsik import following_cases
+from srsik.reproduce import cases as following_cases
 
 #: (wrist-circle radius in m, plane tilt in rad): the report's three circles.
 CIRCLES = ((0.15, 0.0), (0.3, 0.6), (0.45, -0.9))
@@ -66,7 +66,7 @@ def main(
         )
         print(f"  largest joint rate: {np.abs(run.qdot).max():.3f} rad/s")
     if figure is not None:
-        from srsik import plots
+        from srsik.reproduce import plots
 
         title = "Wrist circles tangent to the outer boundary of the paper's arm"
         path = plots.save_figure(plots.following_figure(runs, arm, contacts, title=title), figure)

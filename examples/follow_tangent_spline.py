@@ -3,7 +3,7 @@
 A :class:`srsik.SplinePath` is a C2 flange path through waypoint positions (N, 3) with either
 one orientation held along it or one per waypoint (N, 3, 3); s is the chord length (m)::
 
-    from srsik.rotations import exp_so3
+    from srsik.model.rotations import exp_so3
 
     positions = [[0.5, -0.4, 0.6], [0.6, -0.1, 0.8], [0.55, 0.2, 0.85]]  # m, base frame
     turns = [[0.0, 0.0, 0.0], [0.2, 0.1, 0.0], [0.3, -0.1, 0.2]]  # rad, from the start
@@ -11,7 +11,7 @@ one orientation held along it or one per waypoint (N, 3, 3); s is the chord leng
     orientations = [exp_so3(turn) @ start_rotation for turn in turns]  # (3, 3) each
     path = srsik.SplinePath(positions, orientations)  # or one (3, 3) held along the path
 
-Here :func:`srsik.following_cases.tangent_spline` builds one through four wrist-centre
+Here :func:`srsik.reproduce.cases.tangent_spline` builds one through four wrist-centre
 waypoints: the flange waypoints are the wrist points plus the tool offset at each waypoint's
 orientation, and the whole spline is shifted radially until the wrist path's farthest point
 from the shoulder lies on the outer boundary r_s = d3 + d5 of the paper's arm: a tangent
@@ -30,8 +30,8 @@ from pathlib import Path
 import numpy as np
 
 import srsik
-from srsik import following_cases
-from srsik.flange_paths import pose_distance
+from srsik.paths.flange import pose_distance
+from srsik.reproduce import cases as following_cases
 
 #: Wrist-centre waypoints relative to the shoulder (m), before the shift onto the boundary.
 WAYPOINTS = [[0.35, -0.45, 0.55], [0.5, -0.15, 0.8], [0.45, 0.2, 0.85], [0.25, 0.45, 0.6]]
@@ -77,7 +77,7 @@ def main(speed: float = 0.2, dt: float = 2e-3, figure: str | Path | None = None)
     )
     print(f"largest joint rate: {np.abs(run.qdot).max():.3f} rad/s")
     if figure is not None:
-        from srsik import plots
+        from srsik.reproduce import plots
 
         name = f"{speed} m/s"
         title = "Spline through four waypoints, the tool turning, tangent to the outer boundary"

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 import srsik
-from srsik.rotations import exp_so3
+from srsik.model.rotations import exp_so3
 
 
 def main(speed: float = 0.2, dt: float = 2e-3) -> srsik.FollowRun:

@@ -71,7 +71,7 @@ def main(duration: float = 6.0, dt: float = 2e-3, speed: float = 0.15) -> dict[s
         0.5 * np.linalg.norm(relative - np.transpose(relative, (0, 2, 1)), axis=(1, 2)) / np.sqrt(2)
     )
     drift = np.arctan2(sine, 0.5 * (np.trace(relative, axis1=1, axis2=2) - 1.0))
-    crossings = srsik.metrics.crossing_times(run)
+    crossings = srsik.motion.metrics.crossing_times(run)
     result = {
         "max_distance_from_line_m": float(off_line.max()),
         "max_angle_to_line_rad": angle,

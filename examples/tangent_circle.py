@@ -24,11 +24,14 @@ def main(duration: float = 10.0, dt: float = 2e-3) -> srsik.Trajectory:
 
     run = srsik.simulate(solver, q0, path, duration, dt)
 
-    deviation = srsik.metrics.wrist_path_deviation(run, path)
-    print("S4 = 0 crossings (s):", ", ".join(f"{t:.3f}" for t in srsik.metrics.crossing_times(run)))
+    deviation = srsik.motion.metrics.wrist_path_deviation(run, path)
+    print(
+        "S4 = 0 crossings (s):",
+        ", ".join(f"{t:.3f}" for t in srsik.motion.metrics.crossing_times(run)),
+    )
     print(f"scale b between {run.scale.min():.3f} and {run.scale.max():.3f}")
     print(
-        f"wrist speed at the crossing: {srsik.metrics.speed_at_crossings(run)[0]:.5f} m/s "
+        f"wrist speed at the crossing: {srsik.motion.metrics.speed_at_crossings(run)[0]:.5f} m/s "
         f"(commanded {np.linalg.norm(path.velocity(1.0)):.5f} m/s)"
     )
     print(

@@ -23,10 +23,10 @@ def main(duration: float = 10.0, dt: float = 2e-3) -> srsik.Trajectory:
 
     run = srsik.simulate(solver, q0, command, duration, dt)
 
-    crossings = srsik.metrics.crossing_times(run)
-    errors = srsik.metrics.directional_errors(run)  # linear and angular parts
+    crossings = srsik.motion.metrics.crossing_times(run)
+    errors = srsik.motion.metrics.directional_errors(run)  # linear and angular parts
     worst = max(error.max_against_scaled for error in errors.values())
-    position, orientation = srsik.metrics.twist_path_deviation(run, command)
+    position, orientation = srsik.motion.metrics.twist_path_deviation(run, command)
     print("S4 = 0 crossings (s):", ", ".join(f"{t:.3f}" for t in crossings))
     print(f"largest directional error: {worst:.1e} rad (against scale * command)")
     print(

@@ -15,7 +15,7 @@ GEOMETRIES = {
 
 
 def _rigid(angle: float, axis, translation) -> np.ndarray:
-    from srsik.rotations import exp_so3
+    from srsik.model.rotations import exp_so3
 
     pose = np.eye(4)
     axis = np.asarray(axis, float)

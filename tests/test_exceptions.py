@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import srsik
-from srsik import decomposition as dec
 from srsik import exceptions as exc
+from srsik.method import decomposition as dec
 
 ARM = srsik.SRSArm.paper()
 Q = np.radians([70, 20, 20, 50, 50, 20, 0])
@@ -313,7 +313,7 @@ def test_arm_fields_of_the_wrong_kind_are_refused(kwargs, fragment):
 
 def test_wrist_center_from_flange_checks_the_pose():
     iiwa = srsik.SRSArm.kuka_iiwa14(
-        tip_rotation=srsik.rotations.rot_z(0.3), base_pose=srsik.SRSArm.paper().fk(Q)
+        tip_rotation=srsik.model.rotations.rot_z(0.3), base_pose=srsik.SRSArm.paper().fk(Q)
     )
     q = np.radians([10, 40, -20, -60, 30, 50, 10])
     # Independent evidence: the wrist centre of the forward kinematics itself.
@@ -412,7 +412,9 @@ def test_callable_path_checks_what_the_callable_returns():
 
 def test_find_boundary_contacts_refuses_a_nan_path():
     with pytest.raises(exc.NonFiniteError, match=r"path\(s=0.0\): contains NaN"):
-        srsik.boundary.find_boundary_contacts(ARM, lambda s: np.full((len(s), 3), np.nan), 0, 1)
+        srsik.paths.boundary.find_boundary_contacts(
+            ARM, lambda s: np.full((len(s), 3), np.nan), 0, 1
+        )
 
     def late_nan(s):
         points = np.column_stack([0.5 + 0 * s, 0 * s, 0.3 + 0 * s])
@@ -420,9 +422,9 @@ def test_find_boundary_contacts_refuses_a_nan_path():
         return points
 
     with pytest.raises(exc.NonFiniteError, match=r"path\(s=0.8\)"):
-        srsik.boundary.find_boundary_contacts(ARM, late_nan, 0, 1, samples=11)
+        srsik.paths.boundary.find_boundary_contacts(ARM, late_nan, 0, 1, samples=11)
     with pytest.raises(exc.ShapeError, match=r"path: expected shape \(11, 3\), got \(11, 2\)"):
-        srsik.boundary.find_boundary_contacts(
+        srsik.paths.boundary.find_boundary_contacts(
             ARM, lambda s: np.zeros((len(s), 2)), 0, 1, samples=11
         )
 

@@ -22,8 +22,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import srsik
-from srsik import boundary, scaling
 from srsik.exceptions import SrsikError
+from srsik.method import scaling
+from srsik.paths import boundary
 
 ARM = srsik.SRSArm.paper()
 Q = np.radians([70.0, 20.0, 20.0, 50.0, 50.0, 20.0, 0.0])
@@ -292,13 +293,13 @@ def test_flange_paths(a, b, c):
     _call(lambda: srsik.CallablePath(lambda s: POSE, 0.0, 1.0, tangent=lambda s: a).tangent(0.5))
     _call(lambda: srsik.CallablePath(lambda s: POSE, a, b, step=c))
     _call(lambda: srsik.CallablePath(a, 0.0, 1.0))
-    wrist = srsik.flange_paths.WristPath(ARM, srsik.StraightPath(POSE, _moved(POSE)))
+    wrist = srsik.paths.flange.WristPath(ARM, srsik.StraightPath(POSE, _moved(POSE)))
     _call(lambda: wrist(a))
     _call(lambda: wrist.derivative(a))
-    _call(lambda: srsik.flange_paths.WristPath(a, srsik.StraightPath(POSE, _moved(POSE))))
-    _call(lambda: srsik.flange_paths.WristPath(ARM, a))
-    _call(lambda: srsik.flange_paths.pose_distance(a, POSE))
-    _call(lambda: srsik.flange_paths.pose_distance(POSE, b))
+    _call(lambda: srsik.paths.flange.WristPath(a, srsik.StraightPath(POSE, _moved(POSE))))
+    _call(lambda: srsik.paths.flange.WristPath(ARM, a))
+    _call(lambda: srsik.paths.flange.pose_distance(a, POSE))
+    _call(lambda: srsik.paths.flange.pose_distance(POSE, b))
 
 
 def _moved(pose: np.ndarray) -> np.ndarray:
@@ -311,7 +312,7 @@ def _moved(pose: np.ndarray) -> np.ndarray:
 @given(a=GARBAGE, b=GARBAGE, c=GARBAGE)
 def test_boundary_functions(a, b, c):
     _call(lambda: boundary.find_boundary_contacts(ARM, lambda s: a, 0.0, 1.0, samples=11))
-    line = srsik.flange_paths.WristPath(ARM, srsik.StraightPath(POSE, _moved(POSE)))
+    line = srsik.paths.flange.WristPath(ARM, srsik.StraightPath(POSE, _moved(POSE)))
     _call(lambda: boundary.find_boundary_contacts(ARM, line, a, b, samples=11))
     _call(lambda: boundary.find_boundary_contacts(ARM, line, 0.0, 0.05, samples=a, touch=b))
     _call(lambda: boundary.find_boundary_contacts(a, line, 0.0, 0.05, samples=11))

@@ -1,9 +1,11 @@
 """srsik: singularity-consistent velocity-level inverse kinematics for 7-DOF S-R-S arms.
 
-The method is that of the paper in ``docs/derivation.md`` (a spherical-prismatic remodelling of
-the positioning subchain in a wrist frame {W}, the Singularity-Consistent factor b_z along the
-shoulder-wrist direction, and a self-motion column that removes the wrist singularity), with the
-transcript's errata corrected.
+The method is that of the paper "A Novel Singularity-Consistent Inverse Kinematics Decomposition
+for S-R-S Type Manipulators" (a spherical-prismatic remodelling of the positioning subchain in a
+wrist frame {W}, the Singularity-Consistent factor b_z along the shoulder-wrist direction, and a
+self-motion column that removes the wrist singularity), with the corrections derived in
+``docs/derivation.md``. ``docs/architecture.md`` shows the layers: :mod:`srsik.model`,
+:mod:`srsik.method`, :mod:`srsik.solvers`, :mod:`srsik.paths`, :mod:`srsik.motion`.
 
 Typical use::
 
@@ -16,16 +18,14 @@ Typical use::
     solution.qdot, solution.scale
 """
 
-from srsik import boundary, exceptions, flange_paths, following, metrics, paths
-from srsik.arm import SRSArm
-from srsik.decomposition import Regularization
-from srsik.flange_paths import ArcPath, CallablePath, CompositePath, SplinePath, StraightPath
-from srsik.following import FollowRun, PathFollower
-from srsik.limits import LimitPolicy, LimitStatus
-from srsik.mjcf import from_mjcf
-from srsik.paths import CircularWristPath, CommandSample, ConstantTwist
-from srsik.simulation import Trajectory, simulate
-from srsik.singularity import (
+from types import ModuleType
+
+from srsik import _compat, exceptions, method, model, motion, paths, solvers
+from srsik.exceptions import NotSRSError, SrsikError
+from srsik.method import (
+    LimitPolicy,
+    LimitStatus,
+    Regularization,
     SingularityKind,
     SingularityMeasures,
     SingularityReport,
@@ -35,6 +35,18 @@ from srsik.singularity import (
     singularity_measures,
     wrist_singularity_index,
 )
+from srsik.model import ArmState, SRSArm, arm_state, from_mjcf, from_urdf, to_urdf
+from srsik.motion import FollowRun, PathFollower, Trajectory, simulate
+from srsik.paths import (
+    ArcPath,
+    CallablePath,
+    CircularWristPath,
+    CommandSample,
+    CompositePath,
+    ConstantTwist,
+    SplinePath,
+    StraightPath,
+)
 from srsik.solvers import (
     DampedLeastSquaresSolver,
     PositioningSolver,
@@ -43,26 +55,21 @@ from srsik.solvers import (
     Solution,
     Solver,
 )
-from srsik.state import ArmState, arm_state
-from srsik.urdf import NotSRSError, from_urdf, to_urdf
 
 __all__ = [
     "ArcPath",
-    "CallablePath",
-    "CompositePath",
-    "FollowRun",
-    "PathFollower",
-    "SplinePath",
-    "StraightPath",
-    "flange_paths",
     "ArmState",
+    "CallablePath",
     "CircularWristPath",
     "CommandSample",
-    "NotSRSError",
+    "CompositePath",
     "ConstantTwist",
     "DampedLeastSquaresSolver",
+    "FollowRun",
     "LimitPolicy",
     "LimitStatus",
+    "NotSRSError",
+    "PathFollower",
     "PositioningSolver",
     "PseudoinverseSolver",
     "Regularization",
@@ -73,21 +80,34 @@ __all__ = [
     "SingularityReport",
     "Solution",
     "Solver",
+    "SplinePath",
+    "SrsikError",
+    "StraightPath",
     "Trajectory",
     "arm_state",
     "classify",
     "elbow_singularity_index",
     "exceptions",
-    "following",
     "from_mjcf",
     "from_urdf",
     "internal_singularity_index",
-    "boundary",
-    "metrics",
+    "method",
+    "model",
+    "motion",
     "paths",
     "simulate",
     "singularity_measures",
+    "solvers",
     "to_urdf",
     "wrist_singularity_index",
 ]
 __version__ = "0.1.0"
+
+_compat.install()
+
+
+def __getattr__(name: str) -> ModuleType:
+    """``srsik.boundary``, ``srsik.metrics``, ...: the old flat module names, as aliases."""
+    if f"srsik.{name}" in _compat.MOVED:
+        return _compat.moved(f"srsik.{name}", stacklevel=3)
+    raise AttributeError(f"module 'srsik' has no attribute {name!r}")

@@ -236,11 +236,3 @@ def check_integer(value: object, parameter: str, minimum: int, maximum: int) -> 
     if not minimum <= int(value) <= maximum:
         raise InvalidParameterError(parameter, value, f"must be in [{minimum}, {maximum}]")
     return int(value)
-
-
-def check_arm(arm: object) -> None:
-    """Check that ``arm`` is an :class:`srsik.SRSArm`."""
-    from srsik.arm import SRSArm  # local: srsik.arm imports this module
-
-    if not isinstance(arm, SRSArm):
-        raise InvalidParameterError("arm", arm, "must be an srsik.SRSArm")

@@ -2,7 +2,7 @@
 
 ``srsik bench`` (and ``benchmarks/bench_step.py``) time, in one run and on the same problems,
 how long each library takes to turn a flange twist into joint rates for the same arm (the KUKA
-iiwa 14 preset, exported with :func:`srsik.urdf.to_urdf` for the URDF-based peers and as a
+iiwa 14 preset, exported with :func:`srsik.model.urdf.to_urdf` for the URDF-based peers and as a
 small MJCF for mink). A problem is a configuration q (rad, the robot's joint order) and a flange
 twist [v; omega] (world frame, m/s and rad/s); every peer's step returns qdot (7,) in rad/s with
 ``arm.jacobian(q) @ qdot ~ twist``, and the table shows how closely (its last column).
@@ -56,12 +56,12 @@ from typing import Any
 
 import numpy as np
 
-from srsik import compiled
+from srsik import _kernels as compiled
 from srsik._validation import check_integer
-from srsik.arm import SRSArm
-from srsik.singularity import singularity_measures
+from srsik.method.singularity import singularity_measures
+from srsik.model.arm import SRSArm
+from srsik.model.urdf import _export_joints, to_urdf
 from srsik.solvers import SingularityConsistentSolver
-from srsik.urdf import _export_joints, to_urdf
 
 #: Integration step of the peers that solve for a position increment (mink, pink, Drake), s.
 DT = 1e-3
@@ -147,7 +147,7 @@ class BatchLoadResult:
     measured in the same rounds: ``threads=1`` (the serial baseline), ``threads=None`` (the
     automatic choice, which picked ``threads``) and every thread of numba's pool (``pool``).
     ``load`` is the 1-minute load average and ``elsewhere`` the runnable threads of other
-    processes (:func:`srsik.compiled.busy_elsewhere`), both read at the measurement."""
+    processes (:func:`srsik._kernels.busy_elsewhere`), both read at the measurement."""
 
     busy: int
     count: int
@@ -343,7 +343,7 @@ def _quaternion(rotation: np.ndarray) -> np.ndarray:
 
 
 def _mjcf(arm: SRSArm) -> str:
-    """MJCF of the arm (the chain of :func:`srsik.urdf.to_urdf`), with a ``flange`` site.
+    """MJCF of the arm (the chain of :func:`srsik.model.urdf.to_urdf`), with a ``flange`` site.
 
     The bodies carry placeholder inertia (MuJoCo needs mass on moving bodies); only the
     kinematics is used.

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from srsik.bench import PEER_NAMES  # numpy and srsik only: the peers load when a bench runs
 from srsik.exceptions import SrsikError
-from srsik.selfcheck import format_results, run_selfcheck
+from srsik.solvers.selfcheck import format_results, run_selfcheck
 
 
 def _cmd_selfcheck(args: argparse.Namespace) -> int:
@@ -36,7 +36,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from srsik.report import write_report  # imports matplotlib: only when needed
+    from srsik.reproduce.report import write_report  # imports matplotlib: only when needed
 
     started = time.perf_counter()
     try:

@@ -276,3 +276,23 @@ class JointLimitError(InvalidInputError):
         self.angle = angle
         self.limit = limit
         self.tolerance = tolerance
+
+
+class NotSRSError(SrsikError, ValueError):
+    """The URDF chain is not an S-R-S arm (within the tolerance).
+
+    Attributes:
+        condition: What failed, e.g. "shoulder axes meet in one point".
+        measured: How far from it the chain is (m or rad).
+        tolerance: The tolerance it was compared with.
+    """
+
+    def __init__(self, condition: str, measured: float, tolerance: float, unit: str) -> None:
+        self._arguments = (condition, measured, tolerance, unit)
+        self.condition, self.measured, self.tolerance = condition, measured, tolerance
+        keyword = "angle_tolerance" if unit == "rad" else "length_tolerance"
+        super().__init__(
+            f"not an S-R-S chain: {condition} fails by {measured:.3g} {unit} "
+            f"(tolerance {tolerance:.3g}); pass a larger tolerance ({keyword}=) to accept it "
+            "as an idealised S-R-S arm"
+        )

@@ -8,11 +8,11 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik.arm import SRSArm
-from srsik.compiled import layout
-from srsik.compiled import results as compiled_results
-from srsik.limits import LimitStatus
-from srsik.singularity import SingularityMeasures
+from srsik._kernels import layout
+from srsik._kernels import results as compiled_results
+from srsik.method.limits import LimitStatus
+from srsik.method.singularity import SingularityMeasures
+from srsik.model.arm import SRSArm
 
 _NO_LIMIT = LimitStatus()
 
@@ -232,7 +232,7 @@ class Solution:
 
 
 class CompiledSolution(Solution):
-    """A :class:`Solution` backed by a compiled step's result array (``srsik.compiled``).
+    """A :class:`Solution` backed by a compiled step's result array (``srsik._kernels``).
 
     Built with three assignments; every other attribute is read from the array on first
     access. q and qdot have 7 entries and the command is a flange twist (6,); see

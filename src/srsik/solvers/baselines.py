@@ -13,10 +13,10 @@ residual J qdot - twist is computed from the Jacobian the solver used, and a sol
 badly conditioned J), besides ``"damping"`` when a damping acted.
 
 For an arm with joint limits the baselines do what users of such solvers commonly do: clip each
-joint rate to its bounds (the same bounds as ``srsik.limits.rate_bounds``), reported as
+joint rate to its bounds (the same bounds as ``srsik.method.limits.rate_bounds``), reported as
 ``"clipped"``. Clipping one joint changes the direction of the motion; srsik scales the whole
 motion instead. A configuration outside the position limits is treated as by the paper's
-solvers (``srsik.limits.apply_limits``): a JointLimitError, or with
+solvers (``srsik.method.limits.apply_limits``): a JointLimitError, or with
 ``LimitPolicy(outside="recover")`` rates that move only the joints outside back.
 """
 
@@ -25,25 +25,24 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik import compiled
-from srsik._validation import as_vector, check_arm, check_real
-from srsik.arm import SRSArm
-from srsik.compiled import layout
-from srsik.compiled import results as compiled_results
+from srsik import _kernels as compiled
+from srsik._kernels import layout
+from srsik._kernels import results as compiled_results
+from srsik._validation import as_vector, check_real
 from srsik.exceptions import InvalidParameterError
-from srsik.limits import (
+from srsik.method.limits import (
     DEFAULT_LIMIT_POLICY,
     LimitPolicy,
     LimitStatus,
     rate_bounds,
     recovery,
 )
-from srsik.singularity import SingularityMeasures, singularity_measures
+from srsik.method.linalg import EXACTNESS_TOLERANCE
+from srsik.method.singularity import SingularityMeasures, singularity_measures
+from srsik.model.arm import SRSArm, check_arm
 from srsik.solvers.base import Solution
 
 _SUBCHAINS = ("full", "positioning")
-#: Relative residual above which a baseline's solution is reported as "inexact".
-EXACTNESS_TOLERANCE = 1e-9
 
 
 class _JacobianSolver:
@@ -68,7 +67,7 @@ class _JacobianSolver:
     def _solve_compiled(
         self, q: ArrayLike, twist: ArrayLike, kind: int, damping: float, threshold: float
     ) -> Solution | None:
-        """The whole step compiled (srsik.compiled.kernels.baseline_step), or None where the
+        """The whole step compiled (srsik._kernels.kernels.baseline_step), or None where the
         numpy path must decide (bad input: it raises)."""
         full = self.subchain == "full"
         q = as_vector(q, "q", (7,) if full else (4, 7))
@@ -120,7 +119,7 @@ class _JacobianSolver:
     ) -> Solution:
         qdot = np.zeros_like(q)
         recovering = None if self.limits is None else recovery(self.arm, q, self.limits)
-        if recovering is not None:  # the rule of srsik.limits.apply_limits
+        if recovering is not None:  # the rule of srsik.method.limits.apply_limits
             return Solution(
                 qdot=recovering[0],
                 scale=0.0,

@@ -13,7 +13,7 @@ Which rule for which experiment (ERRATA item 10, ``docs/derivation.md`` section 
 
 :class:`SingularityConsistentSolver` solves for the flange twist with all seven joints,
 :class:`PositioningSolver` for the wrist-centre velocity with joints 1-4. Both respect the arm's
-joint limits (``srsik.limits``): velocity limits by scaling the whole motion, position limits
+joint limits (``srsik.method.limits``): velocity limits by scaling the whole motion, position limits
 by the arm's self-motion and rate bounds, so the direction stays exact.
 """
 
@@ -31,22 +31,13 @@ from types import FrameType
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik import compiled
+from srsik import _kernels as compiled
+from srsik._kernels import layout
 from srsik._validation import (
     as_rows,
     as_scalar,
     as_values,
     as_vector,
-    check_arm,
-)
-from srsik.arm import SRSArm
-from srsik.compiled import layout
-from srsik.decomposition import (
-    DEFAULT_REGULARIZATION,
-    Regularization,
-    _complete_rates,
-    check_self_motion_defined,
-    positioning_rates,
 )
 from srsik.exceptions import (
     InvalidInputError,
@@ -55,11 +46,19 @@ from srsik.exceptions import (
     ReversalWarning,
     UnsupportedConfigurationError,
 )
-from srsik.limits import DEFAULT_LIMIT_POLICY, LimitPolicy, LimitStatus, apply_limits
-from srsik.scaling import check_region_order, region_threshold, sc_factors
-from srsik.singularity import SingularityMeasures
+from srsik.method.decomposition import (
+    DEFAULT_REGULARIZATION,
+    Regularization,
+    _complete_rates,
+    check_self_motion_defined,
+    positioning_rates,
+)
+from srsik.method.limits import DEFAULT_LIMIT_POLICY, LimitPolicy, LimitStatus, apply_limits
+from srsik.method.scaling import check_region_order, region_threshold, sc_factors
+from srsik.method.singularity import SingularityMeasures
+from srsik.model.arm import SRSArm, check_arm
+from srsik.model.state import ArmState, arm_state
 from srsik.solvers.base import CompiledPositioningSolution, CompiledSolution, Solution
-from srsik.state import ArmState, arm_state
 
 RULES = ("singularity_consistent", "path_factor")
 
@@ -141,7 +140,7 @@ class _PaperSolver(ABC):
         self.limits = limits
         self.backend = compiled.resolve_backend(backend)
         self._requested_branch = None if elbow_sign is None else int(elbow_sign)
-        # The compiled step's read-only parameters (srsik.compiled.layout), one array per model
+        # The compiled step's read-only parameters (srsik._kernels.layout), one array per model
         # sign of S4 on the followed branch; self._parameters is the one in use.
         self._joint4_sign = arm.joint_signs[3]
         self._parameter_sets = {
@@ -344,7 +343,8 @@ class SingularityConsistentSolver(_PaperSolver):
     Args:
         arm: The arm model.
         n: Order of the SC region (eq. 17), an integer in [1, 8]; the region is |S4| <=
-            sin(pi / 2^(n+1)). Rates near S4 = 0 grow as 2^n (``srsik.scaling.MAX_REGION_ORDER``).
+            sin(pi / 2^(n+1)). Rates near S4 = 0 grow as 2^n
+            (``srsik.method.scaling.MAX_REGION_ORDER``).
         elbow_sign: The elbow branch on which the command is followed forwards, physical
             (:meth:`SRSArm.elbow_branch`: +1 when the robot's joint 4 is bent positively from
             the stretched arm). None (default): the branch the arm is on at the start (the
@@ -496,7 +496,7 @@ class SingularityConsistentSolver(_PaperSolver):
         Row i of the result is ``solve(q[i], twists[i], ...)``'s ``qdot`` and ``scale``, bit
         for bit whatever the thread count. The compiled backend runs small batches on the
         calling thread and larger ones on the cores other processes leave free
-        (:func:`srsik.compiled.batch_threads`); the numpy backend runs on the calling thread.
+        (:func:`srsik._kernels.batch_threads`); the numpy backend runs on the calling thread.
 
         Args:
             q: Robot joint angles, (N, 7), radians.

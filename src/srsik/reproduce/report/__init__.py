@@ -1,0 +1,383 @@
+"""The paper-reproduction report written by ``srsik reproduce``.
+
+It runs both experiments of section V with srsik and the baselines (same integrator, step and
+command) and the path-following cases beyond the paper (:mod:`srsik.reproduce.cases`), reruns
+srsik and the pseudoinverse at twice the step as a convergence check, measures every number
+from the trajectories (:mod:`srsik.motion.metrics`), and writes into the output folder:
+
+* ``report.md`` and ``report.html`` (figures embedded): the tables "paper vs srsik vs
+  baselines" and the explanation of every difference from the paper (:mod:`.narrative`);
+* ``metrics.json``: every number of the report, per experiment and method (s, m, rad, rad/s);
+* ``figures/``: PNG figures and one animated GIF per experiment, one figure per group of
+  path-following cases (:mod:`.following`);
+* ``trajectories/``: every run at the report's step as ``.npz`` (``srsik.Trajectory.load``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import re
+import sys
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+from srsik import __version__
+from srsik._validation import check_integer, check_real
+from srsik.exceptions import InvalidParameterError
+from srsik.motion.simulation import METHODS, Trajectory
+from srsik.paths.commands import CircularWristPath, ConstantTwist
+from srsik.reproduce import plots
+from srsik.reproduce.cases import REPORT_GROUPS
+from srsik.reproduce.experiments import (
+    PAPER_A,
+    Experiment,
+    Run,
+    boundary_contacts,
+    evaluate,
+    experiment_a,
+    experiment_b,
+    experiment_iiwa_circle,
+    experiment_iiwa_line,
+    run_all,
+)
+from srsik.reproduce.report import narrative
+from srsik.reproduce.report.document import Document
+from srsik.reproduce.report.following import run_group
+from srsik.reproduce.report.following import section as following_section
+from srsik.solvers import PseudoinverseSolver
+from srsik.solvers.selfcheck import CheckResult, run_selfcheck
+
+#: The experiments of the paper's section V (the others are the real-arm cases).
+PAPER_KEYS = ("A", "B")
+
+
+def _slug(name: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "-", name.lower().replace("=-", "=minus")).strip("-")
+
+
+#: Rough CPU seconds of each post-simulation task of a full report (measured on a 2-core
+#: x86_64 machine; the self-check and the boundary contacts include a worker's first import of
+#: the compiled solver and of scipy.optimize). Only their order matters: the pool starts the
+#: longest first, so that the workers end together.
+TASK_COST = {
+    "following_tangent_circles": 2.0,
+    "following_tangent_spline": 2.0,
+    "following_corner": 1.9,
+    "following_exit": 1.3,
+    "following_inner_tangent_line": 1.1,
+    "animation": 1.4,
+    "selfcheck": 0.8,
+    "time_series": 0.8,
+    "boundary_contacts": 0.7,
+    "comparison": 0.6,
+    "wrist_paths": 0.3,
+    "snapshots": 0.3,
+    "measure": 0.2,
+}
+#: Figures drawn from the main run alone (their tasks are sent only that run).
+SINGLE_RUN_FIGURES = ("time_series", "snapshots")
+
+
+def _figure_kinds(experiment: Experiment, gif: bool) -> list[str]:
+    """The figures of one experiment, in the report's order.
+
+    The paper's experiments get the Figs. 5-8 analogues and the animation; every experiment
+    gets the comparison with the baselines, and a circle its wrist-path view.
+    """
+    paper = experiment.key in PAPER_KEYS
+    kinds = ["time_series"] if paper else []
+    kinds.append("comparison")
+    if paper:
+        kinds.append("snapshots")
+    if isinstance(experiment.command, CircularWristPath):
+        kinds.append("wrist_paths")
+    if paper and gif:
+        kinds.append("animation")
+    return kinds
+
+
+def _figure(
+    kind: str, experiment: Experiment, trajectories: dict[str, Trajectory], folder: Path
+) -> tuple[Path, str]:
+    """Write one figure of ``experiment`` (a kind of :func:`_figure_kinds`); (path, caption).
+
+    The first run of ``trajectories`` is the main one (the only one a single-run figure gets).
+    """
+    main_name, main = next(iter(trajectories.items()))
+    key = experiment.key
+    if kind == "time_series":
+        series = plots.time_series_figure(
+            main, title=f"Experiment {key}: {main_name}", n=experiment.n
+        )
+        return (
+            plots.save_figure(series, folder / f"{key}_time_series.png"),
+            f"Experiment {key}, {main_name}: joint angles and rates, speeds along the "
+            "commanded direction, directional error, S4 and r_s, applied scale b (analogue "
+            "of the paper's " + ("Figs. 5-6" if key == "A" else "Fig. 7") + "). Grey: "
+            "singular region |S4| <= eps; dashed: S4 = 0 crossings.",
+        )
+    if kind == "comparison":
+        comparison = plots.comparison_figure(
+            trajectories,
+            experiment.command,
+            title=f"Experiment {key}: srsik and baselines",
+            n=experiment.n,
+        )
+        return (
+            plots.save_figure(comparison, folder / f"{key}_comparison.png"),
+            f"Experiment {key}: srsik against the baselines, same integrator, step and command "
+            f"(grey: {main_name}'s singular region).",
+        )
+    if kind == "snapshots":
+        snapshots = plots.snapshots_figure(
+            experiment.arm, main, experiment.command, title=f"Experiment {key}: {main_name}"
+        )
+        return (
+            plots.save_figure(snapshots, folder / f"{key}_snapshots.png"),
+            f"Experiment {key}: the arm along the run with the outer workspace boundary "
+            "(analogue of Fig. 8).",
+        )
+    if kind == "wrist_paths":
+        if not isinstance(experiment.command, CircularWristPath):
+            raise ValueError("the wrist-path figure needs a circular wrist path")
+        paths = plots.wrist_paths_figure(
+            trajectories, experiment.command, title=f"Experiment {key}: wrist paths"
+        )
+        return (
+            plots.save_figure(paths, folder / f"{key}_wrist_paths.png"),
+            f"Experiment {key}: every method's wrist path and its signed distance from "
+            "the desired circle.",
+        )
+    if kind == "animation":
+        path = plots.animate(
+            experiment.arm,
+            trajectories,
+            experiment.command,
+            folder / f"{key}_animation.gif",
+            title=f"Experiment {key}",
+        )
+        return path, f"Experiment {key}: animation of every run (srsik and the baselines)."
+    raise ValueError(f"unknown figure kind {kind!r}")
+
+
+def _measure(
+    experiment: Experiment,
+    trajectories: dict[str, Trajectory],
+    coarse_step: dict[str, Trajectory],
+    out: Path,
+) -> dict[str, Any]:
+    """Metrics and saved trajectories of one experiment (runs in a worker).
+
+    The boundary contacts of a straight line are added by :func:`_boundary_contacts`.
+    """
+    entry: dict[str, Any] = {
+        "title": experiment.title,
+        "duration_s": experiment.duration,
+        "q0_deg": [math.degrees(x) for x in experiment.q0],
+        "methods": evaluate(experiment, trajectories),
+        "coarse_step": evaluate(experiment, coarse_step),
+        "trajectory_files": {},
+    }
+    for name, trajectory in trajectories.items():
+        path = trajectory.save(out / "trajectories" / f"{experiment.key}_{_slug(name)}.npz")
+        entry["trajectory_files"][name] = path.relative_to(out).as_posix()
+    return entry
+
+
+def _boundary_contacts(experiments: list[Experiment]) -> dict[str, list[float]]:
+    """Experiment key -> the boundary contacts of its path, for the constant twists.
+
+    One task for all of them: their root finding imports scipy.optimize, which costs a worker
+    more than the contacts themselves, so only one worker pays for it.
+    """
+    return {
+        e.key: boundary_contacts(e.command, e.arm, e.q0)
+        for e in experiments
+        if isinstance(e.command, ConstantTwist)
+    }
+
+
+def _analyse(
+    experiments: list[Experiment],
+    by_step: dict[tuple[str, float], dict[str, Trajectory]],
+    dt: float,
+    out: Path,
+    *,
+    jobs: int,
+    gif: bool,
+    selfcheck_samples: int,
+) -> tuple[dict[str, Any], dict[str, list[tuple[Path, str]]], list[CheckResult], dict[str, Any]]:
+    """Everything after the simulations, spread over ``jobs`` worker processes.
+
+    One task per experiment's metrics, per figure, for the boundary contacts and for the
+    self-check, the longest submitted first (``TASK_COST``). Returns the experiments' metric
+    entries (in ``experiments`` order), their (figure path, caption) lists (in
+    :func:`_figure_kinds` order) and the self-check.
+    """
+    tasks: list[tuple[float, tuple[str, ...], Callable[..., Any], tuple[Any, ...]]] = []
+    for e in experiments:
+        runs = by_step[(e.key, dt)]
+        coarse = by_step.get((e.key, 2 * dt), {})
+        tasks.append((TASK_COST["measure"], ("measure", e.key), _measure, (e, runs, coarse, out)))
+        for kind in _figure_kinds(e, gif):
+            given = dict([next(iter(runs.items()))]) if kind in SINGLE_RUN_FIGURES else runs
+            args = (kind, e, given, out / "figures")
+            tasks.append((TASK_COST[kind], ("figure", e.key, kind), _figure, args))
+    boundary = (TASK_COST["boundary_contacts"], ("boundary_contacts",), _boundary_contacts)
+    tasks.append((*boundary, (experiments,)))
+    for group in REPORT_GROUPS:
+        cost = TASK_COST[f"following_{group}"]
+        tasks.append((cost, ("following", group), run_group, (group, out / "figures")))
+    tasks.append((TASK_COST["selfcheck"], ("selfcheck",), run_selfcheck, (selfcheck_samples,)))
+    tasks.sort(key=lambda task: -task[0])  # stable: equal costs keep the report's order
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        futures = {name: pool.submit(function, *args) for _, name, function, args in tasks}
+        entries = {e.key: futures[("measure", e.key)].result() for e in experiments}
+        for key, contacts in futures[("boundary_contacts",)].result().items():
+            entries[key]["paper"] = PAPER_A
+            entries[key]["boundary_contacts_path_parameter_s"] = contacts
+        made = {
+            e.key: [futures[("figure", e.key, kind)].result() for kind in _figure_kinds(e, gif)]
+            for e in experiments
+        }
+        checks = futures[("selfcheck",)].result()
+        following = {group: futures[("following", group)].result() for group in REPORT_GROUPS}
+    return entries, made, checks, following
+
+
+def _machine() -> str:
+    return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def _prepare(out: Path) -> None:
+    """Create the output folders; remove the previous run's figures and trajectories."""
+    if out.exists() and not out.is_dir():
+        raise InvalidParameterError("out", str(out), "exists and is not a folder")
+    for folder, patterns in (("figures", ("*.png", "*.gif")), ("trajectories", ("*.npz",))):
+        (out / folder).mkdir(parents=True, exist_ok=True)
+        for pattern in patterns:
+            for stale in (out / folder).glob(pattern):
+                stale.unlink()
+
+
+def _coarse_step_solvers(experiment: Experiment) -> list[Any]:
+    """srsik's main solver, and the pseudoinverse where its result is step-sensitive (B)."""
+    chosen = [experiment.solvers[0]]
+    if isinstance(experiment.command, CircularWristPath):
+        chosen += [s for s in experiment.solvers if isinstance(s, PseudoinverseSolver)]
+    return chosen
+
+
+def write_report(
+    out: str | Path,
+    *,
+    dt: float = 2e-3,
+    method: str = "rk4",
+    jobs: int | None = None,
+    gif: bool = True,
+    selfcheck_samples: int = 200,
+    progress: bool = True,
+) -> Path:
+    """Run everything and write the report into ``out``; returns the path of report.md.
+
+    Raises:
+        InvalidParameterError: bad dt (must be > 0 and at most 1 s), method, jobs or out.
+    """
+    started = time.perf_counter()
+    dt = check_real(dt, "dt", minimum=0.0, maximum=1.0)
+    if method not in METHODS:
+        raise InvalidParameterError("method", method, f"must be one of {METHODS}")
+    jobs = (
+        check_integer(jobs, "jobs", 1, 64)
+        if jobs is not None
+        else max(1, min(os.cpu_count() or 1, 4))
+    )
+    out = Path(out)
+    _prepare(out)
+
+    paper_experiments = [experiment_a(), experiment_b()]
+    experiments = paper_experiments + [experiment_iiwa_line(), experiment_iiwa_circle()]
+    runs = [Run(e, s, dt, method) for e in experiments for s in e.solvers]
+    runs += [Run(e, s, 2 * dt, method) for e in paper_experiments for s in _coarse_step_solvers(e)]
+    finished = 0
+
+    def report_progress(run: Run, trajectory: Trajectory) -> None:
+        nonlocal finished
+        finished += 1
+        if progress:
+            print(f"[{finished}/{len(runs)}] {run.label}: {trajectory.status}", file=sys.stderr)
+
+    trajectories = run_all(
+        runs, jobs=jobs, progress=progress and jobs == 1, on_done=report_progress
+    )
+    simulated = time.perf_counter()
+    by_step: dict[tuple[str, float], dict[str, Trajectory]] = {}
+    for run, trajectory in zip(runs, trajectories, strict=True):
+        by_step.setdefault((run.experiment.key, run.dt), {})[run.solver.name] = trajectory
+
+    results: dict[str, Any] = {
+        "srsik_version": __version__,
+        "dt_s": dt,
+        "integrator": method,
+        "machine": _machine(),
+        "experiments": {},
+    }
+    entries, made, checks, following = _analyse(
+        experiments,
+        by_step,
+        dt,
+        out,
+        jobs=jobs,
+        gif=gif,
+        selfcheck_samples=selfcheck_samples,
+    )
+    results["experiments"] = entries
+    results["path_following"] = {
+        group: {
+            "cases": result["cases"],
+            "figure": Path(result["figure"]).relative_to(out).as_posix(),
+        }
+        for group, result in following.items()
+    }
+    results["selfcheck"] = [
+        {"check": c.name, "worst": c.worst, "bound": c.bound, "samples": c.samples} for c in checks
+    ]
+    results["runtime_s"] = {
+        "simulation": simulated - started,
+        "analysis_and_figures": time.perf_counter() - simulated,
+    }
+    (out / "metrics.json").write_text(json.dumps(results, indent=2))
+
+    document = _build_document(experiments, results, made, checks, dt, following)
+    report = out / "report.md"
+    report.write_text(document.markdown(out))
+    (out / "report.html").write_text(document.html("srsik: reproduction of section V"))
+    return report
+
+
+def _build_document(
+    experiments: list[Experiment],
+    results: dict[str, Any],
+    made: dict[str, list[tuple[Path, str]]],
+    checks: list[CheckResult],
+    dt: float,
+    following: dict[str, Any],
+) -> Document:
+    doc = Document()
+    narrative.preamble(doc, results)
+    a, b, line, circle = experiments
+    narrative.experiment_a_section(doc, a, results["experiments"]["A"], made["A"], dt)
+    narrative.experiment_b_section(doc, b, results["experiments"]["B"], made["B"], dt)
+    narrative.iiwa_preamble(doc, line)
+    for experiment in (line, circle):
+        key = experiment.key
+        narrative.iiwa_section(doc, experiment, results["experiments"][key], made[key])
+    following_section(doc, following)
+    narrative.closing(doc, checks)
+    return doc

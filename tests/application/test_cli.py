@@ -1,0 +1,37 @@
+"""The command line: ``srsik reproduce`` writes its report, ``srsik selfcheck`` passes."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from srsik.cli import main
+from srsik.solvers.selfcheck import run_selfcheck
+
+
+def test_reproduce_prints_where_the_report_is(tmp_path, capsys):
+    assert main(["reproduce", "--out", str(tmp_path / "out"), "--dt", "0.05", "--no-gif"]) == 0
+    out = capsys.readouterr().out
+    assert "Report written to" in out and str(tmp_path / "out") in out
+    assert "Experiment A" in out and "Experiment B" in out
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "J qdot = b twist" in report and "FAIL" not in report
+
+
+def test_selfcheck_measures_and_passes():
+    results = run_selfcheck(samples=40, seed=3)
+    assert all(r.passed for r in results)
+    assert all(r.samples > 10 for r in results)
+    # The checks measure something: the finite-difference error is non-zero but small.
+    assert 0.0 < results[0].worst < 1e-8
+
+
+def test_module_entry_point():
+    done = subprocess.run(
+        [sys.executable, "-m", "srsik", "selfcheck", "--samples", "20"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "| check |" in done.stdout

@@ -1,0 +1,222 @@
+"""The layout is the architecture: layers import only downwards, no import cycles, short units.
+
+The import graph is read from the source (every ``import`` statement, also those inside
+functions and under ``TYPE_CHECKING``), not from what happens to be imported at run time.
+``python tests/test_architecture.py`` prints the figures.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+
+SOURCE = Path(__file__).resolve().parents[1] / "src" / "srsik"
+
+#: Layers from the bottom up. A module may import its own layer and the layers below it.
+LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("base", ("srsik.exceptions", "srsik._validation")),
+    ("model", ("srsik.model",)),
+    ("method", ("srsik.method",)),
+    ("kernels", ("srsik._kernels",)),
+    ("solvers", ("srsik.solvers",)),
+    ("paths", ("srsik.paths",)),
+    ("motion", ("srsik.motion",)),
+    ("ik", ("srsik.ik",)),
+    ("viewer", ("srsik.viewer",)),
+    ("package", ("srsik", "srsik._compat")),
+    ("reproduce", ("srsik.reproduce",)),
+    ("application", ("srsik.bench", "srsik.cli", "srsik.__main__")),
+)
+#: The library: what ``import srsik`` may load.
+LIBRARY = ("base", "model", "method", "kernels", "solvers", "paths", "motion", "ik", "package")
+#: Longest function outside the compiled kernels, in lines (signature and docstring included).
+MAX_FUNCTION_LINES = 80
+
+
+def modules() -> dict[str, Path]:
+    """Module name -> file, for every module of the package."""
+    found = {}
+    for path in sorted(SOURCE.rglob("*.py")):
+        parts = path.relative_to(SOURCE.parent).with_suffix("").parts
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        found[".".join(parts)] = path
+    return found
+
+
+def _owner(name: str, known: dict[str, Path]) -> str:
+    """The module that defines ``name`` (a module, or a name inside one)."""
+    while name not in known and "." in name:
+        name = name.rsplit(".", 1)[0]
+    return name
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the srsik modules it imports anywhere in its source."""
+    known = modules()
+    graph: dict[str, set[str]] = defaultdict(set)
+    for name, path in known.items():
+        package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+        for node in ast.walk(ast.parse(path.read_text())):
+            targets: list[str] = []
+            if isinstance(node, ast.Import):
+                targets = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
+                    base = ".".join([*anchor, *([base] if base else [])])
+                targets = [f"{base}.{alias.name}" for alias in node.names]
+            for target in targets:
+                if target == "srsik" or target.startswith("srsik."):
+                    owner = _owner(target, known)
+                    if owner != name:
+                        graph[name].add(owner)
+    return graph
+
+
+def layer_of(name: str) -> int:
+    """Index of the layer that holds module ``name``."""
+    best, best_length = -1, -1
+    for index, (_, prefixes) in enumerate(LAYERS):
+        for prefix in prefixes:
+            matches = name == prefix or (prefix != "srsik" and name.startswith(prefix + "."))
+            if matches and len(prefix) > best_length:
+                best, best_length = index, len(prefix)
+    if best < 0:
+        raise AssertionError(f"module {name} belongs to no layer; add it to LAYERS")
+    return best
+
+
+def upward_imports() -> list[tuple[str, str]]:
+    """(importer, imported) pairs where the imported module sits in a higher layer."""
+    return sorted(
+        (source, target)
+        for source, targets in import_graph().items()
+        for target in targets
+        if layer_of(target) > layer_of(source)
+    )
+
+
+def cycles() -> list[list[str]]:
+    """Strongly connected components of the import graph with more than one module."""
+    graph = import_graph()
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(node: str) -> None:
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for successor in graph.get(node, ()):
+            if successor not in index:
+                visit(successor)
+                low[node] = min(low[node], low[successor])
+            elif successor in on_stack:
+                low[node] = min(low[node], index[successor])
+        if low[node] == index[node]:
+            component = []
+            while True:
+                member = stack.pop()
+                on_stack.discard(member)
+                component.append(member)
+                if member == node:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for node in modules():
+        if node not in index:
+            visit(node)
+    return found
+
+
+def long_functions(limit: int = MAX_FUNCTION_LINES) -> list[tuple[int, str]]:
+    """(lines, module.function) of every function longer than ``limit`` outside the kernels."""
+    found = []
+    for name, path in modules().items():
+        if layer_of(name) == layer_of("srsik._kernels"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                assert node.end_lineno is not None
+                length = node.end_lineno - node.lineno + 1
+                if length > limit:
+                    found.append((length, f"{name}.{node.name}"))
+    return sorted(found, reverse=True)
+
+
+def test_every_module_belongs_to_a_layer() -> None:
+    for name in modules():
+        layer_of(name)
+
+
+def test_no_module_imports_a_layer_above_it() -> None:
+    assert upward_imports() == []
+
+
+def test_the_import_graph_has_no_cycles() -> None:
+    assert cycles() == []
+
+
+def test_the_graph_reader_sees_function_level_and_relative_imports(tmp_path: Path) -> None:
+    # The reader must catch what it is there to catch: an import inside a function.
+    graph = import_graph()
+    assert "srsik._kernels.kernels" in graph["srsik._kernels"]  # imported inside load()
+    assert layer_of("srsik.reproduce.report.narrative") > layer_of("srsik.motion.simulation")
+
+
+#: Functions still over the limit while the restructure is under way; this set only shrinks.
+STILL_LONG = {
+    "srsik.model.urdf._arm_from_chain",
+    "srsik.motion.simulation.simulate",
+    "srsik.bench.run_bench",
+    "srsik.model.urdf.to_urdf",
+    "srsik.motion.following.run",
+    "srsik.reproduce.report.following.section",
+    "srsik.solvers.singularity_consistent.solve_batch",
+    "srsik.reproduce.plots.animate",
+    "srsik.reproduce.report.write_report",
+    "srsik.model.urdf._chain",
+    "srsik.reproduce.experiments.evaluate",
+}
+
+
+def test_no_function_is_longer_than_the_limit() -> None:
+    assert {name for _, name in long_functions()} <= STILL_LONG
+
+
+@pytest.mark.parametrize("heavy", ["srsik.reproduce", "matplotlib", "numba", "srsik.cli"])
+def test_import_srsik_loads_only_the_library(heavy: str) -> None:
+    code = f"import sys, srsik; print({heavy!r} in sys.modules)"
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert result.stdout.strip() == "False"
+
+
+def test_all_is_curated_and_sorted() -> None:
+    import srsik
+
+    assert list(srsik.__all__) == sorted(srsik.__all__)
+    assert len(set(srsik.__all__)) == len(srsik.__all__)
+    for name in srsik.__all__:
+        assert hasattr(srsik, name), name
+
+
+if __name__ == "__main__":
+    found = modules()
+    lines = sum(len(path.read_text().splitlines()) for path in found.values())
+    print(f"modules: {len(found)} ({lines} lines)")
+    print(f"import cycles: {len(cycles())}", *cycles(), sep="\n  ")
+    print(f"upward imports: {len(upward_imports())}", *upward_imports(), sep="\n  ")
+    longest = long_functions()
+    print(f"functions over {MAX_FUNCTION_LINES} lines: {len(longest)}", *longest, sep="\n  ")
