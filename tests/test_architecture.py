@@ -38,11 +38,11 @@ LIBRARY = ("base", "model", "method", "kernels", "solvers", "paths", "motion", "
 MAX_FUNCTION_LINES = 80
 
 
-def modules() -> dict[str, Path]:
-    """Module name -> file, for every module of the package."""
+def modules(source: Path = SOURCE) -> dict[str, Path]:
+    """Module name -> file, for every module of the package in folder ``source``."""
     found = {}
-    for path in sorted(SOURCE.rglob("*.py")):
-        parts = path.relative_to(SOURCE.parent).with_suffix("").parts
+    for path in sorted(source.rglob("*.py")):
+        parts = path.relative_to(source.parent).with_suffix("").parts
         if parts[-1] == "__init__":
             parts = parts[:-1]
         found[".".join(parts)] = path
@@ -56,9 +56,9 @@ def _owner(name: str, known: dict[str, Path]) -> str:
     return name
 
 
-def import_graph() -> dict[str, set[str]]:
+def import_graph(source: Path = SOURCE) -> dict[str, set[str]]:
     """Module -> the srsik modules it imports anywhere in its source."""
-    known = modules()
+    known = modules(source)
     graph: dict[str, set[str]] = defaultdict(set)
     for name, path in known.items():
         package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
@@ -78,6 +78,26 @@ def import_graph() -> dict[str, set[str]]:
                     if owner != name:
                         graph[name].add(owner)
     return graph
+
+
+def private_imports() -> list[tuple[str, str]]:
+    """(importer, module._name) where a private name is imported from a module of another folder."""
+    known = modules()
+    found = []
+    for name, path in known.items():
+        folder = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(node, ast.ImportFrom) or not (node.module or "").startswith("srsik"):
+                continue
+            source = node.module or ""
+            source_folder = (
+                source if known[source].name == "__init__.py" else source.rsplit(".", 1)[0]
+            )
+            for alias in node.names:
+                private = alias.name.startswith("_") and not alias.name.startswith("__")
+                if private and f"{source}.{alias.name}" not in known and source_folder != folder:
+                    found.append((name, f"{source}.{alias.name}"))
+    return sorted(found)
 
 
 def layer_of(name: str) -> int:
@@ -167,11 +187,38 @@ def test_the_import_graph_has_no_cycles() -> None:
     assert cycles() == []
 
 
-def test_the_graph_reader_sees_function_level_and_relative_imports(tmp_path: Path) -> None:
-    # The reader must catch what it is there to catch: an import inside a function.
-    graph = import_graph()
-    assert "srsik._kernels.kernels" in graph["srsik._kernels"]  # imported inside load()
-    assert layer_of("srsik.reproduce.report.narrative") > layer_of("srsik.motion.simulation")
+#: Private names still imported across folders while the restructure is under way; only shrinks.
+STILL_PRIVATE = {
+    ("srsik.bench", "srsik.model.urdf._export_joints"),
+    ("srsik.solvers.singularity_consistent", "srsik.method.decomposition._complete_rates"),
+}
+
+
+def test_no_private_name_is_imported_from_another_folder() -> None:
+    assert set(private_imports()) <= STILL_PRIVATE
+
+
+def test_the_graph_reader_sees_function_level_typing_and_relative_imports(tmp_path: Path) -> None:
+    # A planted package: every kind of import the reader must see, and one it must not count.
+    package = tmp_path / "srsik"
+    (package / "model").mkdir(parents=True)
+    (package / "__init__.py").write_text("")
+    (package / "model" / "__init__.py").write_text("from .arm import SRSArm\n")
+    (package / "model" / "arm.py").write_text(
+        "from typing import TYPE_CHECKING\n"
+        "import numpy\n"
+        "if TYPE_CHECKING:\n    from srsik.motion import simulate\n"
+        "def f():\n    import srsik.cli\n    from ..reproduce.plots import animate\n"
+    )
+    for name in ("motion", "reproduce/plots", "cli"):
+        (package / f"{name}.py").parent.mkdir(parents=True, exist_ok=True)
+        (package / f"{name}.py").write_text("")
+    graph = import_graph(package)
+    assert graph["srsik.model"] == {"srsik.model.arm"}
+    assert graph["srsik.model.arm"] == {"srsik.motion", "srsik.cli", "srsik.reproduce.plots"}
+    assert all(
+        layer_of(target) > layer_of("srsik.model.arm") for target in graph["srsik.model.arm"]
+    )
 
 
 #: Functions still over the limit while the restructure is under way; this set only shrinks.
@@ -218,5 +265,10 @@ if __name__ == "__main__":
     print(f"modules: {len(found)} ({lines} lines)")
     print(f"import cycles: {len(cycles())}", *cycles(), sep="\n  ")
     print(f"upward imports: {len(upward_imports())}", *upward_imports(), sep="\n  ")
+    print(
+        f"private names imported across folders: {len(private_imports())}",
+        *private_imports(),
+        sep="\n  ",
+    )
     longest = long_functions()
     print(f"functions over {MAX_FUNCTION_LINES} lines: {len(longest)}", *longest, sep="\n  ")
