@@ -23,7 +23,7 @@ IIWA = srsik.SRSArm.kuka_iiwa14()
 IIWA14 = IIWA
 PRESETS = [srsik.SRSArm.kuka_iiwa7(), IIWA, srsik.SRSArm.kuka_lwr4()]
 # The iiwa 14 with joint 4's range widened to +-3.2 rad: it reaches the folded arm (S4 = 0 at
-# q4 = +-pi), where the exactness of the limits was first found broken.
+# q4 = +-pi), where a clip of the limits' vertex breaks exactness (derivation section 23).
 WIDE_IIWA14 = dataclasses.replace(
     IIWA,
     position_limits=tuple((-3.2, 3.2) if i == 3 else r for i, r in enumerate(IIWA.position_limits)),
@@ -246,7 +246,8 @@ def test_avoidance_never_slows_the_task():
 def test_a_joint_the_self_motion_barely_moves_binds_kappa_directly():
     """A unit-null component of 1e-11: kappa comes from that joint's own bound (the 1e-11
     kappa a large self-motion could add is not worth it), the vertex is well conditioned and
-    the rates stay within every bound (dividing by 1e-11 used to round mu by ~1e-5 rad/s)."""
+    the rates stay within every bound (a vertex that divided by 1e-11 would round mu by
+    ~1e-5 rad/s; derivation section 16, item 4)."""
     arm = srsik.SRSArm(velocity_limits=(1.0,) * 7)
     q = np.full(7, 0.3)
     null = np.array([1e-11, 0.5, -0.5, 0.5, -0.5, 0.0, 0.0])
@@ -379,9 +380,10 @@ def _branch(arm, q):
 
 # ---------------------------------------------------------------- exact, with limits on
 def test_a_configuration_the_last_clip_made_inexact_is_exact_on_both_backends():
-    """Near S4 = 0 (q4 = -pi, so joint 4's range is widened to reach it) the limits' vertex
-    used to be off its bounds by 1e-8 rad/s and clipped: 1.1e-7 |twist| residual while
-    claiming exact. Now exact to round-off, the bounds kept."""
+    """Near S4 = 0 (q4 = -pi, so joint 4's range is widened to reach it) the largest-kappa
+    vertex is off its bounds by 1e-8 rad/s, and clipping it leaves a 1.1e-7 |twist| residual
+    while claiming exact (derivation section 23). srsik's motion is exact to round-off, the
+    bounds kept."""
     arm = WIDE_IIWA14
     q = np.array([2.2630346884850208, -0.40146794531316665, 2.0092749686302795,
                   -3.141592653489793, -0.8587997323625413, -1.2797885619770994,
@@ -419,7 +421,7 @@ def test_every_solution_claiming_exact_is_exact_near_the_singularities(arm):
     twists (the limits bind in most rows): every solution with exact=True has
     |J qdot - scale twist| <= 1e-9 |twist| (J from SRSArm.jacobian), on both backends, and its
     rates are within the bounds. (The largest-kappa vertex, off its bounds by round-off over a
-    1e-9 null component and then clipped, failed 30 of these with residuals up to 5e-7.)"""
+    1e-9 null component and then clipped, fails 30 of these with residuals up to 5e-7.)"""
     rng = np.random.default_rng(23)
     checked = active = 0
     solvers = [
@@ -453,8 +455,8 @@ LINE_DIRECTION = np.array([0.2497, 0.4801, 0.8409])
 @pytest.mark.parametrize("backend", ["compiled", "numpy"])
 def test_the_limited_rates_are_lipschitz_where_a_null_component_changes_sign(backend):
     """At q3 = 0 joint 2's null component passes through zero while joint 2 binds kappa; the
-    largest-kappa vertex jumped there (rates 1.6 rad/s apart at q3 = +-1e-6). The chosen rates
-    now differ by less than 20 |dq3| over a scan of q3 (finite differences)."""
+    largest-kappa vertex jumps there (rates 1.6 rad/s apart at q3 = +-1e-6). The chosen rates
+    differ by less than 20 |dq3| over a scan of q3 (finite differences)."""
     solver = srsik.SingularityConsistentSolver(
         IIWA14, elbow_sign=_branch(IIWA14, LINE_Q0), backend=backend
     )
@@ -486,8 +488,9 @@ def _run_with_velocity_limits(path, q0, speed, duration, dt):
 
 def test_a_line_with_velocity_limits_binding_stays_on_the_path():
     """The straight flange line from LINE_Q0 along LINE_DIRECTION at 1 m/s: velocity limits
-    bind (kappa down to 0.21) and q3 passes 0; the RK4 run left the line by 6.8e-5 m at
-    dt = 4 ms (first order in dt) when the self-motion jumped with the sign of q3."""
+    bind (kappa down to 0.21) and q3 passes 0. With the largest-kappa vertex, whose
+    self-motion jumps with the sign of q3, the RK4 run leaves the line by 6.8e-5 m at dt = 4 ms
+    (first order in dt; derivation section 23)."""
     start = IIWA14.fk(LINE_Q0)
     end = start.copy()
     end[:3, 3] += 0.2 * LINE_DIRECTION

@@ -20,7 +20,7 @@ def test_paper_threshold_for_n2():
 
 @pytest.mark.parametrize("n", ORDERS)
 def test_threshold_is_where_sin_2n_q4_reaches_one(n):
-    """ERRATA item 3: sin(2^n q4) = 1 exactly where S4 = eps = sin(pi / 2^(n+1))."""
+    """Eq. (18), derivation section 7: sin(2^n q4) = 1 exactly where S4 = sin(pi / 2^(n+1))."""
     eps = scaling.region_threshold(n)
     assert math.sin(2**n * math.asin(eps)) == pytest.approx(1.0, abs=1e-12)
 
@@ -64,7 +64,7 @@ def test_b_z_equals_paper_form_near_the_stretched_arm(n):
 
 
 def test_paper_form_has_wrong_sign_near_the_folded_arm():
-    """ERRATA item 8: sin(2^n q4) disagrees with sgn(S4) just below q4 = pi."""
+    """Eq. (17), derivation section 7: sin(2^n q4) disagrees with sgn(S4) just below q4 = pi."""
     q4 = math.pi - 0.05
     assert math.sin(4 * q4) < 0 < math.sin(q4)
     assert scaling.sc_factor(q4, 2) > 0

@@ -5,10 +5,10 @@ mpmath = pytest.importorskip("mpmath")
 
 # Independent symbolic re-derivation of the kinematic formulas of the paper
 # "A Novel Singularity-Consistent Inverse Kinematics Decomposition for S-R-S Type
-# Manipulators" (transcript: shared/paper/singularity-consistent-srs-ik.txt) and of the
-# corrections listed in shared/paper/ERRATA.md.
+# Manipulators" and of the corrections to it derived in docs/derivation.md (the table at its
+# top lists them; each test below names its section).
 #
-# Convention (ERRATA preamble):
+# Convention (docs/derivation.md section 1):
 #   R(q) = Rz(q1) Ry(q2) Rz(q3) [d3 along z] Ry(q4) [d5 along z] Rz(q5) Ry(q6) Rz(q7) [d7]
 #   p_W  = Rz1 Ry2 Rz3 (d3 e_z + Ry(q4) d5 e_z),   r_s = |p_W|
 #   0_W R = Rz1 Ry2 Rz3 Ry(alpha),  S_a = d5 S4 / r_s, C_a = (d3 + d5 C4) / r_s
@@ -22,7 +22,8 @@ mpmath = pytest.importorskip("mpmath")
 # In lex order with r_s > S_1..S_7 > C_1..C_7 > d3 > d5 the leading monomials r_s^2, S_i^2
 # are pairwise coprime, so these generators form a Groebner basis (Buchberger's first
 # criterion) and "normal form == 0" is an exact membership proof.  Every expected result is
-# typed in by hand from the printed paper / ERRATA, never copied from the derived expression.
+# typed in by hand from the printed paper or the corrected form of docs/derivation.md, never
+# copied from the derived expression.
 # Independent numerical cross-checks (mpmath, 40 digits, central differences of the
 # forward kinematics, i.e. not using sympy.diff) are added where they are cheap.
 
@@ -120,7 +121,7 @@ def derived():
 
 
 # --------------------------------------------------------------------------------------
-# formulas as printed in the transcript / ERRATA (typed by hand)
+# formulas as printed in the paper, or corrected as in docs/derivation.md (typed by hand)
 # --------------------------------------------------------------------------------------
 c_paper = (d3 + d5 * C4) * S2 + d5 * C2 * C3 * S4
 PW_EQ1 = sp.Matrix(
@@ -130,7 +131,7 @@ PW_EQ1 = sp.Matrix(
         (d3 + d5 * C4) * C2 - d5 * S2 * C3 * S4,
     ]
 )
-WJV_ERRATUM1 = sp.Matrix(
+WJV_EQ10 = sp.Matrix(
     [
         [rs * S2 * S3, rs * C3, 0, d5 * Cb],
         [rs * (Ca * S2 * C3 + Sa * C2), -rs * Ca * S3, rs * Sa, 0],
@@ -143,7 +144,7 @@ NZ1 = rs**2 * Cb * S3 * (S2 + Sa * Ca * C2 * C3)
 NZ2 = rs**2 * Cb * (2 * Sa**2 * C2**2 * C3 + S2**2 * C3 + Sa * Ca * S2 * C2 * (1 + C3**2))
 NZ3 = rs**2 * Cb * C2 * S3 * Sa * (C2 * C3 * Ca - S2 * Sa)
 NZ4_PRINTED = -d3 * S4 * D_EQ15 / d5
-NZ4_ERRATUM2 = -rs * D_EQ15 / d5
+NZ4_CORRECTED = -rs * D_EQ15 / d5
 JBAR_OMEGA_EQ21 = sp.Matrix(
     [
         [Sb, -Cb * S5, Sb * C6 + Cb * C5 * S6, 0],
@@ -237,7 +238,7 @@ def _eval_printed(expr_matrix, qq, a3, a5):
 # tests
 # ======================================================================================
 def test_00_wrist_frame_angles():
-    """Eqs. (6), (11) and ERRATA item 1: alpha, beta are well defined and q4 = alpha + beta.
+    """Eqs. (6), (11), derivation section 2: alpha, beta are well defined and q4 = alpha + beta.
 
     sgn(S4) acos((d3 + d5 C4)/r_s) has sine d5 S4 / r_s, and likewise for beta; the
     quotients satisfy S^2 + C^2 = 1, d3 S_alpha = d5 S_beta and
@@ -272,15 +273,14 @@ def test_01_wrist_position_eq1():
     assert normal_form(d["pW"][2] - ((d3 + d5 * C4) * C2 + d5 * S2 * C3 * S4)) != 0
 
 
-def test_02_wrist_frame_jacobian_eq10_erratum1():
-    """Missing eq. (10), ERRATA item 1: ^W J_v = (0_W R)^T J_v has the closed form of ERRATA 1."""
+def test_02_wrist_frame_jacobian_eq10():
+    """Eq. (10), missing from the paper, derivation section 4: ^W J_v = (0_W R)^T J_v has the
+    closed form derived there."""
     d = derived()
-    assert_matrix_zero(d["WJv"] - WJV_ERRATUM1)
+    assert_matrix_zero(d["WJv"] - WJV_EQ10)
     # third row = d r_s / d q_p: only q4 moves the wrist along e_z
     r_of_q4 = sp.sqrt(d3**2 + d5**2 + 2 * d3 * d5 * sp.cos(q[3]))
-    assert_zero(
-        sp.diff(r_of_q4, q[3]).subs(TO_SC).subs(r_of_q4.subs(TO_SC), rs) - WJV_ERRATUM1[2, 3]
-    )
+    assert_zero(sp.diff(r_of_q4, q[3]).subs(TO_SC).subs(r_of_q4.subs(TO_SC), rs) - WJV_EQ10[2, 3])
     # independent numerical check: central differences of p_W, alpha/beta from eqs. (6), (11)
     worst = mp.mpf(0)
     with mp.workdps(DPS + 10):
@@ -288,7 +288,7 @@ def test_02_wrist_frame_jacobian_eq10_erratum1():
             alpha, _, _ = _alpha_beta_paper(qq[3], a3, a5)
             RW = _mR123(qq) * _mRy(alpha)
             num = RW.T * _fd_jacobian_pW(qq, a3, a5)
-            worst = max(worst, _maxabs(num - _eval_printed(WJV_ERRATUM1, qq, a3, a5)))
+            worst = max(worst, _maxabs(num - _eval_printed(WJV_EQ10, qq, a3, a5)))
     assert worst < TOL, worst
 
 
@@ -301,8 +301,9 @@ def test_03_self_motion_vector_eq8():
     assert normal_form(D_EQ15) != 0
 
 
-def test_04_singular_direction_vector_eq14_erratum2():
-    """Eq. (14), ERRATA item 2: with n_z4 = -r_s D / d5 the bracket is the W-z null direction.
+def test_04_singular_direction_vector_eq14():
+    """Eq. (14), derivation section 5: with n_z4 = -r_s D / d5 the bracket is the W-z null
+    direction.
 
     rows x, y of ^W J_v annihilate it, it is orthogonal to n_sm, and the z row gives
     d3 S4 D, so n_z = bracket / (d3 S4 D) produces unit speed along e_z.  The printed
@@ -310,7 +311,7 @@ def test_04_singular_direction_vector_eq14_erratum2():
     """
     d = derived()
     WJv = d["WJv"]
-    bracket = sp.Matrix([NZ1, NZ2, NZ3, NZ4_ERRATUM2])
+    bracket = sp.Matrix([NZ1, NZ2, NZ3, NZ4_CORRECTED])
     assert_zero((WJv[0, :] * bracket)[0])
     assert_zero((WJv[1, :] * bracket)[0])
     assert_zero(bracket.dot(NSM_EQ8))
@@ -324,8 +325,8 @@ def test_04_singular_direction_vector_eq14_erratum2():
     assert_zero(printed.dot(NSM_EQ8))
     # printed z-row gain is S_beta instead of 1
     assert_zero((WJv[2, :] * printed)[0] - Sb * d3 * S4 * D_EQ15)
-    # ERRATA 2 writes n_z4 = -r_s det(^W J_v ^W J_v^T) / d5; read with the true determinant
-    # (ERRATA 7: d3^2 d5^2 S4^2 D) it fails too, so "det" in eq. (14) must be read as D
+    # Written as n_z4 = -r_s det(^W J_v ^W J_v^T) / d5 and read with the true determinant
+    # (section 3: d3^2 d5^2 S4^2 D) it fails too, so "det" in eq. (14) must be read as D
     literal = sp.Matrix([NZ1, NZ2, NZ3, -rs * d3**2 * d5**2 * S4**2 * D_EQ15 / d5])
     assert normal_form((WJv[0, :] * literal)[0]) != 0
     # at q4 = 0 (S_alpha = S_beta = 0, C_alpha = C_beta = 1, r_s = d3 + d5) the bracket is
@@ -335,12 +336,12 @@ def test_04_singular_direction_vector_eq14_erratum2():
     expected0 = (d3 + d5) ** 2 * S2 * sp.Matrix([S3, S2 * C3, 0, -(d3 + d5) * S2 / d5])
     assert_matrix_zero(b0 - expected0)
 
-    # numeric: n_z equals the third column of pinv(^W J_v) (ERRATA item 6 remark), and the
+    # numeric: n_z equals the third column of pinv(^W J_v) (derivation section 5), and the
     # printed residual is O(1) at the paper's configuration
     worst = mp.mpf(0)
     with mp.workdps(DPS):
         for k, (qq, a3, a5) in enumerate(_random_points(4)):
-            W = _eval_printed(WJV_ERRATUM1, qq, a3, a5)
+            W = _eval_printed(WJV_EQ10, qq, a3, a5)
             scale = a3 * mp.sin(qq[3]) * _eval_printed(sp.Matrix([D_EQ15]), qq, a3, a5)[0]
             nz = _eval_printed(bracket, qq, a3, a5) / scale
             pinv_col = W.T * mp.inverse(W * W.T) * mp.matrix([0, 0, 1])
@@ -351,8 +352,8 @@ def test_04_singular_direction_vector_eq14_erratum2():
     assert worst < TOL, worst
 
 
-def test_05_gram_determinant_eq15_erratum7():
-    """Eq. (15), ERRATA item 7: det(^W J_v ^W J_v^T) = d3^2 d5^2 S4^2 D, not D = n_sm.n_sm.
+def test_05_gram_determinant_eq15():
+    """Eq. (15), derivation section 3: det(^W J_v ^W J_v^T) = d3^2 d5^2 S4^2 D, not D = n_sm.n_sm.
 
     Proved by Cauchy-Binet (sum of the squared 3x3 minors) on the derived ^W J_v and on
     the derived base-frame J_v (det 0_W R = 1 is proved as well).
@@ -374,7 +375,7 @@ def test_05_gram_determinant_eq15_erratum7():
     assert_zero(gram_det(WJv) - expected)
     assert_zero(gram_det(d["Jv"]) - expected)
     assert normal_form(gram_det(d["Jv"]) - D_EQ15) != 0  # eq. (15) as printed is wrong
-    # D vanishes on the two sets named in ERRATA 5 (north pole; internal singularity)
+    # D vanishes on the two sets of derivation section 9 (north pole; internal singularity)
     assert D_EQ15.subs({S2: 0, S4: 0}) == 0
     assert D_EQ15.subs({S2: 0, C3: 0}) == 0
     # at S2 = 0: D = 2 d5^2 S4^2 C3^2, so (r_s > 0) D = 0 iff S2 = 0 and (C3 = 0 or S4 = 0)
@@ -384,14 +385,15 @@ def test_05_gram_determinant_eq15_erratum7():
     worst = mp.mpf(0)
     with mp.workdps(DPS):
         for qq, a3, a5 in _random_points(5):
-            W = _eval_printed(WJV_ERRATUM1, qq, a3, a5)
+            W = _eval_printed(WJV_EQ10, qq, a3, a5)
             ref = _eval_printed(sp.Matrix([expected]), qq, a3, a5)[0]
             worst = max(worst, abs(mp.det(W * W.T) - ref))
     assert worst < TOL, worst
 
 
-def test_06_self_motion_angular_velocity_eq21_erratum4():
-    """Eq. (21) fourth column, ERRATA item 4: q_p-dot = n_sm turns the arm about e_z at r_s S2.
+def test_06_self_motion_angular_velocity_eq21():
+    """Eq. (21) fourth column, derivation section 8: q_p-dot = n_sm turns the arm about e_z at
+    r_s S2.
 
     omega^ = R-dot R^T for R = R123 (and R123 Ry(q4)); in {W}: (0_W R)^T omega = [0,0,r_s S2].
     """
@@ -439,8 +441,8 @@ def test_07_wrist_angular_jacobian_eq21():
     assert_zero(JBAR_OMEGA_EQ21[:, :3].det() + S6)
 
 
-def test_08_rank_of_jbar_omega_erratum5():
-    """Eq. (22) text, ERRATA item 5: with S6 = 0, J-bar_omega (3x4) loses rank iff
+def test_08_rank_of_jbar_omega():
+    """Eq. (22) text, derivation section 9: with S6 = 0, J-bar_omega (3x4) loses rank iff
     S2 = 0 or C5 = 0 or S_beta = 0 (S_beta = d3 S4 / r_s, i.e. S4 = 0)."""
     J6 = JBAR_OMEGA_EQ21.subs(S6, 0)
     minors = {
@@ -506,8 +508,8 @@ def test_08_rank_of_jbar_omega_erratum5():
                 assert rank(full_jacobian(p, a3, a5)) == 5, i
 
 
-def test_09_sc_factor_eq17_eq18_erratum3():
-    """Eqs. (17)-(18), ERRATA items 3 and 8: b_z = sin(2^n q4) meets sgn(S4) = +-1 with zero
+def test_09_sc_factor_eq17_eq18():
+    """Eqs. (17)-(18), derivation section 7: b_z = sin(2^n q4) meets sgn(S4) = +-1 with zero
     slope first at |q4| = pi / 2^(n+1), i.e. eps = sin(pi / 2^(n+1)); the printed
     eps = sin(pi / (4 n)) agrees only for n = 1, 2.  Also sin(2^n x) / sin x =
     prod_{j<n} 2 cos(2^j x)."""
@@ -534,6 +536,6 @@ def test_09_sc_factor_eq17_eq18_erratum3():
         ident = (sp.sin(2**n * x) - sp.sin(x) * prod).rewrite(sp.exp)
         assert sp.expand(ident) == 0
     assert abs(float(sp.sin(sp.pi / 8)) - 0.38268) < 1e-5  # paper's n = 2 value
-    # ERRATA 8: near q4 = pi (folded arm) sin(2^n q4) has the sign opposite to sgn(S4)
+    # Section 7: near q4 = pi (folded arm) sin(2^n q4) has the sign opposite to sgn(S4)
     for n in range(1, 6):
         assert sp.expand(sp.sin(2**n * (sp.pi - x)) + sp.sin(2**n * x)) == 0

@@ -42,7 +42,7 @@ def region_threshold(n: int) -> float:
 
 
 def region_threshold_as_printed(n: int) -> float:
-    """eps as printed in the transcript, sin(pi / (4 n)). Kept to document the erratum."""
+    """eps as printed in the paper, sin(pi / (4 n)); kept to show the correction of eq. (18)."""
     return math.sin(math.pi / (4 * check_region_order(n)))
 
 

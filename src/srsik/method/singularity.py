@@ -4,8 +4,8 @@
   S4 = 0, q4 = 0 (r_s = d3 + d5) and on the inner one at q4 = pi (r_s = |d3 - d5|);
 * wrist (section II.B): S6 = sin q6, the wrist axes 5 and 7 align at S6 = 0;
 * internal shoulder condition (section II.A): S2 = 0 and C3 = 0, where J_v loses rank;
-* the sets the paper missed (ERRATA item 5): n_sm = 0 at the north pole S2 = S4 = 0, and
-  J-bar_omega loses rank at S6 = 0 together with S2 = 0, C5 = 0 or S4 = 0.
+* the sets the paper does not name (``docs/derivation.md`` section 9): n_sm = 0 at the north
+  pole S2 = S4 = 0, and J-bar_omega loses rank at S6 = 0 together with S2 = 0, C5 = 0 or S4 = 0.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ class SingularityKind(str, Enum):
     ELBOW_REGION = "elbow_region"  # |S4| <= eps: the SC scaling acts
     WRIST = "wrist"  # S6 ~ 0: handled exactly by the self-motion column (eq. 21)
     INTERNAL = "internal"  # S2 ~ 0 and C3 ~ 0: J_v loses rank
-    DOUBLE = "double"  # ERRATA-5 sets: no exact bounded solution
+    DOUBLE = "double"  # the sets of derivation section 9: no exact bounded solution
 
 
 @dataclass(frozen=True)
