@@ -3,7 +3,7 @@
 b_z(q4) slows the motion along the singular direction to zero at the elbow singularity and
 changes sign there, so the product b_z * n_z stays finite although n_z has a 1/S4 pole.
 
-Two corrections to the transcript (``docs/derivation.md`` section 7):
+Two corrections to the paper (``docs/derivation.md`` section 7, corrections 5 and 6):
 
 * eq. (18): the threshold that makes b_z continuous and C1 at the region's edge is
   eps = sin(pi / 2^(n+1)); the printed sin(pi / 4n) agrees only for n = 1, 2.
