@@ -153,7 +153,7 @@ def test_baselines_do_not_refuse_the_north_pole():
         ),
         (
             lambda: dec.positioning_solution(
-                srsik.arm_state(ARM, Q), [0.1, 0.2], sc_factor_over_s4=1.0
+                srsik.arm_state(ARM, Q), [0.1, 0.2], radial_rate_over_s4=1.0
             ),
             exc.ShapeError,
             "wrist_velocity_w",

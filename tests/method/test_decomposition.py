@@ -1,9 +1,10 @@
 """The paper's decomposition (section III-IV), each formula against independent evidence.
 
+The functions checked are the ones the numpy solvers run (``srsik.method.decomposition``).
 Independent evidence means: the arm's own Jacobians (checked against finite differences and
-Pinocchio elsewhere), numpy's SVD pseudoinverse, and finite differences of rotations. The
-ERRATA items are re-checked here: where the transcript is wrong, a test shows the printed form
-failing next to the corrected one passing.
+Pinocchio elsewhere), numpy's SVD pseudoinverse, and finite differences of rotations. Where the
+paper's printed form is wrong (``docs/derivation.md`` sections 4-9), a test shows it failing
+next to the corrected one passing.
 """
 
 from __future__ import annotations
@@ -70,7 +71,7 @@ def test_self_motion_is_in_kernel_of_position_jacobian(arm, q):
 
 @pytest.mark.parametrize("q", CONFIGS)
 def test_eq15_determinant_is_not_D(arm, q):
-    """ERRATA item 7: det(W J_v W J_v^T) = d3^2 d5^2 S4^2 D, not D."""
+    """Eq. (15): det(W J_v W J_v^T) = d3^2 d5^2 S4^2 D, not D (derivation section 3)."""
     state = arm_state(arm, q)
     jw = dec.wrist_frame_jacobian(state)
     det = np.linalg.det(jw @ jw.T)
@@ -82,7 +83,7 @@ def test_eq15_determinant_is_not_D(arm, q):
 # ---------------------------------------------------------------------------- W J_v (9-10)
 @pytest.mark.parametrize("q", CONFIGS)
 def test_wrist_frame_jacobian_equals_rotated_jacobian(arm, q):
-    """ERRATA item 1 (eq. 10 missing): W J_v = 0_W R^T J_v."""
+    """Eq. (10), missing from the paper's text: W J_v = 0_W R^T J_v (derivation section 4)."""
     state = arm_state(arm, q)
     expected = dec.wrist_frame(state).T @ arm.position_jacobian(q)
     assert np.allclose(dec.wrist_frame_jacobian(state), expected, atol=1e-14)
@@ -115,7 +116,7 @@ def test_n_z_properties(arm, q):
 
 @pytest.mark.parametrize("q", CONFIGS[:10])
 def test_eq14_fourth_component_as_printed_fails(arm, q):
-    """ERRATA item 2: the printed n_z4 = -d3 S4 D / d5 breaks the first kernel row."""
+    """The printed n_z4 = -d3 S4 D / d5 breaks the first kernel row (derivation section 5)."""
     state = arm_state(arm, q)
     bracket = dec.singular_kernel_numerator(state)
     printed = bracket.copy()
@@ -153,7 +154,7 @@ def test_nonsingular_component_moves_wrist_on_sphere_only(arm, q):
     """Leak-free eq. (12) = pinv(W J_v) [px, py, 0]: wrist velocity tangential and exact."""
     state = arm_state(arm, q)
     p_xy = np.array([0.3, -0.2])
-    qdot = dec.nonsingular_component(state, p_xy)
+    qdot = dec.nonsingular_component(state, p_xy).qdot
     wrist_velocity_w = dec.wrist_frame(state).T @ arm.position_jacobian(q) @ qdot
     assert np.allclose(wrist_velocity_w, [0.3, -0.2, 0.0], atol=1e-9)
     jw = dec.wrist_frame_jacobian(state)
@@ -161,7 +162,7 @@ def test_nonsingular_component_moves_wrist_on_sphere_only(arm, q):
 
 
 def test_eq12_as_printed_leaks_radially(paper_arm):
-    """ERRATA item 6: pinv(W J-bar_v) [px, py] changes r_s."""
+    """Eq. (12) as printed: pinv(W J-bar_v) [px, py] changes r_s (derivation section 6)."""
     leaks = []
     for q in CONFIGS:
         state = arm_state(paper_arm, q)
@@ -174,8 +175,9 @@ def test_eq12_as_printed_leaks_radially(paper_arm):
 @pytest.mark.parametrize("q", CONFIGS[:10])
 def test_nonsingular_component_is_continuous_through_s4_zero(arm, q):
     """The leak-free component has no pole: its value at S4 = 0 is the limit S4 -> 0."""
-    at_zero = dec.nonsingular_component(arm_state(arm, near_s4(q, 0.0)), np.array([0.3, -0.2]))
-    near = dec.nonsingular_component(arm_state(arm, near_s4(q, 1e-7)), np.array([0.3, -0.2]))
+    p_xy = np.array([0.3, -0.2])
+    at_zero = dec.nonsingular_component(arm_state(arm, near_s4(q, 0.0)), p_xy).qdot
+    near = dec.nonsingular_component(arm_state(arm, near_s4(q, 1e-7)), p_xy).qdot
     assert np.all(np.isfinite(at_zero))
     assert np.allclose(at_zero, near, atol=1e-5)
 
@@ -188,17 +190,51 @@ def test_positioning_solution_eq19(arm, q):
     velocity_w = np.array([0.1, -0.3, 0.25])
     b_over_s4 = srsik.method.scaling.sc_factor_over_s4(q[3], 2)
     b_z = srsik.method.scaling.sc_factor(q[3], 2)
-    qdot = dec.positioning_solution(
-        state, velocity_w, sc_factor_over_s4=b_over_s4, self_motion_coefficient=0.7
+    rates = dec.positioning_solution(
+        state, velocity_w, radial_rate_over_s4=b_over_s4 * 0.25, self_motion_coefficient=0.7
     )
-    achieved_w = dec.wrist_frame(state).T @ arm.position_jacobian(q) @ qdot
+    achieved_w = dec.wrist_frame(state).T @ arm.position_jacobian(q) @ rates.qdot
     assert np.allclose(achieved_w, [0.1, -0.3, b_z * 0.25], atol=1e-9)
+    assert rates.regularized == ()
+    # The b_sm term is 0.7 n_sm exactly: pure self-motion on top of eq. (19) without it.
+    without = dec.positioning_solution(state, velocity_w, radial_rate_over_s4=b_over_s4 * 0.25)
+    assert np.allclose(rates.qdot - without.qdot, 0.7 * dec.self_motion_vector(state), atol=1e-12)
+
+
+@pytest.mark.parametrize("q", CONFIGS[:20])
+def test_positioning_solution_eq23_scales_the_whole_wrist_velocity(arm, q):
+    """Eq. (23) restricted to joints 1-4: scale b on q_xy and b/S4 on the radial term give
+    W J_v q_p-dot = b p_W; the radial term is singular_component, = (b p_z / S4) S4 n_z."""
+    state = arm_state(arm, q)
+    velocity_w = np.array([-0.2, 0.15, 0.3])
+    b, b_over_s4 = 0.6, 0.6 / math.sin(q[3])
+    rates = dec.positioning_solution(
+        state, velocity_w, radial_rate_over_s4=b_over_s4 * velocity_w[2], scale=b
+    )
+    achieved_w = dec.wrist_frame(state).T @ arm.position_jacobian(q) @ rates.qdot
+    assert np.allclose(achieved_w, b * velocity_w, atol=1e-9)
+    radial = dec.singular_component(state, b_over_s4 * velocity_w[2])
+    scaled_n_z = dec.scaled_singular_kernel_vector(state)
+    assert np.allclose(radial, b_over_s4 * velocity_w[2] * scaled_n_z, rtol=1e-12, atol=1e-14)
+
+
+def test_the_shoulder_filter_bounds_the_inverse_gram_and_says_so(paper_arm):
+    """Near the internal shoulder singularity (S2 = C3 = 0) 1/D is bounded by 1.089 / t and
+    the components report it; far from it 1/D is exact."""
+    near = arm_state(paper_arm, np.array([0.3, 1e-4, math.pi / 2 + 1e-4, 0.8, 0.1, 0.5, 0.0]))
+    threshold = (dec.DEFAULT_REGULARIZATION.shoulder * near.r_s) ** 2
+    inverse, active = dec.inverse_self_motion_gram(near)
+    assert active and 0.0 < inverse <= 1.09 / threshold < 1.0 / near.self_motion_gram
+    assert dec.nonsingular_component(near, [0.3, -0.2]).shoulder_active
+    far = arm_state(paper_arm, CONFIGS[0])
+    inverse, active = dec.inverse_self_motion_gram(far)
+    assert not active and inverse == 1.0 / dec.self_motion_gram(far)
 
 
 # ---------------------------------------------------- self-motion rate and J-bar_omega (21)
 @pytest.mark.parametrize("q", CONFIGS)
 def test_self_motion_rotates_arm_about_singular_direction(arm, q):
-    """ERRATA item 4: n_sm rotates the upper arm about e_z at lambda = r_s S2."""
+    """Eq. (21), column 4: n_sm rotates the upper arm about e_z at lambda = r_s S2."""
     state = arm_state(arm, q)
     n_sm = np.concatenate([dec.self_motion_vector(state), np.zeros(3)])
 
@@ -238,13 +274,13 @@ def _rank_loss_configuration(**fixed: float) -> np.ndarray:
     [
         ({}, False),  # S6 = 0 alone: the self-motion column restores full rank (the paper)
         ({"q2": 1e-1}, False),
-        ({"q5": math.pi / 2}, True),  # S6 = 0, C5 = 0 (ERRATA 5)
-        ({"q4": 0.0}, True),  # S6 = 0, S4 = 0 (ERRATA 5)
+        ({"q5": math.pi / 2}, True),  # S6 = 0, C5 = 0 (derivation section 9)
+        ({"q4": 0.0}, True),  # S6 = 0, S4 = 0 (derivation section 9)
         ({"q2": 0.0}, True),  # S6 = 0, S2 = 0 (the paper's statement)
     ],
 )
 def test_wrist_jacobian_rank_loss_sets(paper_arm, fixed, rank_lost):
-    """ERRATA item 5: J-bar_omega at S6 = 0 loses rank with S2 = 0, C5 = 0 or S4 = 0."""
+    """J-bar_omega at S6 = 0 loses rank with S2 = 0, C5 = 0 or S4 = 0 (derivation section 9)."""
     q = _rank_loss_configuration(**fixed)
     if fixed.get("q2") == 0.0:
         q[3] = 1.1  # keep off the north pole
@@ -266,7 +302,7 @@ def test_wrist_jacobian_rank_loss_sets(paper_arm, fixed, rank_lost):
     ],
 )
 def test_full_jacobian_rank_on_the_wrist_rank_loss_sets(paper_arm, fixed, full_rank):
-    """ERRATA item 5, extended: all three J-bar_omega rank-loss sets are arm singularities."""
+    """All three J-bar_omega rank-loss sets are arm singularities (derivation section 9)."""
     q = _rank_loss_configuration(**fixed)
     sigma = np.linalg.svd(paper_arm.jacobian(q), compute_uv=False)
     if full_rank:
@@ -344,3 +380,51 @@ def test_the_null_vector_sign_rule_does_not_depend_on_round_off():
     assert dec.null_vector_flipped(tiny, s2=0.4)  # with the plain 1e-12 floor the swivel rules
     # Where the kernel is a plane the exact choice applies: the plain floor.
     assert dec.swivel_round_off(sigma_min=1e-13, threshold=0.01) == dec.SWIVEL_ROUND_OFF
+
+
+# --------------------------------------------------- the complete solution (5, 21-23)
+@pytest.mark.parametrize("q", CONFIGS[:20])
+def test_wrist_velocities_of_a_flange_twist(arm, q):
+    """Eq. (5): for any joint rates, the flange twist J qdot gives back the wrist-centre
+    velocity J_v qdot[:4] and the flange angular velocity, both in {W}."""
+    state = arm_state(arm, q)
+    qdot = np.random.default_rng(3).normal(size=7)
+    wrist_w, angular_w = dec.wrist_velocities(state, arm.jacobian(q) @ qdot)
+    frame = dec.wrist_frame(state)
+    assert np.allclose(wrist_w, frame.T @ arm.position_jacobian(q) @ qdot[:4], atol=1e-12)
+    assert np.allclose(angular_w, frame.T @ arm.jacobian(q)[3:] @ qdot, atol=1e-12)
+
+
+@pytest.mark.parametrize("q", CONFIGS[:20])
+def test_wrist_and_self_motion_rates_solve_eq22(arm, q):
+    """Eq. (22): J-bar_omega (normalised) times the rates is the relative angular velocity;
+    the null vector is a unit kernel vector with a positive swivel (lambda q_sm > 0)."""
+    state = arm_state(arm, q)
+    relative = np.array([0.2, -0.4, 0.3])
+    wrist = dec.wrist_and_self_motion_rates(state, relative)
+    matrix = dec.wrist_jacobian_with_self_motion(state, normalized=True)
+    assert not wrist.active
+    assert np.allclose(matrix @ wrist.rates, relative, atol=1e-12)
+    assert np.allclose(matrix @ wrist.null_vector, 0.0, atol=1e-12)
+    assert np.linalg.norm(wrist.null_vector) == pytest.approx(1.0, abs=1e-14)
+    assert wrist.null_vector[3] * dec.self_motion_angular_rate(state) > 0.0
+    assert wrist.sigma_min == pytest.approx(np.linalg.svd(matrix, compute_uv=False)[-1])
+
+
+@pytest.mark.parametrize("q", CONFIGS[:20])
+def test_complete_solution_eq23_moves_the_flange_by_the_scaled_twist(arm, q):
+    """Eq. (23): J(q) qdot = b twist (the arm's own Jacobian), the self-motion rate moves
+    nothing of the flange, and the reported null vector is a unit kernel vector of J."""
+    state = arm_state(arm, q)
+    twist = np.array([0.1, -0.2, 0.15, 0.3, -0.1, 0.2])
+    b, b_over_s4 = 0.7, 0.7 / math.sin(q[3])
+    rates = dec.complete_solution(state, twist, scale=b, scale_over_s4=b_over_s4)
+    jacobian = arm.jacobian(q)
+    assert rates.regularized == ()
+    assert np.allclose(jacobian @ rates.qdot, b * twist, atol=1e-9)
+    assert np.allclose(jacobian @ rates.null_vector, 0.0, atol=1e-12)
+    assert np.linalg.norm(rates.null_vector) == pytest.approx(1.0, abs=1e-12)
+    swivel = dec.complete_solution(
+        state, twist, scale=b, scale_over_s4=b_over_s4, self_motion_rate=0.5
+    )
+    assert np.allclose(swivel.qdot - rates.qdot, 0.5 * rates.null_vector, atol=1e-12)

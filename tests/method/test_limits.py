@@ -136,13 +136,8 @@ def test_baselines_clip_single_joints_and_say_so():
 
 def _null_vector(arm, q, twist):
     return arm.rates_from_model(
-        srsik.method.decomposition._complete_rates(
-            srsik.arm_state(arm, q),
-            arm.vector_to_model(twist),
-            1.0,
-            1.0,
-            0.0,
-            srsik.method.decomposition.DEFAULT_REGULARIZATION,
+        srsik.method.decomposition.complete_solution(
+            srsik.arm_state(arm, q), arm.vector_to_model(twist), scale=1.0, scale_over_s4=1.0
         ).null_vector
     )
 

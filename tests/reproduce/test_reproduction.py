@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from srsik import LimitStatus, SingularityConsistentSolver
-from srsik.method.decomposition import _complete_rates
+from srsik.method.decomposition import complete_solution
 from srsik.motion import metrics
 from srsik.motion.simulation import simulate
 from srsik.reproduce.experiments import (
@@ -171,7 +171,13 @@ class _Eq20Solver(SingularityConsistentSolver):
         twist = np.asarray(twist, dtype=float)
         b, b_over_s4 = self._scale(state.sin[3], state.cos[3])
         sign = math.copysign(1.0, state.sin[3]) if state.sin[3] else 1.0
-        rates = _complete_rates(state, twist, b, sign * b_over_s4, 0.0, self.regularization)
+        rates = complete_solution(
+            state,
+            twist,
+            scale=b,
+            scale_over_s4=sign * b_over_s4,
+            regularization=self.regularization,
+        )
         return self._solution(state, rates.qdot, b, twist, rates.regularized, LimitStatus())
 
 

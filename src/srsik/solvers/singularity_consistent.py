@@ -49,9 +49,9 @@ from srsik.exceptions import (
 from srsik.method.decomposition import (
     DEFAULT_REGULARIZATION,
     Regularization,
-    _complete_rates,
     check_self_motion_defined,
-    positioning_rates,
+    complete_solution,
+    positioning_solution,
 )
 from srsik.method.limits import DEFAULT_LIMIT_POLICY, LimitPolicy, LimitStatus, apply_limits
 from srsik.method.scaling import check_region_order, region_threshold, sc_factors
@@ -636,8 +636,14 @@ class SingularityConsistentSolver(_PaperSolver):
         else:
             b, b_over_s4 = 1.0, 0.0
             model_twist, twist = self._followed_twist(state, model_twist, ratio, lever)
-        rates = _complete_rates(
-            state, model_twist, b, b_over_s4, self_motion_rate, self.regularization, ratio
+        rates = complete_solution(
+            state,
+            model_twist,
+            scale=b,
+            scale_over_s4=b_over_s4,
+            self_motion_rate=self_motion_rate,
+            regularization=self.regularization,
+            radial_velocity_over_s4=ratio,
         )
         qdot, limits = self._limited(
             state, self.arm.rates_from_model(rates.qdot), rates.null_vector
@@ -804,16 +810,17 @@ class PositioningSolver(_PaperSolver):
         else:
             b, b_over_s4 = self._scale(state.sin[3], state.cos[3])
             radial_over_s4 = b_over_s4 * velocity_w[2]
-        rates = positioning_rates(
+        rates = positioning_solution(
             state,
             velocity_w,
-            tangential_scale=b,
             radial_rate_over_s4=radial_over_s4,
+            scale=b,
+            self_motion_coefficient=b_sm,
             regularization=self.regularization,
         )
         null_model = np.zeros_like(state.q)
         null_model[:4] = state.self_motion / state.self_motion_norm
         task = np.zeros_like(state.q)
-        task[:4] = self.arm.rates_from_model(rates.qdot + b_sm * state.self_motion)
+        task[:4] = self.arm.rates_from_model(rates.qdot)
         qdot, limits = self._limited(state, task, null_model)
         return self._solution(state, qdot, b, velocity, rates.regularized, limits)
