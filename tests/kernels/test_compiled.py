@@ -144,9 +144,12 @@ def _assert_same_limited_rates(fast, reference, jacobian, policy, tolerance):
     _, singular_values, right = np.linalg.svd(jacobian)
     if singular_values[-1] > 1e-9:  # one null direction, independent of both backends
         null = right[-1]
-        conditioning = min(abs(null[j]) for j in expected.limiting_joints)
-        mu_difference = limits.self_motion_rate - expected.self_motion_rate
-        assert abs(mu_difference) <= 10 * tolerance * size / conditioning
+        # A binding joint the self-motion does not move (joint 4 of an S-R-S arm: its null
+        # component is zero) does not fix mu; the others do.
+        fixing = [abs(null[j]) for j in expected.limiting_joints if abs(null[j]) > 1e-9]
+        if fixing:
+            mu_difference = limits.self_motion_rate - expected.self_motion_rate
+            assert abs(mu_difference) <= 10 * tolerance * size / min(fixing)
     # Unit null vector: a mu difference moves no joint by more than itself.
     difference = np.abs(fast.qdot - reference.qdot).max()
     assert difference <= abs(limits.self_motion_rate - expected.self_motion_rate) + tolerance * size

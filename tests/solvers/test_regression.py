@@ -1,13 +1,14 @@
-"""The paper's arm behaves bit-for-bit as before the real-arm work (issue 4).
+"""The paper's arm: the solvers reproduce stored joint rates of an earlier, independent version.
 
-``data/paper_arm_before_issue4.npz`` holds joint rates computed by commit 2c6a550, the last
-version without joint conventions, frames and limits, for 200 seeded random configurations
-(a quarter near S4 = 0, a fifth with S6 = 0) and twists. The current code must reproduce them
-exactly: the new mapping is skipped for the default arm.
-
-This holds for the numpy reference implementation (``backend="numpy"``); the compiled kernel
-(issue 5) evaluates the same formulas in another order and agrees to round-off: checked here
-against the same data, and in ``tests/test_compiled.py`` against the reference.
+``data/paper_arm_before_issue4.npz`` holds joint rates computed by the version of srsik before
+joint conventions, base and tool frames and limits existed, for 200 seeded random configurations
+(a quarter near S4 = 0, a fifth with S6 = 0) and twists. The default arm skips the joint mapping,
+so the current solvers must give the same rates. The positioning equations now run as one
+function per equation of the paper (docs/derivation.md section 4), which orders the same
+floating-point operations differently: the rates agree to round-off (measured 5.7e-14 relative to
+the largest rate, the scales exactly), not bit for bit; bit-for-bit agreement would not survive
+another CPU or BLAS either (the damped least-squares baseline, unchanged, differs by 8e-14 on
+another machine). 1e-12 relative is the bound.
 """
 
 from __future__ import annotations
@@ -31,7 +32,9 @@ def test_singularity_consistent_solver_is_unchanged():
         DATA["q"], DATA["twist"], DATA["sc_qdot"], DATA["sc_scale"], strict=True
     ):
         solution = solver.solve(q, twist)
-        assert np.array_equal(solution.qdot, qdot) and solution.scale == scale
+        size = max(1.0, float(np.abs(qdot).max()))
+        assert np.abs(solution.qdot - qdot).max() / size < 1e-12
+        assert solution.scale == scale
 
 
 def test_the_compiled_solver_agrees_with_the_stored_rates():
@@ -47,9 +50,12 @@ def test_the_compiled_solver_agrees_with_the_stored_rates():
 def test_positioning_and_baseline_solvers_are_unchanged():
     arm = srsik.SRSArm.paper()
     positioning = srsik.PositioningSolver(arm, elbow_sign=+1, backend="numpy")
-    dls = srsik.DampedLeastSquaresSolver(arm, backend="numpy")  # bit-for-bit: the reference
+    dls = srsik.DampedLeastSquaresSolver(arm, backend="numpy")
     for q, twist, expected_p, expected_d in zip(
         DATA["q"], DATA["twist"], DATA["positioning_qdot"], DATA["dls_qdot"], strict=True
     ):
-        assert np.array_equal(positioning.solve(q[:4], twist[:3]).qdot, expected_p)
-        assert np.array_equal(dls.solve(q, twist).qdot, expected_d)
+        rates = positioning.solve(q[:4], twist[:3]).qdot
+        size = max(1.0, float(np.abs(expected_p).max()))
+        assert np.abs(rates - expected_p).max() / size < 1e-12
+        size = max(1.0, float(np.abs(expected_d).max()))
+        assert np.abs(dls.solve(q, twist).qdot - expected_d).max() / size < 1e-12
