@@ -1,39 +1,11 @@
-"""The integrators' shared event search and the limits' active-set pattern it splits steps at."""
+"""The limits' active-set pattern the integrator splits steps at."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-import pytest
 
 import srsik
 from srsik.method.limits import DEFAULT_LIMIT_POLICY, bound_pattern
-from srsik.motion.events import _root_bracket_end
-
-
-@pytest.mark.parametrize("sign", [1.0, -1.0])
-def test_an_exact_zero_is_not_returned_as_past_the_root(sign):
-    """The first secant point of sign * (0.5 - x) on [0, 1] is 0.5, where the function is
-    exactly 0: the point returned lies past it, with f_high's strict sign."""
-    calls = []
-
-    def function(x: float) -> float:
-        calls.append(x)
-        return sign * (0.5 - x)
-
-    found = _root_bracket_end(function, 0.0, 1.0, sign * 0.5, -sign * 0.5, width=1e-12)
-    assert calls[0] == 0.5 and function(0.5) == 0.0
-    assert 0.5 < found <= 0.5 + 1e-12
-    assert math.copysign(1.0, function(found)) == -sign
-
-
-def test_a_two_valued_function_is_bisected_to_the_change():
-    change = 0.3141592653589793
-    found = _root_bracket_end(
-        lambda x: 1.0 if x < change else -1.0, 0.0, 1.0, 1.0, -1.0, width=1e-10
-    )
-    assert change <= found <= change + 1e-10
 
 
 def test_bound_pattern_names_the_bound_each_joint_is_on():

@@ -41,6 +41,7 @@ from srsik import _kernels as compiled
 from srsik._validation import MAX_MAGNITUDE, as_vector, check_integer, check_real, check_step_count
 from srsik.exceptions import InvalidParameterError
 from srsik.method.limits import check_step
+from srsik.method.roots import bracket_root
 from srsik.method.scaling import region_threshold
 from srsik.model.arm import SRSArm
 from srsik.model.rotations import cross, log_so3
@@ -48,7 +49,6 @@ from srsik.motion.events import (
     LIMIT_EVENT_WIDTH,
     MAX_LIMIT_SPLITS,
     LimitSignature,
-    _root_bracket_end,
     limit_policy,
     limit_signature,
 )
@@ -524,7 +524,7 @@ class PathFollower:
     ) -> float:
         """The sub-step length (0, length] at whose end RK4 puts s on ``target``: regula falsi
         (Illinois) on s(h) - target, to 1e-13 of s or 1e-12 of the step."""
-        return _root_bracket_end(
+        return bracket_root(
             lambda h: self._rk4(q, s, h, k1, mode)[1] - target,
             0.0,
             length,
@@ -632,7 +632,7 @@ class PathFollower:
         def s4_after(length: float) -> float:
             return _s4(arm, self._advance(q, s, length, k1, mode)[0])
 
-        high = _root_bracket_end(s4_after, 0.0, h, _s4(arm, q), s4_after(h), width=1e-12 * h)
+        high = bracket_root(s4_after, 0.0, h, _s4(arm, q), s4_after(h), width=1e-12 * h)
         q, s = self._advance(q, s, high, k1, mode)  # just past the crossing
         b = self.rates(q, s, mode)[2]
         s, _ = self._update_mode(mode, q, s, b, t + high, events)
@@ -700,7 +700,7 @@ class PathFollower:
             tried[sub] = (x, y, rates, signature)
             return 1.0 if signature == before else -1.0
 
-        sub = _root_bracket_end(changed, 0.0, length, 1.0, -1.0, width=width)
+        sub = bracket_root(changed, 0.0, length, 1.0, -1.0, width=width)
         if sub not in tried:
             return None
         return (sub, *tried[sub])

@@ -30,12 +30,12 @@ from srsik.exceptions import (
     UnsupportedConfigurationError,
 )
 from srsik.method.limits import LimitPolicy, check_step
+from srsik.method.roots import bracket_root
 from srsik.model.arm import SRSArm
 from srsik.motion.events import (
     LIMIT_EVENT_WIDTH,
     MAX_LIMIT_SPLITS,
     LimitSignature,
-    _root_bracket_end,
     limit_policy,
     limit_signature,
 )
@@ -602,7 +602,7 @@ class _LimitEvents:
             tried[sub] = (x, found)
             return 1.0 if self.signature(found) == before else -1.0
 
-        sub = _root_bracket_end(changed, 0.0, length, 1.0, -1.0, width=width)
+        sub = bracket_root(changed, 0.0, length, 1.0, -1.0, width=width)
         if sub not in tried:
             return None
         return (sub, *tried[sub])

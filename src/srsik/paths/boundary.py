@@ -37,6 +37,7 @@ from srsik._validation import (
     check_real,
 )
 from srsik.exceptions import InvalidParameterError, ShapeError
+from srsik.method.roots import bracket_root
 from srsik.model.arm import SRSArm, check_arm
 from srsik.paths.commands import CommandSample
 
@@ -125,10 +126,10 @@ def find_boundary_contacts(
     g is sampled at ``samples`` points and read as +1 (> ``touch``), -1 (< -touch) or 0 (on the
     boundary to within round-off: g is a difference of squares of ~1 m, so a tangent path
     grazes it with values of either sign around 1e-16). A change between +1 and -1 is a
-    transversal contact (bisected to the last bit); a local minimum of g, or a run of 0s,
-    between +1s whose minimum (golden-section search) is within ``touch`` of 0 is a tangent
-    contact if g grows quadratically on both sides of it (g at one grid step against g at an
-    eighth of it: 64 for a double zero, 8 for a simple one), a turning one otherwise.
+    transversal contact (located to the last bits by regula falsi); a local minimum of g, or a
+    run of 0s, between +1s whose minimum (golden-section search) is within ``touch`` of 0 is a
+    tangent contact if g grows quadratically on both sides of it (g at one grid step against g
+    at an eighth of it: 64 for a double zero, 8 for a simple one), a turning one otherwise.
     Contacts closer than the sampling step can be missed; raise ``samples`` for fine paths.
 
     Raises:
@@ -159,7 +160,7 @@ def find_boundary_contacts(
         for a, b in zip(off[:-1], off[1:], strict=True):
             if side[a] != side[b]:
                 contacts.append(
-                    BoundaryContact(_bisect(g, grid[a], grid[b]), "transversal", boundary)
+                    BoundaryContact(_transversal_root(g, grid[a], grid[b]), "transversal", boundary)
                 )
         # Tangent candidates: interior local minima, and runs of 0s, with +1 on both sides.
         minima = np.flatnonzero((values[1:-1] <= values[:-2]) & (values[1:-1] <= values[2:]))
@@ -242,17 +243,14 @@ def _zero_runs(side: np.ndarray) -> list[tuple[int, int]]:
     return runs
 
 
-def _bisect(g: Callable[[np.ndarray], np.ndarray], low: float, high: float) -> float:
-    g_low = float(g(np.array([low]))[0])
-    for _ in range(200):
-        middle = 0.5 * (low + high)
-        if middle in (low, high):
-            break
-        if (float(g(np.array([middle]))[0]) < 0.0) == (g_low < 0.0):
-            low = middle
-        else:
-            high = middle
-    return 0.5 * (low + high)
+def _transversal_root(g: Callable[[np.ndarray], np.ndarray], low: float, high: float) -> float:
+    """The zero of g between grid points of opposite signs, to a few units of the last bit."""
+
+    def value(s: float) -> float:
+        return float(g(np.array([s]))[0])
+
+    width = 4.0 * np.finfo(float).eps * max(1.0, abs(low), abs(high))
+    return bracket_root(value, low, high, value(low), value(high), width=width)
 
 
 def _golden_minimum(g: Callable[[np.ndarray], np.ndarray], low: float, high: float) -> float:
@@ -330,15 +328,11 @@ class TangentFactor:
     def _band(self) -> tuple[float, np.ndarray]:
         """(d, the four interpolation nodes): the smallest d with g >= 1e-6 (else 1e-8, 1e-10:
         a contact with another one close by) at s0 +- d and s0 +- 2 d, found by doubling from
-        1e-9 and bisecting, so any order of contact (g ~ c (s - s0)^2, or flatter). Within
-        ``s_range`` only: a contact with room on one side only (an end of the range, or
-        another contact) gets four nodes there (s0 + d, 2 d, 3 d, 4 d), and the path is never
-        read outside the range."""
-
-        def g(s: float) -> float:
-            point = self.path(np.array([s]))
-            return float(boundary_function(self.arm, point, self.contact.boundary)[0])
-
+        1e-9 and bisecting on g >= level, so any order of contact (g ~ c (s - s0)^2, or
+        flatter). Within ``s_range`` only: a contact with room on one side only (an end of the
+        range, or another contact) gets four nodes there (s0 + d, 2 d, 3 d, 4 d), and the path
+        is never read outside the range."""
+        g = self._boundary_value
         s0 = self.contact.s
         low_end, high_end = self.s_range
         rooms = {-1.0: min(0.5, s0 - low_end), 1.0: min(0.5, high_end - s0)}
@@ -348,12 +342,10 @@ class TangentFactor:
                 low, high = 0.0, min(1e-9, room)
                 while high < room and g(s0 + side * high) < level:
                     low, high = high, min(2.0 * high, room)
-                if g(s0 + side * high) < level:
+                excess = g(s0 + side * high) - level
+                if excess < 0.0:
                     continue  # not within the room on this side
-                for _ in range(40):
-                    middle = 0.5 * (low + high)
-                    low, high = (middle, high) if g(s0 + side * middle) < level else (low, middle)
-                distances[side] = high
+                distances[side] = high if excess == 0.0 else self._band_edge(side, level, low, high)
             if len(distances) == 2:
                 band = max(distances.values())
                 nodes = s0 + band * np.array([-2.0, -1.0, 1.0, 2.0])
@@ -373,6 +365,21 @@ class TangentFactor:
             "flat cannot use its factor; PathFollower(..., path_factor=False) follows it with "
             "the SC scale)",
         )
+
+    def _boundary_value(self, s: float) -> float:
+        """g at the path's point s."""
+        point = self.path(np.array([s]))
+        return float(boundary_function(self.arm, point, self.contact.boundary)[0])
+
+    def _band_edge(self, side: float, level: float, low: float, high: float) -> float:
+        """The distance d in (low, high] from the contact, on ``side``, past which g reaches
+        ``level`` (40 halvings of the bracket: to 1e-12 of d), given g < level at low and
+        g > level at high."""
+
+        def reached(distance: float) -> float:
+            return -1.0 if self._boundary_value(self.contact.s + side * distance) < level else 1.0
+
+        return bracket_root(reached, low, high, -1.0, 1.0, width=0.0, iterations=40, illinois=False)
 
     def _velocity(self, s: np.ndarray) -> np.ndarray:
         if self._derivative is not None:

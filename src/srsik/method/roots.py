@@ -1,0 +1,65 @@
+"""The library's one root finder: a bracketed regula falsi (Illinois variant).
+
+Every place that locates a point along a parameter uses it: the integrators' events (where
+the elbow crosses S4 = 0, where a path's end or joint is reached, where the joint limits'
+active set changes inside a step, :mod:`srsik.motion.integrator`) and the boundary analysis
+of a wrist path (a transversal contact, the edge of a tangent contact's band,
+:mod:`srsik.paths.boundary`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+#: Iterations of :func:`bracket_root` unless told otherwise (Illinois converges
+#: superlinearly; a two-valued function halves its bracket at least every third step).
+ITERATIONS = 60
+
+
+def bracket_root(
+    function: Callable[[float], float],
+    low: float,
+    high: float,
+    f_low: float,
+    f_high: float,
+    *,
+    width: float,
+    tolerance: float | None = None,
+    iterations: int = ITERATIONS,
+    illinois: bool = True,
+) -> float:
+    """A point past the sign change of ``function`` in [low, high].
+
+    Regula falsi (Illinois) from ``f_low = function(low)`` and ``f_high = function(high)``
+    of opposite signs: returns the end of the final bracket on ``f_high``'s side (the first
+    point known past the root) once the bracket is narrower than ``width`` or after
+    ``iterations`` steps, or a point where |function| <= ``tolerance``.
+
+    ``f_high`` must be non-zero. A point where ``function`` is exactly 0 is not past the root:
+    it closes the bracket from the low side, so the point returned (without ``tolerance``)
+    always has ``f_high``'s strict sign. A two-valued ``function`` (+1 / -1: "before" /
+    "after" some change) locates where the change happens; with ``illinois=False`` (plain
+    regula falsi: the secant through +1 and -1 is the midpoint) that is exact bisection.
+    Requires ``low < high``."""
+    high_positive = f_high > 0.0
+    side = 0
+    for _ in range(iterations):
+        if high - low <= width:
+            break
+        middle = (low * f_high - high * f_low) / (f_high - f_low)
+        if not low < middle < high:
+            middle = 0.5 * (low + high)
+        f_middle = function(middle)
+        if tolerance is not None and abs(f_middle) <= tolerance:
+            return middle
+        if not (f_middle > 0.0 if high_positive else f_middle < 0.0):
+            low, f_low = middle, f_middle
+            if side == -1 and illinois:
+                f_high *= 0.5  # Illinois: the end that stays is halved
+            side = -1
+        else:
+            high, f_high = middle, f_middle
+            if side == 1 and illinois:
+                f_low *= 0.5
+            side = 1
+    return high
