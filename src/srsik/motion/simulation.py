@@ -30,15 +30,9 @@ from srsik.exceptions import (
     UnsupportedConfigurationError,
 )
 from srsik.method.limits import LimitPolicy, check_step
-from srsik.method.roots import bracket_root
 from srsik.model.arm import SRSArm
-from srsik.motion.events import (
-    LIMIT_EVENT_WIDTH,
-    MAX_LIMIT_SPLITS,
-    LimitSignature,
-    limit_policy,
-    limit_signature,
-)
+from srsik.motion.events import limit_policy, limit_signature
+from srsik.motion.integrator import Point, euler_step, located_step, rk4_step
 from srsik.paths.commands import Command, CommandSample
 from srsik.solvers.base import Solution, Solver
 
@@ -411,8 +405,9 @@ def simulate(
         limit_events: With RK4 on an arm with joint limits, split a step where a joint reaches
             or leaves a rate bound (:func:`srsik.method.limits.bound_pattern` changes): the rates
             have a kink or a jump there, and RK4 across it is only first or second order. The
-            point is located by bisection on the sub-step length (to 1e-10 of the step) and
-            RK4 restarts from it; the samples stay on the dt grid. False: plain RK4.
+            point is located on the sub-step length (to 1e-10 of the step,
+            :func:`srsik.motion.integrator.located_step`) and RK4 restarts from it; the
+            samples stay on the dt grid. False: plain RK4.
 
     Returns:
         The recorded :class:`Trajectory`, one sample per step plus the final state.
@@ -422,6 +417,37 @@ def simulate(
             than 1e8 steps), method or max_joint_rate.
         UnsupportedConfigurationError: the solver refuses q0 itself.
     """
+    duration, dt, max_joint_rate = _check_run(solver, command, duration, dt, method, max_joint_rate)
+    q = as_vector(q0, "q0", (4, 7))
+    start = getattr(solver, "start", None)
+    if callable(start):  # a new motion: the SC solvers take the elbow branch of q0
+        start(q)
+    policy = limit_policy(solver) if limit_events and method == "rk4" else None
+    run = _Run(solver, command, max_joint_rate, policy)
+    bar = tqdm(
+        total=_step_count(duration, dt),
+        desc=solver.name,
+        unit="step",
+        delay=1.0,  # shown only for runs longer than about a second
+        mininterval=0.5,
+        disable=not progress,
+        leave=False,
+    )
+    try:
+        return run.integrate(q, duration, dt, method, bar.update)
+    finally:
+        bar.close()
+
+
+def _check_run(
+    solver: Solver,
+    command: Command,
+    duration: float,
+    dt: float,
+    method: str,
+    max_joint_rate: float,
+) -> tuple[float, float, float]:
+    """simulate()'s arguments checked: (duration, dt, max_joint_rate) as floats."""
     if not callable(getattr(solver, "solve", None)) or not isinstance(
         getattr(solver, "name", None), str
     ):
@@ -437,86 +463,7 @@ def simulate(
     if isinstance(getattr(solver, "arm", None), SRSArm):
         check_step(dt, getattr(solver, "limits", None), solver.arm)
     check_step_count(duration, dt)
-    max_joint_rate = check_real(max_joint_rate, "max_joint_rate", minimum=0.0)
-    q = as_vector(q0, "q0", (4, 7))
-    start = getattr(solver, "start", None)
-    if callable(start):  # a new motion: the SC solvers take the elbow branch of q0
-        start(q)
-
-    recorder = _Recorder()
-    status, message, stop_rate, stop_time = "completed", "", None, None
-    stage_time = 0.0
-
-    def evaluate(t: float, x: np.ndarray) -> tuple[Solution, np.ndarray]:
-        nonlocal stage_time
-        stage_time = t
-        sample = command(t, x)
-        return _solve(solver, x, sample), _command_value(sample)
-
-    def check(solution: Solution, t: float) -> np.ndarray:
-        peak = float(np.max(np.abs(solution.qdot)))
-        if not peak <= max_joint_rate:
-            raise _Diverged(peak, t)
-        return solution.qdot
-
-    def rates(t: float, x: np.ndarray) -> np.ndarray:
-        return check(evaluate(t, x)[0], t)
-
-    bar = tqdm(
-        total=_step_count(duration, dt),
-        desc=solver.name,
-        unit="step",
-        delay=1.0,  # shown only for runs longer than about a second
-        mininterval=0.5,
-        disable=not progress,
-        leave=False,
-    )
-
-    def rk4(t: float, x: np.ndarray, h: float, k1: np.ndarray) -> np.ndarray:
-        k2 = rates(t + 0.5 * h, x + 0.5 * h * k1)
-        k3 = rates(t + 0.5 * h, x + 0.5 * h * k2)
-        k4 = rates(t + h, x + h * k3)
-        return x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-
-    policy = limit_policy(solver) if limit_events and method == "rk4" else None
-    events = None if policy is None else _LimitEvents(policy, evaluate, check, rk4)
-    # The solution at the end of a located step is the next sample's: (t, q, solution, command).
-    ahead: tuple[float, np.ndarray, Solution, np.ndarray] | None = None
-
-    def sample(t: float, x: np.ndarray) -> tuple[Solution, np.ndarray]:
-        if ahead is not None and ahead[0] == t and ahead[1] is x:
-            return ahead[2], ahead[3]
-        return evaluate(t, x)
-
-    try:
-        for k, (t, h) in enumerate(_steps(duration, dt)):
-            # The k1 stage is the recorded sample (recorded before it is checked, so a run
-            # always holds at least its first state).
-            solution, commanded = sample(t, q)
-            recorder.add(t, commanded, solution)
-            k1 = check(solution, t)
-            if method == "euler":
-                q = q + h * k1
-            elif events is None:
-                q = rk4(t, q, h, k1)
-            else:
-                t_next = min((k + 1) * dt, duration)  # where the next sample is evaluated
-                q, end, end_command = events.step(t, q, h, solution, t_next)
-                ahead = (t_next, q, end, end_command)
-            bar.update()
-        solution, commanded = sample(duration, q)
-        recorder.add(duration, commanded, solution)
-    except _Diverged as error:
-        status, stop_rate, stop_time = "diverged", error.rate, error.t
-        message = f"joint rate {error.rate:.3g} rad/s > {max_joint_rate:g} at t = {error.t:.4f} s"
-    except UnsupportedConfigurationError as error:
-        if not recorder.rows["time"]:
-            raise  # q0 itself is refused: nothing was simulated
-        status, stop_time = "unsupported", stage_time
-        message = f"at t = {stage_time:.4f} s: {error}"
-    finally:
-        bar.close()
-    return recorder.trajectory(solver, method, dt, status, message, stop_rate, stop_time)
+    return duration, dt, check_real(max_joint_rate, "max_joint_rate", minimum=0.0)
 
 
 class _Diverged(Exception):
@@ -524,85 +471,94 @@ class _Diverged(Exception):
         self.rate, self.t = rate, t
 
 
-class _LimitEvents:
-    """RK4 steps split where the joint limits' active set changes (``simulate``'s
-    ``limit_events``).
-
-    The active set of a solution is its signature (:func:`srsik.motion.events.limit_signature`).
-    Inside a step over which it is constant the rates are smooth in q and RK4 keeps its
-    order. When the solution at the step's end has another signature, the sub-step length at
-    which it changes is bisected (two-valued regula falsi, the integrators' one root finder),
-    the state is taken just past it, and RK4 restarts there with fresh rates for the rest of
-    the step.
-
-    Where the rates point into a switching surface from both sides (the exact motion slides
-    along it) no split restores the order; there RK4's stages straddle the surface and its
-    samples settle next to it, and each step makes at most ``MAX_LIMIT_SPLITS`` splits.
-    """
+class _Run:
+    """One :func:`simulate` run: the solver along the command, and the integrator's
+    :class:`srsik.motion.integrator.EventSystem` when steps are split at limit events."""
 
     def __init__(
         self,
-        policy: LimitPolicy,
-        evaluate: Callable[[float, np.ndarray], tuple[Solution, np.ndarray]],
-        check: Callable[[Solution, float], np.ndarray],
-        rk4: Callable[[float, np.ndarray, float, np.ndarray], np.ndarray],
+        solver: Solver,
+        command: Command,
+        max_joint_rate: float,
+        policy: LimitPolicy | None,
     ) -> None:
-        self.policy, self.evaluate, self.check, self.rk4 = policy, evaluate, check, rk4
-        self.splits = 0  # located changes (for the measurements in the docs)
+        self.solver, self.command, self.max_joint_rate = solver, command, max_joint_rate
+        self.policy = policy
+        self.recorder = _Recorder()
+        self.stage_time = 0.0  # the time of the last evaluation (for a refusal's message)
+        # The point at the end of a located step: the next sample's solution and command.
+        self.ahead: Point | None = None
 
-    def signature(self, solution: Solution) -> LimitSignature:
-        return limit_signature(solution, self.policy)
+    def solve(self, t: float, x: np.ndarray) -> tuple[Solution, np.ndarray]:
+        """The solution and the commanded value at (t, x)."""
+        self.stage_time = t
+        sample = self.command(t, x)
+        return _solve(self.solver, x, sample), _command_value(sample)
 
-    def step(
-        self, t: float, q: np.ndarray, h: float, solution: Solution, t_next: float
-    ) -> tuple[np.ndarray, Solution, np.ndarray]:
-        """One RK4 step of length h from (t, q), whose solution is ``solution``; returns the
-        state at its end and the solution and command there (evaluated at ``t_next``)."""
-        evaluate, check, rk4 = self.evaluate, self.check, self.rk4
-        start, k1, before = t, check(solution, t), self.signature(solution)
-        for _ in range(MAX_LIMIT_SPLITS):
-            remaining = h - (start - t)
-            q_end = rk4(start, q, remaining, k1)
-            end, end_command = evaluate(t_next, q_end)
-            after = self.signature(end)
-            if after == before:
-                return q_end, end, end_command
-            found = self._locate(start, q, remaining, k1, before, LIMIT_EVENT_WIDTH * h)
-            if found is None:  # the change is at the step's very end: the next step's start
-                return q_end, end, end_command
-            length, q, solution = found
-            start += length
-            self.splits += 1
-            k1, before = check(solution, start), self.signature(solution)
-            if h - (start - t) <= LIMIT_EVENT_WIDTH * h:
-                break
-        # Too many changes in one step (or the last one at its end): finish it plainly.
-        q_end = rk4(start, q, h - (start - t), k1)
-        end, end_command = evaluate(t_next, q_end)
-        return q_end, end, end_command
+    def check(self, solution: Solution, t: float) -> np.ndarray:
+        """The solution's joint rates, or _Diverged above ``max_joint_rate``."""
+        peak = float(np.max(np.abs(solution.qdot)))
+        if not peak <= self.max_joint_rate:
+            raise _Diverged(peak, t)
+        return solution.qdot
 
-    def _locate(
-        self,
-        start: float,
-        q: np.ndarray,
-        length: float,
-        k1: np.ndarray,
-        before: LimitSignature,
-        width: float,
-    ) -> tuple[float, np.ndarray, Solution] | None:
-        """The sub-step length (0, length) just past which (within ``width``) the signature
-        first differs from ``before``, with the state and solution there; None if that is
-        within ``width`` of ``length`` itself."""
-        tried: dict[float, tuple[np.ndarray, Solution]] = {}
+    def rates(self, t: float, x: np.ndarray) -> np.ndarray:
+        return self.check(self.solve(t, x)[0], t)
 
-        def changed(sub: float) -> float:
-            x = self.rk4(start, q, sub, k1)
-            found = self.evaluate(start + sub, x)[0]
-            self.check(found, start + sub)
-            tried[sub] = (x, found)
-            return 1.0 if self.signature(found) == before else -1.0
+    def advance(self, point: Point, length: float) -> np.ndarray:
+        return rk4_step(self.rates, point.time, point.x, length, point.rates)
 
-        sub = bracket_root(changed, 0.0, length, 1.0, -1.0, width=width)
-        if sub not in tried:
-            return None
-        return (sub, *tried[sub])
+    def evaluate(self, time: float, x: np.ndarray) -> Point:
+        solution, commanded = self.solve(time, x)
+        assert self.policy is not None  # only located steps evaluate points
+        signature = limit_signature(solution, self.policy)
+        return Point(time, x, solution.qdot, signature, (solution, commanded))
+
+    def probe(self, time: float, x: np.ndarray) -> Point:
+        point = self.evaluate(time, x)
+        self.check(point.payload[0], time)
+        return point
+
+    def sample(self, t: float, x: np.ndarray) -> tuple[Solution, np.ndarray]:
+        """The solution and command at a sample (already evaluated by a located step)."""
+        ahead = self.ahead
+        if ahead is not None and ahead.time == t and ahead.x is x:
+            return ahead.payload
+        return self.solve(t, x)
+
+    def integrate(
+        self, q: np.ndarray, duration: float, dt: float, method: str, tick: Callable[[], Any]
+    ) -> Trajectory:
+        """Run from q for ``duration`` in steps of dt, recording every sample; a run that
+        diverges or is refused stops with the matching status."""
+        recorder, policy = self.recorder, self.policy
+        status, message, stop_rate, stop_time = "completed", "", None, None
+        try:
+            for k, (t, h) in enumerate(_steps(duration, dt)):
+                # The k1 stage is the recorded sample (recorded before it is checked, so a
+                # run always holds at least its first state).
+                solution, commanded = self.sample(t, q)
+                recorder.add(t, commanded, solution)
+                k1 = self.check(solution, t)
+                if method == "euler":
+                    q = euler_step(q, h, k1)
+                elif policy is None:
+                    q = rk4_step(self.rates, t, q, h, k1)
+                else:
+                    start = Point(t, q, k1, limit_signature(solution, policy))
+                    t_next = min((k + 1) * dt, duration)  # where the next sample is evaluated
+                    self.ahead, _ = located_step(self, start, h, t_next)
+                    q = self.ahead.x
+                tick()
+            solution, commanded = self.sample(duration, q)
+            recorder.add(duration, commanded, solution)
+        except _Diverged as error:
+            status, stop_rate, stop_time = "diverged", error.rate, error.t
+            limit = self.max_joint_rate
+            message = f"joint rate {error.rate:.3g} rad/s > {limit:g} at t = {error.t:.4f} s"
+        except UnsupportedConfigurationError as error:
+            if not recorder.rows["time"]:
+                raise  # q0 itself is refused: nothing was simulated
+            status, stop_time = "unsupported", self.stage_time
+            message = f"at t = {self.stage_time:.4f} s: {error}"
+        return recorder.trajectory(self.solver, method, dt, status, message, stop_rate, stop_time)

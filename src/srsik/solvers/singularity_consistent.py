@@ -383,6 +383,14 @@ class SingularityConsistentSolver(_PaperSolver):
     def name(self) -> str:
         return self._name
 
+    def flange_pose_function(self) -> Callable[[np.ndarray], np.ndarray]:
+        """q (7,) -> the flange (TCP) pose (4, 4), world frame, unchecked, on this backend."""
+        return compiled.flange_pose_function(self.arm, self.backend)
+
+    def after_passage(self) -> None:
+        """The arm comes to this solver across the boundary: a reversal is explained."""
+        self._after_passage()
+
     def _load_step(self) -> Callable[..., int]:
         """The compiled step (imports numba on first use); for the SC rule also the short path
         of :meth:`solve`, taken once the branch is known."""
