@@ -26,6 +26,7 @@ import math
 import numbers
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -505,6 +506,86 @@ def _lagrange(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarra
     return total
 
 
+@dataclass(frozen=True)
+class TangentWindow:
+    """Where the arm passes a tangent contact on the path's own factor: s_low < s < s_high
+    around it (the path's |S4| is below the SC region's threshold there, and no other contact).
+
+    The one way through a tangent contact: :class:`TangentWristPath` (a command for
+    :func:`srsik.simulate`) is one window over its whole range, and :class:`srsik.PathFollower`
+    switches to the path-factor rule inside each window of its path. Both take the radial
+    wrist speed over S4 from :meth:`radial_velocity_over_s4` and the branch after the contact
+    from :meth:`sign_after`.
+    """
+
+    contact: BoundaryContact
+    s_low: float
+    s_high: float
+    factor: TangentFactor  # built with s4_sign = +1; the ratio is linear in the sign
+
+    def contains(self, s: float) -> bool:
+        """s strictly inside the window."""
+        return self.s_low < s < self.s_high
+
+    def sign_after(self, s: float, s4: float, branch: int) -> int:
+        """sigma, the sign of S4 after the contact, for an arm at path parameter s with elbow
+        index s4 (model S4) that follows ``branch`` (the model sign of S4) forwards: S4 keeps
+        its sign on the side of the contact it is on, and at the contact itself the branch
+        after it is the other one."""
+        side = s - self.contact.s
+        if side != 0.0 and s4 != 0.0:
+            return (1 if side > 0.0 else -1) * (1 if s4 > 0.0 else -1)
+        return -branch
+
+    def radial_velocity_over_s4(
+        self, sigma: int, s: float, point: np.ndarray, velocity: np.ndarray, s_rate: float
+    ) -> float:
+        """r-dot / S4 at s on the branch of sign ``sigma`` after the contact, from the wrist
+        path's point (3,) and dp/ds (3,) there at path speed ``s_rate``, m/s (the path-factor
+        rule's ``radial_velocity_over_s4``; :meth:`TangentFactor.radial_velocity_over_s4_at`)."""
+        return sigma * self.factor.radial_velocity_over_s4_at(s, point, velocity, s_rate)
+
+
+def tangent_windows(
+    arm: SRSArm,
+    path: WristPath,
+    contacts: list[BoundaryContact],
+    threshold: float,
+    s_range: tuple[float, float],
+    *,
+    derivative: WristPath | None = None,
+    samples: int = 4001,
+) -> tuple[TangentWindow, ...]:
+    """The window of each tangent contact among ``contacts`` (in path order) of ``path`` on
+    ``s_range``: the grid interval around it where the path's |S4| = sqrt(g_out g_in) / 2 is
+    below ``threshold``, one grid step wider on each side, cut halfway to the neighbouring
+    contacts; a window that reaches an end of the range extends past it (open intervals)."""
+    grid = np.linspace(s_range[0], s_range[1], samples)
+    points = path_points(path, grid)
+    g_out = np.maximum(boundary_function(arm, points, "outer"), 0.0)
+    g_in = np.maximum(boundary_function(arm, points, "inner"), 0.0)
+    inside = np.sqrt(g_out * g_in) / 2.0 < threshold
+    windows = []
+    for k, contact in enumerate(contacts):
+        if contact.kind != "tangent":
+            continue
+        center = int(np.clip(np.searchsorted(grid, contact.s), 0, samples - 1))
+        low, high = center, center
+        while low > 0 and inside[low - 1]:
+            low -= 1
+        while high < samples - 1 and inside[high + 1]:
+            high += 1
+        s_low = grid[low - 1] if low > 0 else -math.inf
+        s_high = grid[high + 1] if high < samples - 1 else math.inf
+        if k > 0:
+            s_low = max(s_low, 0.5 * (contacts[k - 1].s + contact.s))
+        if k + 1 < len(contacts):
+            s_high = min(s_high, 0.5 * (contacts[k + 1].s + contact.s))
+        factor = TangentFactor(arm, path, contact, 1, derivative=derivative, s_range=s_range)
+        windows.append(TangentWindow(contact, float(s_low), float(s_high), factor))
+    return tuple(windows)
+
+
 class TangentWristPath:
     """A wrist path through one tangent contact, as a command for the path-factor rule.
 
@@ -554,8 +635,17 @@ class TangentWristPath:
         self.s_start, self.s_end = float(s_start), float(s_end)
         self.duration = check_real(duration, "duration", minimum=0.0)
         self.s_rate = (self.s_end - self.s_start) / self.duration
-        self.contact = contacts[0]
-        self.factor = TangentFactor(arm, path, self.contact, s4_sign, derivative=derivative)
+        self.contact, self.s4_sign = contacts[0], int(s4_sign)
+        # The whole range is one tangent window (the follower's mechanism, module docstring).
+        factor = TangentFactor(arm, path, self.contact, 1, derivative=derivative)
+        self.window = TangentWindow(self.contact, -math.inf, math.inf, factor)
+
+    @cached_property
+    def factor(self) -> TangentFactor:
+        """The path's factor with sigma = s4_sign (for plots of S4 and the ratio along it)."""
+        return TangentFactor(
+            self.arm, self.path, self.contact, self.s4_sign, derivative=self.derivative
+        )
 
     def s(self, t: float) -> float:
         """Path parameter at time t (s), held at the ends outside [0, duration]."""
@@ -566,14 +656,14 @@ class TangentWristPath:
         """Robot joints 1-4 (4,) with the wrist at path(s_start), on the branch before the
         contact (S4 of sign -s4_sign), q3 = 0."""
         point = self.path(np.array([self.s_start]))[0]
-        branch = -self.factor.s4_sign * self.arm.joint_signs[3]  # S4's sign -> the branch
+        branch = -self.s4_sign * self.arm.joint_signs[3]  # S4's sign -> the branch
         return self.arm.wrist_position_ik(point, elbow_sign=branch)
 
     def __call__(self, t: float, q: np.ndarray) -> CommandSample:
         """The wrist velocity and its radial factor at time t (zero outside [0, duration])."""
         if not 0.0 <= t <= self.duration:
             return CommandSample(np.zeros(3), 0.0)
-        s = np.array([self.s(t)])
-        velocity = self.derivative(s)[0] * self.s_rate
-        ratio = float(self.factor.radial_velocity_over_s4(s, self.s_rate)[0])
-        return CommandSample(velocity, ratio)
+        s = self.s(t)
+        point, tangent = self.path(np.array([s]))[0], self.derivative(np.array([s]))[0]
+        ratio = self.window.radial_velocity_over_s4(self.s4_sign, s, point, tangent, self.s_rate)
+        return CommandSample(tangent * self.s_rate, ratio)
