@@ -1,4 +1,4 @@
-"""Closed-loop following of a geometric flange path through the elbow boundary (issue 6).
+"""Closed-loop following of a geometric flange path through the elbow boundary.
 
 :class:`PathFollower` turns a flange path (:mod:`srsik.paths.flange`) into joint rates. Away
 from the boundary's tangent contacts it uses the singularity-consistent solver: the command is
@@ -17,27 +17,31 @@ find_boundary_contacts`):
 
 * **tangent** (nondegenerate): inside a window of s around the contact, where the path's
   |S4| is below the SC region's threshold, the follower switches to the path-factor rule with
-  the path's own factor (:class:`srsik.paths.boundary.TangentFactor`): b = 1, full speed, S4 changes
-  sign, and after the window the SC solver continues on the other elbow branch;
+  the path's own factor (:class:`srsik.paths.boundary.TangentWindow`, the same mechanism as
+  :class:`srsik.paths.boundary.TangentWristPath`): b = 1, full speed, S4 changes sign, and
+  after the window the SC solver continues on the other elbow branch;
 * **transversal** (degenerate: the path leaves the workspace) and **turning** (degenerate: it
   reaches the boundary at a corner and continues inside): ``at_boundary`` chooses
   ``"reflect"`` (the paper: b turns negative and s runs back along the path), ``"hold"`` (stop
   where b reaches 0 with zero joint rates, and report it) or ``"pass"`` (at a turning contact
   the arm crosses onto the other elbow branch and continues forward along the path; at a
   transversal one, where no path continues, it holds).
+
+The modes and the policies are :mod:`srsik.motion.modes`; the steps, and their splits at the
+events inside them, are :mod:`srsik.motion.integrator`'s.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 from tqdm import tqdm
 
-from srsik import _kernels as compiled
 from srsik._validation import MAX_MAGNITUDE, as_vector, check_integer, check_real, check_step_count
 from srsik.exceptions import InvalidParameterError
 from srsik.method.limits import check_step
@@ -45,19 +49,10 @@ from srsik.method.roots import bracket_root
 from srsik.method.scaling import region_threshold
 from srsik.model.arm import SRSArm
 from srsik.model.rotations import cross, log_so3
-from srsik.motion.events import (
-    LIMIT_EVENT_WIDTH,
-    MAX_LIMIT_SPLITS,
-    LimitSignature,
-    limit_policy,
-    limit_signature,
-)
-from srsik.paths.boundary import (
-    BoundaryContact,
-    TangentFactor,
-    boundary_function,
-    find_boundary_contacts,
-)
+from srsik.motion.events import LimitSignature, limit_policy, limit_signature
+from srsik.motion.integrator import Point, located_step, rk4_step
+from srsik.motion.modes import BOUNDARY_POLICIES, FollowEvent, FollowMode, ModeMachine
+from srsik.paths.boundary import TangentWindow, find_boundary_contacts, tangent_windows
 from srsik.paths.flange import (
     ArcPath,
     CallablePath,
@@ -66,7 +61,7 @@ from srsik.paths.flange import (
     SplinePath,
     StraightPath,
     WristPath,
-    check_flange_path,
+    as_flange_path,
     check_pose,
 )
 from srsik.solvers.base import Solution
@@ -87,10 +82,14 @@ __all__ = [
     "pose_error",
 ]
 
-POLICIES = ("reflect", "hold", "pass")
+#: The ``at_boundary`` policies (:mod:`srsik.motion.modes`).
+POLICIES = tuple(BOUNDARY_POLICIES)
 
 #: Events (path ends, a waiting corner, joints of a CompositePath) one step may split at.
 MAX_SPLITS = 64
+
+#: How far (m, rad) the flange may start from the path (PathFollower.run's start_tolerance).
+START_TOLERANCE = (0.05, 0.2)
 
 
 def _s4(arm: SRSArm, q: np.ndarray) -> float:
@@ -98,41 +97,16 @@ def _s4(arm: SRSArm, q: np.ndarray) -> float:
     return math.sin(float(arm.to_model(q)[3]))
 
 
+def _with_s(x: np.ndarray, s: float) -> np.ndarray:
+    """The state [q, s] (8,) with its path parameter replaced."""
+    state = x.copy()
+    state[7] = s
+    return state
+
+
 def pose_error(target: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """[p_target - p; log(R_target R^T)] (6,), world frame, m and rad."""
     return np.concatenate([target[:3, 3] - pose[:3, 3], log_so3(target[:3, :3] @ pose[:3, :3].T)])
-
-
-#: How far (m, rad) the flange may start from the path (PathFollower.run's start_tolerance).
-START_TOLERANCE = (0.05, 0.2)
-
-
-@dataclass(frozen=True)
-class TangentWindow:
-    """Where the follower uses the path's own factor: s_low < s < s_high around a tangent
-    contact (the path's |S4| is below the SC threshold there, and no other contact)."""
-
-    contact: BoundaryContact
-    s_low: float
-    s_high: float
-    factor: TangentFactor  # built with s4_sign = +1; the ratio is linear in the sign
-
-
-@dataclass(frozen=True)
-class FollowEvent:
-    """Something the follower did at the boundary, at ``time`` (s) and path parameter ``s``.
-
-    ``kind``: ``"tangent"`` (entered a tangent window: path factor, full speed),
-    ``"tangent_done"`` (left it, now on elbow branch ``branch``), ``"reflect"`` (b turned
-    negative: s runs back), ``"hold"`` (stopped at the boundary), ``"pass"`` (crossed a turning
-    contact onto elbow branch ``branch``). ``contact``: the contact's s, if one is involved.
-    """
-
-    time: float
-    s: float
-    kind: str
-    branch: int
-    contact: float | None = None
 
 
 @dataclass(frozen=True)
@@ -182,23 +156,17 @@ class FollowRun:
         return "\n".join(indent + line for line in lines)
 
 
-@dataclass
-class _Mode:
-    """The follower's discrete state, fixed during an integration step."""
+class _Record:
+    """The per-sample rows of a run."""
 
-    branch: int  # model sign of S4 on the branch the path runs forward on (keys self._sc)
-    window: TangentWindow | None = None
-    sigma: int = 1  # sign of S4 after the window's contact (TangentFactor's s4_sign)
-    direction: int = 1  # +1 forward, -1 backward along s inside a window
-    held: bool = False
-    passed: set[float] = field(default_factory=set)  # turning contacts already resolved
-    ends: bool = True  # stop at the path's ends (off inside the sub-step that reaches one)
-    moving: int = 1  # sign of s-dot in the SC mode at the last sample (-1: reflected)
-    segment: int | None = None  # a CompositePath's segment the step reads (continued past it)
+    NAMES = ("time", "q", "qdot", "s", "s_rate", "scale", "s4", "path_factor")
 
+    def __init__(self) -> None:
+        self.rows: dict[str, list[Any]] = {name: [] for name in self.NAMES}
 
-#: rates() at a state (q, s), with its solution: (q, s, (qdot, s-dot, scale), solution).
-_Ahead = tuple[np.ndarray, float, tuple[np.ndarray, float, float], Solution | None]
+    def add(self, *row: Any) -> None:
+        for name, value in zip(self.NAMES, row, strict=True):
+            self.rows[name].append(value)
 
 
 class PathFollower:
@@ -241,7 +209,7 @@ class PathFollower:
             )
         if not isinstance(at_boundary, str) or at_boundary not in POLICIES:
             raise InvalidParameterError("at_boundary", at_boundary, f"must be one of {POLICIES}")
-        check_flange_path(path, "path")
+        self._path = as_flange_path(path, "path")
         if not isinstance(path_factor, bool):
             raise InvalidParameterError("path_factor", path_factor, "must be True or False")
         self.solver, self.path, self.at_boundary = solver, path, at_boundary
@@ -253,7 +221,20 @@ class PathFollower:
         else:
             nominal = check_real(speed, "speed", minimum=0.0, allow_minimum=True)
             self._speed = lambda s: nominal
-        options = {
+        self._build_solvers(solver)
+        self._read_path(check_integer(contact_samples, "contact_samples", 3, 10**7), path_factor)
+        self.machine = ModeMachine(
+            BOUNDARY_POLICIES[at_boundary](),
+            self.windows,
+            self.contacts,
+            self.turning,
+            self.pass_tolerance,
+            lambda branch: self._sc[branch].after_passage(),
+        )
+
+    def _build_solvers(self, solver: SingularityConsistentSolver) -> None:
+        """The SC solver of each branch, the path-factor one, and what the rates read."""
+        options: dict[str, Any] = {
             "n": solver.n,
             "regularization": solver.regularization,
             "limits": solver.limits,
@@ -262,35 +243,37 @@ class PathFollower:
         self._sc = {
             # Keyed by the model sign of S4 on the branch each follows forwards.
             sign: SingularityConsistentSolver(
-                self.arm,
-                elbow_sign=sign * self.arm.joint_signs[3],
-                **options,  # type: ignore[arg-type]
+                self.arm, elbow_sign=sign * self.arm.joint_signs[3], **options
             )
             for sign in (1, -1)
         }
-        self._path_factor = SingularityConsistentSolver(
-            self.arm,
-            rule="path_factor",
-            **options,  # type: ignore[arg-type]
-        )
+        self._path_factor = SingularityConsistentSolver(self.arm, rule="path_factor", **options)
         self.threshold = region_threshold(solver.n)
         # The limits' active set is located inside a step where it changes (as in simulate).
         self._limit_policy = limit_policy(solver)
         self._solved: Solution | None = None  # the solution of the last rates() call
-        # rates() at the end of a step, already evaluated by the limit split: (q, s, rates,
-        # solution), for the next sample in the same mode.
-        self._ahead: _Ahead | None = None
-        self._flange_pose = compiled.flange_pose_function(self.arm, solver.backend)
+        self._flange_pose = solver.flange_pose_function()
+
+    def _read_path(self, samples: int, path_factor: bool) -> None:
+        """The wrist path, its boundary contacts and tangent windows, and the path's joints."""
+        path = self._path
         for end in (path.s_start, path.s_end):
             check_pose(path.pose(end), f"path.pose({end:g})")
         self.wrist_path = WristPath(self.arm, path)
-        samples = check_integer(contact_samples, "contact_samples", 3, 10**7)
-        self.contacts = find_boundary_contacts(
-            self.arm, self.wrist_path, path.s_start, path.s_end, samples=samples
-        )
-        self.windows = self._tangent_windows(samples) if path_factor else ()
-        corners = getattr(path, "corners", None)
-        self._corners = np.sort(np.asarray([] if corners is None else corners, dtype=float))
+        s_range = (path.s_start, path.s_end)
+        self.contacts = find_boundary_contacts(self.arm, self.wrist_path, *s_range, samples=samples)
+        self.windows: tuple[TangentWindow, ...] = ()
+        if path_factor:
+            self.windows = tangent_windows(
+                self.arm,
+                self.wrist_path,
+                self.contacts,
+                self.threshold,
+                s_range,
+                derivative=self.wrist_path.derivative,
+                samples=samples,
+            )
+        self._corners = np.sort(np.asarray(path.corners, dtype=float))
         self._corner_set = {float(c) for c in self._corners}
         # A turning contact at a joint of the path is that joint (located to round-off).
         self.turning = sorted(
@@ -298,43 +281,6 @@ class PathFollower:
         )
 
     # ------------------------------------------------------------------ geometry
-    def _tangent_windows(self, samples: int) -> tuple[TangentWindow, ...]:
-        """The window of each tangent contact: the grid interval around it where the path's
-        |S4| = sqrt(g_out g_in) / 2 is below the threshold, one grid step wider on each side,
-        and cut halfway to the neighbouring contacts."""
-        grid = np.linspace(self.path.s_start, self.path.s_end, samples)
-        points = self.wrist_path(grid)
-        g_out = np.maximum(boundary_function(self.arm, points, "outer"), 0.0)
-        g_in = np.maximum(boundary_function(self.arm, points, "inner"), 0.0)
-        inside = np.sqrt(g_out * g_in) / 2.0 < self.threshold
-        windows = []
-        for k, contact in enumerate(self.contacts):
-            if contact.kind != "tangent":
-                continue
-            center = int(np.clip(np.searchsorted(grid, contact.s), 0, samples - 1))
-            low, high = center, center
-            while low > 0 and inside[low - 1]:
-                low -= 1
-            while high < samples - 1 and inside[high + 1]:
-                high += 1
-            # A window that reaches an end of the path extends past it (open intervals).
-            s_low = grid[low - 1] if low > 0 else -math.inf
-            s_high = grid[high + 1] if high < samples - 1 else math.inf
-            if k > 0:
-                s_low = max(s_low, 0.5 * (self.contacts[k - 1].s + contact.s))
-            if k + 1 < len(self.contacts):
-                s_high = min(s_high, 0.5 * (self.contacts[k + 1].s + contact.s))
-            factor = TangentFactor(
-                self.arm,
-                self.wrist_path,
-                contact,
-                1,
-                derivative=self.wrist_path.derivative,
-                s_range=(self.path.s_start, self.path.s_end),
-            )
-            windows.append(TangentWindow(contact, float(s_low), float(s_high), factor))
-        return tuple(windows)
-
     def speed(self, s: float) -> float:
         """The nominal ds/dt at s (0 outside the path; at its ends the follower also stops
         where the motion would leave it)."""
@@ -352,7 +298,7 @@ class PathFollower:
             )
         return value
 
-    def _clamp(self, mode: _Mode, s: float) -> float | None:
+    def _clamp(self, mode: FollowMode, s: float) -> float | None:
         """The turning contact ahead that s must not run past before the elbow has reached
         S4 = 0 there (b <= 0): only then does ``at_boundary`` decide (module docstring). In
         exact arithmetic s and the elbow arrive together; numerically whichever is first would
@@ -362,10 +308,24 @@ class PathFollower:
                 return contact
         return None
 
+    def _snap_to_joint(self, s: float) -> float:
+        """s, or the path's joint within 1e-9 of it."""
+        if self._corners.size:
+            nearest = float(self._corners[np.argmin(np.abs(self._corners - s))])
+            if abs(nearest - s) <= 1e-9 * max(1.0, abs(s)):
+                return nearest
+        return s
+
+    def _clip(self, mode: FollowMode, s: float) -> float:
+        """s within the path, and not past the corner a turning contact makes it wait at."""
+        clamp = self._clamp(mode, s)
+        high = self.path.s_end if clamp is None else min(self.path.s_end, clamp)
+        return min(max(s, self.path.s_start), high)
+
     # ------------------------------------------------------------------ rates
-    def rates(self, q: np.ndarray, s: float, mode: _Mode) -> tuple[np.ndarray, float, float]:
+    def rates(self, q: np.ndarray, s: float, mode: FollowMode) -> tuple[np.ndarray, float, float]:
         """(qdot (7,) rad/s, s-dot, applied scale) at joint angles q and path parameter s."""
-        arm, path = self.arm, self.path
+        path = self._path
         s_eval = min(max(s, path.s_start), path.s_end)
         clamp = self._clamp(mode, s)
         if clamp is not None and s_eval >= clamp and mode.window is None:
@@ -374,34 +334,64 @@ class PathFollower:
             target, tangent = path.pose(s_eval), path.tangent(s_eval)
         else:  # one segment through the whole step, continued past its joint if need be
             s_eval = s
-            target = path.segment_pose(mode.segment, s_eval)  # type: ignore[attr-defined]
-            tangent = path.segment_tangent(mode.segment, s_eval)  # type: ignore[attr-defined]
+            target = path.segment_pose(mode.segment, s_eval)
+            tangent = path.segment_tangent(mode.segment, s_eval)
         pose = self._flange_pose(q)
         error = pose_error(target, pose)
         speed = self.speed(min(max(s, path.s_start), path.s_end))  # the profile, on the path
         if mode.window is None:
-            solver = self._sc[mode.branch]
-            b, _ = solver.scale(float(arm.to_model(q)[3]))
-            if mode.ends and ((s <= path.s_start and b < 0.0) or (s >= path.s_end and b > 0.0)):
-                speed = 0.0  # at an end of the path, moving out of it: stop there
-            # sign(b) keeps the correction stabilising when the motion runs reflected (b < 0).
-            feedback = self.gain * (1.0 if b >= 0.0 else -1.0) * error
-            solution = solver.solve(q, speed * tangent + feedback)
-            self._solved = solution
-            s_rate = solution.scale * speed
-            if mode.ends and clamp is not None and s >= clamp and s_rate > 0.0:
-                s_rate = 0.0  # at the corner: wait there until the elbow has crossed
-            return solution.qdot, s_rate, solution.scale
+            return self._sc_rates(q, s, mode, (speed, tangent, error), clamp)
+        return self._window_rates(q, s, s_eval, mode, (speed, tangent, error), (target, pose))
+
+    def _sc_rates(
+        self,
+        q: np.ndarray,
+        s: float,
+        mode: FollowMode,
+        command: tuple[float, np.ndarray, np.ndarray],
+        clamp: float | None,
+    ) -> tuple[np.ndarray, float, float]:
+        """The SC rule: the path's tangent at the nominal speed plus the feedback of the pose
+        error (``command``: speed, tangent, error), s-dot = b times the speed."""
+        speed, tangent, error = command
+        path, solver = self._path, self._sc[mode.branch]
+        b, _ = solver.scale(float(self.arm.to_model(q)[3]))
+        if mode.ends and ((s <= path.s_start and b < 0.0) or (s >= path.s_end and b > 0.0)):
+            speed = 0.0  # at an end of the path, moving out of it: stop there
+        # sign(b) keeps the correction stabilising when the motion runs reflected (b < 0).
+        feedback = self.gain * (1.0 if b >= 0.0 else -1.0) * error
+        solution = solver.solve(q, speed * tangent + feedback)
+        self._solved = solution
+        s_rate = solution.scale * speed
+        if mode.ends and clamp is not None and s >= clamp and s_rate > 0.0:
+            s_rate = 0.0  # at the corner: wait there until the elbow has crossed
+        return solution.qdot, s_rate, solution.scale
+
+    def _window_rates(
+        self,
+        q: np.ndarray,
+        s: float,
+        s_eval: float,
+        mode: FollowMode,
+        command: tuple[float, np.ndarray, np.ndarray],
+        poses: tuple[np.ndarray, np.ndarray],
+    ) -> tuple[np.ndarray, float, float]:
+        """The path-factor rule inside a tangent window, at full speed in the window's
+        direction, with the window's ratio (:meth:`TangentWindow.radial_velocity_over_s4`) and
+        the feedback's radial part; ``poses``: the path's pose at s_eval and the flange's."""
+        speed, tangent, error = command
+        (target, pose), path, window = poses, self._path, mode.window
+        assert window is not None
         direction = mode.direction
         if mode.ends and (
             (s <= path.s_start and direction < 0) or (s >= path.s_end and direction > 0)
         ):
             speed = 0.0
         s_rate = direction * speed
-        wrist_target = arm.wrist_center_from_tcp(target)
+        wrist_target = self.arm.wrist_center_from_tcp(target)
         wrist_velocity = tangent[:3] - cross(tangent[3:], target[:3, 3] - wrist_target)
-        ratio = mode.sigma * mode.window.factor.radial_velocity_over_s4_at(
-            s_eval, wrist_target, wrist_velocity, s_rate
+        ratio = window.radial_velocity_over_s4(
+            mode.sigma, s_eval, wrist_target, wrist_velocity, s_rate
         )
         feedback = self.gain * error
         ratio += self._radial_feedback_over_s4(q, pose, feedback)
@@ -430,17 +420,16 @@ class PathFollower:
         return radial / s4
 
     # ------------------------------------------------------------------ integration
-    def _rk4(
-        self, q: np.ndarray, s: float, h: float, k1: tuple[np.ndarray, float], mode: _Mode
-    ) -> tuple[np.ndarray, float]:
-        k2 = self.rates(q + 0.5 * h * k1[0], s + 0.5 * h * k1[1], mode)[:2]
-        k3 = self.rates(q + 0.5 * h * k2[0], s + 0.5 * h * k2[1], mode)[:2]
-        k4 = self.rates(q + h * k3[0], s + h * k3[1], mode)[:2]
-        q = q + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-        s = s + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-        return q, s
+    # ------------------------------------------------------------------ integration
+    def _derivative(self, x: np.ndarray, mode: FollowMode) -> np.ndarray:
+        """d[q, s]/dt (8,) at the state x = [q, s]."""
+        qdot, s_rate, _ = self.rates(x[:7], float(x[7]), mode)
+        return np.append(qdot, s_rate)
 
-    def _bounds(self, mode: _Mode, s: float, s_rate: float) -> tuple[float, float]:
+    def _rk4(self, x: np.ndarray, h: float, k1: np.ndarray, mode: FollowMode) -> np.ndarray:
+        return rk4_step(lambda t, y: self._derivative(y, mode), 0.0, x, h, k1)
+
+    def _bounds(self, mode: FollowMode, s: float, s_rate: float) -> tuple[float, float]:
         """How far s may run in one (sub-)step: the path's ends, the turning contact it waits
         at, and the next joint of a CompositePath in the direction of motion (a jump of the
         tangent, which RK4 must not straddle either)."""
@@ -458,187 +447,113 @@ class PathFollower:
                 low = max(low, float(behind[-1]))
         return low, high
 
-    def _advance(
-        self, q: np.ndarray, s: float, h: float, k1: tuple[np.ndarray, float], mode: _Mode
-    ) -> tuple[np.ndarray, float]:
-        """One RK4 step of (q, s), split where s reaches an end of the path, the corner a
+    def _advance(self, x: np.ndarray, h: float, k1: np.ndarray, mode: FollowMode) -> np.ndarray:
+        """One RK4 step of x = [q, s], split where s reaches an end of the path, the corner a
         turning contact makes s wait at, or a joint of a CompositePath (:meth:`_bounds`): the
         speed stops, or the tangent jumps, there, and RK4 must not straddle either.
 
         Each (sub-)step reads one segment (continued past its joint, so the step's stages are
         smooth); if s leaves the interval :meth:`_bounds` allows, the time at which it reaches
-        the bound is found by regula falsi on the sub-step's length (exact where b changes
-        within the step, where a linear prediction is not), the state is taken there, and the
-        rest of the step continues from the bound."""
+        the bound is found by the root finder on the sub-step's length (:meth:`_time_to`), the
+        state is taken there, and the rest of the step continues from the bound."""
         remaining = h
         for _ in range(MAX_SPLITS):
-            pinned = self._pinned(mode, s, k1[1])
+            s = float(x[7])
+            pinned = self._pinned(mode, s, k1[7])
             if pinned.segment is not None and s in self._corner_set:
-                k1 = self.rates(q, s, pinned)[:2]  # at a joint: the segment moved onto
-            low, high = self._bounds(mode, s, k1[1])
-            at_bound = (s <= low and k1[1] <= 0.0) or (s >= high and k1[1] >= 0.0)
+                k1 = self._derivative(x, pinned)  # at a joint: the segment moved onto
+            low, high = self._bounds(mode, s, k1[7])
+            at_bound = (s <= low and k1[7] <= 0.0) or (s >= high and k1[7] >= 0.0)
             stepping = pinned if at_bound else replace(pinned, ends=False)
-            q_next, s_next = self._rk4(q, s, remaining, k1, stepping)
-            if at_bound or low <= s_next <= high:
-                return q_next, self._clip(mode, s_next)
-            target = high if s_next > high else low
-            length = self._time_to(q, s, k1, stepping, target, remaining)
-            q, _ = self._rk4(q, s, length, k1, stepping)
-            s, remaining = target, remaining - length
+            x_next = self._rk4(x, remaining, k1, stepping)
+            if at_bound or low <= x_next[7] <= high:
+                return _with_s(x_next, self._clip(mode, float(x_next[7])))
+            target = high if x_next[7] > high else low
+            length = self._time_to(x, k1, stepping, target, remaining)
+            x = _with_s(self._rk4(x, length, k1, stepping), target)
+            remaining -= length
             if remaining <= 1e-15 * h:
-                return q, self._clip(mode, s)
-            k1 = self.rates(q, s, self._pinned(mode, s, k1[1]))[:2]
+                return _with_s(x, self._clip(mode, target))
+            k1 = self._derivative(x, self._pinned(mode, target, k1[7]))
         raise InvalidParameterError(
             "dt", h, f"makes one step cross more than {MAX_SPLITS} joints of the path"
         )
 
-    def _pinned(self, mode: _Mode, s: float, s_rate: float) -> _Mode:
+    def _pinned(self, mode: FollowMode, s: float, s_rate: float) -> FollowMode:
         """``mode`` reading the CompositePath segment s is in (at a joint: the one the motion
         moves onto, or the incoming one while s waits there for the elbow); ``mode`` itself
-        for other paths."""
+        for paths in one piece."""
         if not self._corner_set:
             return mode
         clamp = self._clamp(mode, s)
         waiting = clamp is not None and s >= clamp
-        index = self.path.segment_index(  # type: ignore[attr-defined]
-            s, backwards=s_rate < 0.0 or waiting
-        )
+        index = self._path.segment_index(s, backwards=s_rate < 0.0 or waiting)
         return replace(mode, segment=index)
 
-    def _snap_to_joint(self, s: float) -> float:
-        """s, or the path's joint within 1e-9 of it."""
-        if self._corners.size:
-            nearest = float(self._corners[np.argmin(np.abs(self._corners - s))])
-            if abs(nearest - s) <= 1e-9 * max(1.0, abs(s)):
-                return nearest
-        return s
-
     def _time_to(
-        self,
-        q: np.ndarray,
-        s: float,
-        k1: tuple[np.ndarray, float],
-        mode: _Mode,
-        target: float,
-        length: float,
+        self, x: np.ndarray, k1: np.ndarray, mode: FollowMode, target: float, length: float
     ) -> float:
-        """The sub-step length (0, length] at whose end RK4 puts s on ``target``: regula falsi
-        (Illinois) on s(h) - target, to 1e-13 of s or 1e-12 of the step."""
+        """The sub-step length (0, length] at whose end RK4 puts s on ``target``: the root
+        finder on s(h) - target, to 1e-13 of s or 1e-12 of the step."""
         return bracket_root(
-            lambda h: self._rk4(q, s, h, k1, mode)[1] - target,
+            lambda h: float(self._rk4(x, h, k1, mode)[7]) - target,
             0.0,
             length,
-            s - target,
-            self._rk4(q, s, length, k1, mode)[1] - target,
+            float(x[7]) - target,
+            float(self._rk4(x, length, k1, mode)[7]) - target,
             width=1e-12 * length,
             tolerance=1e-13 * max(1.0, abs(target)),
         )
 
-    def _clip(self, mode: _Mode, s: float) -> float:
-        """s within the path, and not past the corner a turning contact makes it wait at."""
-        clamp = self._clamp(mode, s)
-        high = self.path.s_end if clamp is None else min(self.path.s_end, clamp)
-        return min(max(s, self.path.s_start), high)
-
-    def _update_mode(
-        self, mode: _Mode, q: np.ndarray, s: float, b: float, t: float, events: list[FollowEvent]
-    ) -> tuple[float, bool]:
-        """Mode changes at a sample (between steps): tangent windows, reflect/hold/pass.
-
-        Returns (s, changed): s may snap onto a turning contact that "pass" crosses."""
-        s4 = _s4(self.arm, q)
-        if mode.window is not None:
-            window = mode.window
-            if window.s_low < s < window.s_high:
-                return s, False
-            mode.window = None  # leave: the SC solver takes over on the branch we now run on
-            mode.branch = mode.direction * (1 if s4 >= 0.0 else -1)
-            self._sc[mode.branch]._after_passage()  # the window passed the boundary
-            mode.moving = mode.direction
-            events.append(FollowEvent(t, s, "tangent_done", mode.branch, window.contact.s))
-            for other in self.windows:  # two windows that meet: straight into the next one
-                if other is not window and other.s_low <= s <= other.s_high:
-                    self._enter(mode, other, s, s4, mode.direction, t, events)
-            return s, True
-        for window in self.windows:
-            if window.s_low < s < window.s_high:
-                self._enter(mode, window, s, s4, -1 if b < 0.0 else 1, t, events)
-                return s, True
-        if b > 0.0:
-            if mode.moving < 0:  # a reflected motion turns forwards again
-                events.append(FollowEvent(t, s, "reflect", mode.branch, self._nearest_contact(s)))
-            mode.moving = 1
-            return s, False
-        if mode.moving < 0:
-            return s, False  # still running back after a reflection
-        near = [c for c in self.turning if c not in mode.passed]
-        near = [c for c in near if abs(c - s) <= self.pass_tolerance]
-        if near:
-            mode.passed.add(near[0])  # the corner is resolved: no more waiting there
-        if near and self.at_boundary == "pass":
-            mode.branch = -mode.branch
-            self._sc[mode.branch]._after_passage()
-            # Just past the corner, so that the path's outgoing tangent is used (1e-9 of s:
-            # the contact is located to round-off, the step is far below any tracking error).
-            s_after = near[0] + 1e-9 * max(1.0, abs(near[0]))
-            events.append(FollowEvent(t, s_after, "pass", mode.branch, near[0]))
-            return s_after, True
-        if self.at_boundary in ("hold", "pass"):
-            mode.held = True
-            contact = self._nearest_contact(s)
-            events.append(FollowEvent(t, s, "hold", mode.branch, contact))
-            return s, True
-        if b < 0.0:
-            mode.moving = -1
-            events.append(FollowEvent(t, s, "reflect", mode.branch, self._nearest_contact(s)))
-        return s, False
-
-    def _enter(
+    def _step(
         self,
-        mode: _Mode,
-        window: TangentWindow,
-        s: float,
-        s4: float,
-        direction: int,
+        x: np.ndarray,
+        h: float,
+        k1: np.ndarray,
+        mode: FollowMode,
         t: float,
         events: list[FollowEvent],
-    ) -> None:
-        """Switch to the path factor of ``window``, moving in ``direction`` along s."""
-        mode.window, mode.direction = window, direction
-        side = s - window.contact.s
-        if side != 0.0 and s4 != 0.0:
-            mode.sigma = (1 if side > 0.0 else -1) * (1 if s4 > 0.0 else -1)
-        else:  # at the contact itself: the branch after it is the other one
-            mode.sigma = -mode.branch
-        events.append(FollowEvent(t, s, "tangent", mode.branch, window.contact.s))
+    ) -> tuple[np.ndarray, Point | None]:
+        """One step of length h from the sample (t, x) with rates k1: split where the elbow
+        crosses S4 = 0 (the mode changes there) or where the joint limits' active set changes.
+        Returns the state at its end and, after a limit split, the point evaluated there."""
+        before = self._limit_state()  # of the sample's rates
+        x_next = self._advance(x, h, k1, mode)
+        if mode.window is None and _s4(self.arm, x_next[:7]) * _s4(self.arm, x[:7]) < 0.0:
+            return self._through_crossing(x, h, k1, mode, t, events), None
+        if before is None:
+            return x_next, None
+        end, _ = located_step(_LimitSplit(self, mode), Point(0.0, x, k1, before), h, h, end=x_next)
+        return end.x, end
 
     def _through_crossing(
         self,
-        q: np.ndarray,
-        s: float,
+        x: np.ndarray,
         h: float,
-        k1: tuple[np.ndarray, float],
-        mode: _Mode,
+        k1: np.ndarray,
+        mode: FollowMode,
         t: float,
         events: list[FollowEvent],
-    ) -> tuple[np.ndarray, float]:
+    ) -> np.ndarray:
         """A step in which the elbow crosses S4 = 0 (b changes sign), split at the crossing:
         the policy acts there, not at the next sample (where a step's worth of the reflected
-        motion would already be done). The crossing is bracketed to 1e-12 of the step by
-        regula falsi (Illinois) on S4 of the RK4 step's length, the step's rest runs in the
-        mode that :meth:`_update_mode` sets just past it."""
+        motion would already be done). The crossing is bracketed to 1e-12 of the step by the
+        root finder on S4 of the RK4 step's length; the step's rest runs in the mode that
+        :class:`srsik.motion.modes.ModeMachine` sets just past it."""
         arm = self.arm
 
         def s4_after(length: float) -> float:
-            return _s4(arm, self._advance(q, s, length, k1, mode)[0])
+            return _s4(arm, self._advance(x, length, k1, mode)[:7])
 
-        high = bracket_root(s4_after, 0.0, h, _s4(arm, q), s4_after(h), width=1e-12 * h)
-        q, s = self._advance(q, s, high, k1, mode)  # just past the crossing
-        b = self.rates(q, s, mode)[2]
-        s, _ = self._update_mode(mode, q, s, b, t + high, events)
+        high = bracket_root(s4_after, 0.0, h, _s4(arm, x[:7]), s4_after(h), width=1e-12 * h)
+        x = self._advance(x, high, k1, mode)  # just past the crossing
+        s = float(x[7])
+        b = self.rates(x[:7], s, mode)[2]
+        s, _ = self.machine.update(mode, _s4(arm, x[:7]), s, b, t + high, events)
+        x = _with_s(x, s)
         if mode.held or h - high <= 0.0:
-            return q, s
-        return self._advance(q, s, h - high, self.rates(q, s, mode)[:2], mode)
+            return x
+        return self._advance(x, h - high, self._derivative(x, mode), mode)
 
     def _limit_state(self) -> LimitSignature | None:
         """The limits' active set of the last rates() call, or None without limits."""
@@ -646,69 +561,7 @@ class PathFollower:
             return None
         return limit_signature(self._solved, self._limit_policy)
 
-    def _limit_split(
-        self,
-        q: np.ndarray,
-        s: float,
-        h: float,
-        k1: tuple[np.ndarray, float],
-        mode: _Mode,
-        before: LimitSignature,
-        q_next: np.ndarray,
-        s_next: float,
-    ) -> tuple[np.ndarray, float]:
-        """The step (q, s) -> (q_next, s_next) of length h, split where the joint limits'
-        active set changes inside it (as ``simulate`` does: bisection on the sub-step length
-        to 1e-10 of the step, RK4 restarted just past the change with fresh rates)."""
-        remaining = h
-        for _ in range(MAX_LIMIT_SPLITS):
-            rates = self.rates(q_next, s_next, mode)
-            if self._limit_state() == before:
-                self._ahead = (q_next, s_next, rates, self._solved)  # the next sample's
-                return q_next, s_next
-            found = self._locate_limit(q, s, k1, mode, before, remaining, LIMIT_EVENT_WIDTH * h)
-            if found is None:  # at the step's very end: the next step starts there
-                return q_next, s_next
-            length, q, s, k1, before = found
-            remaining -= length
-            if remaining <= LIMIT_EVENT_WIDTH * h:
-                return q, s
-            q_next, s_next = self._advance(q, s, remaining, k1, mode)
-        return q_next, s_next
-
-    def _locate_limit(
-        self,
-        q: np.ndarray,
-        s: float,
-        k1: tuple[np.ndarray, float],
-        mode: _Mode,
-        before: LimitSignature,
-        length: float,
-        width: float,
-    ) -> tuple[float, np.ndarray, float, tuple[np.ndarray, float], LimitSignature] | None:
-        """The sub-step length (0, length) just past which (within ``width``) the limits'
-        active set first differs from ``before``, with (q, s), the rates and the active set
-        there; None if that is within ``width`` of ``length`` itself."""
-        tried: dict[float, tuple[np.ndarray, float, tuple[np.ndarray, float], LimitSignature]]
-        tried = {}
-
-        def changed(sub: float) -> float:
-            x, y = self._advance(q, s, sub, k1, mode)
-            rates = self.rates(x, y, mode)[:2]
-            signature = self._limit_state()
-            assert signature is not None
-            tried[sub] = (x, y, rates, signature)
-            return 1.0 if signature == before else -1.0
-
-        sub = bracket_root(changed, 0.0, length, 1.0, -1.0, width=width)
-        if sub not in tried:
-            return None
-        return (sub, *tried[sub])
-
-    def _nearest_contact(self, s: float) -> float | None:
-        degenerate = [c.s for c in self.contacts if c.kind != "tangent"]
-        return min(degenerate, key=lambda c: abs(c - s)) if degenerate else None
-
+    # ------------------------------------------------------------------ runs
     def _check_start(self, q: np.ndarray, s: float, tolerance: tuple[float, float] | None) -> None:
         if tolerance is None:
             return
@@ -756,16 +609,7 @@ class PathFollower:
                 "s0", s0, f"must lie on the path, [{self.path.s_start:g}, {self.path.s_end:g}]"
             )
         self._check_start(q, s, start_tolerance)
-        s4 = math.sin(float(self.arm.to_model(q)[3]))
-        tie = (self.solver.elbow_sign or 1) * self.arm.joint_signs[3]  # model sign at S4 = 0
-        mode = _Mode(branch=tie if s4 == 0.0 else (1 if s4 > 0.0 else -1))
-        for solver in self._sc.values():
-            solver.start()
         steps = int(math.ceil(duration / dt - 1e-9))
-        names = ("time", "q", "qdot", "s", "s_rate", "scale", "s4", "path_factor")
-        record: dict[str, list] = {name: [] for name in names}
-        events: list[FollowEvent] = []
-        held_at = None
         bar = tqdm(
             total=steps,
             desc="PathFollower",
@@ -776,61 +620,107 @@ class PathFollower:
             leave=False,
         )
         try:
-            for k in range(steps + 1):
-                t = min(k * dt, duration)
-                if not mode.held:
-                    ahead, self._ahead = self._ahead, None
-                    if ahead is not None and ahead[0] is q and ahead[1] == s:
-                        (qdot, s_rate, b), self._solved = ahead[2], ahead[3]
-                    else:
-                        qdot, s_rate, b = self.rates(q, s, mode)
-                    s_new, changed = self._update_mode(mode, q, s, b, t, events)
-                    if changed and not mode.held:
-                        s = s_new
-                        qdot, s_rate, b = self.rates(q, s, mode)
-                if mode.held:
-                    held_at = events[-1].time if held_at is None else held_at
-                    qdot, s_rate, b = np.zeros(7), 0.0, 0.0
-                row = (t, q.copy(), qdot, s, s_rate, b, math.sin(float(self.arm.to_model(q)[3])))
-                for name, value in zip(names, (*row, mode.window is not None), strict=True):
-                    record[name].append(value)
-                if k == steps:
-                    break
-                bar.update()
-                if mode.held:
-                    continue  # held: q and s stay
-                h = min(dt, duration - t)
-                first_stage = (qdot, s_rate)
-                before = self._limit_state()
-                q_next, s_next = self._advance(q, s, h, first_stage, mode)
-                if mode.window is None and _s4(self.arm, q_next) * _s4(self.arm, q) < 0.0:
-                    q_next, s_next = self._through_crossing(q, s, h, first_stage, mode, t, events)
-                elif before is not None:
-                    q_next, s_next = self._limit_split(
-                        q, s, h, first_stage, mode, before, q_next, s_next
-                    )
-                q, s = q_next, s_next
+            record, events = self._integrate(np.append(q, s), duration, dt, steps, bar.update)
         finally:
             bar.close()
-        qs, ss = np.array(record["q"]), np.array(record["s"])
+        return self._result(record, events)
+
+    def _start_mode(self, q: np.ndarray) -> FollowMode:
+        """The mode at the start: forwards on the branch q is on (the solver's elbow_sign at
+        S4 = 0); the solvers begin a new motion."""
+        s4 = _s4(self.arm, q)
+        tie = (self.solver.elbow_sign or 1) * self.arm.joint_signs[3]  # model sign at S4 = 0
+        for solver in self._sc.values():
+            solver.start()
+        return FollowMode(branch=tie if s4 == 0.0 else (1 if s4 > 0.0 else -1))
+
+    def _integrate(
+        self, x: np.ndarray, duration: float, dt: float, steps: int, tick: Callable[[], Any]
+    ) -> tuple[_Record, list[FollowEvent]]:
+        """The samples of a run from the state x = [q, s], and its events."""
+        mode = self._start_mode(x[:7])
+        record, events = _Record(), list[FollowEvent]()
+        ahead: Point | None = None  # the end of a located step: the next sample's rates
+        for k in range(steps + 1):
+            t = min(k * dt, duration)
+            if not mode.held:
+                x, (qdot, s_rate, b) = self._sample(x, mode, t, events, ahead)
+            if mode.held:
+                qdot, s_rate, b = np.zeros(7), 0.0, 0.0
+            q, s = x[:7], float(x[7])
+            record.add(t, q.copy(), qdot, s, s_rate, b, _s4(self.arm, q), mode.window is not None)
+            if k == steps:
+                break
+            tick()
+            if not mode.held:  # held: q and s stay
+                h = min(dt, duration - t)
+                x, ahead = self._step(x, h, np.append(qdot, s_rate), mode, t, events)
+        return record, events
+
+    def _sample(
+        self,
+        x: np.ndarray,
+        mode: FollowMode,
+        t: float,
+        events: list[FollowEvent],
+        ahead: Point | None,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, float, float]]:
+        """The rates at a sample, after the mode's transition there (s may snap onto a
+        turning contact that "pass" crosses): (x, (qdot, s-dot, scale))."""
+        if ahead is not None and ahead.x is x:
+            rates, self._solved = ahead.payload
+        else:
+            rates = self.rates(x[:7], float(x[7]), mode)
+        s, changed = self.machine.update(
+            mode, _s4(self.arm, x[:7]), float(x[7]), rates[2], t, events
+        )
+        if changed and not mode.held:
+            x = _with_s(x, s)
+            rates = self.rates(x[:7], s, mode)
+        return x, rates
+
+    def _result(self, record: _Record, events: list[FollowEvent]) -> FollowRun:
+        """The FollowRun of the recorded samples, with the pose errors along the path."""
+        rows, path = record.rows, self.path
+        qs, ss = np.array(rows["q"]), np.array(rows["s"])
         poses = self.arm.fk_batch(qs)
         errors = np.array(
             [
-                pose_error(self.path.pose(min(max(x, self.path.s_start), self.path.s_end)), pose)
+                pose_error(path.pose(min(max(x, path.s_start), path.s_end)), pose)
                 for pose, x in zip(poses, ss, strict=True)
             ]
         )
+        held = [e.time for e in events if e.kind == "hold"]
         return FollowRun(
-            time=np.array(record["time"]),
+            time=np.array(rows["time"]),
             q=qs,
-            qdot=np.array(record["qdot"]),
+            qdot=np.array(rows["qdot"]),
             s=ss,
-            s_rate=np.array(record["s_rate"]),
-            scale=np.array(record["scale"]),
-            elbow_index=np.array(record["s4"]),
-            path_factor=np.array(record["path_factor"], dtype=bool),
+            s_rate=np.array(rows["s_rate"]),
+            scale=np.array(rows["scale"]),
+            elbow_index=np.array(rows["s4"]),
+            path_factor=np.array(rows["path_factor"], dtype=bool),
             position_error=np.linalg.norm(errors[:, :3], axis=1),
             orientation_error=np.linalg.norm(errors[:, 3:], axis=1),
-            held_at=held_at,
+            held_at=held[0] if held else None,
             events=tuple(events),
         )
+
+
+class _LimitSplit:
+    """The follower in one mode as the integrator's event system: a step split where the
+    joint limits' active set changes (:func:`srsik.motion.integrator.located_step`)."""
+
+    def __init__(self, follower: PathFollower, mode: FollowMode) -> None:
+        self.follower, self.mode = follower, mode
+
+    def advance(self, point: Point, length: float) -> np.ndarray:
+        return self.follower._advance(point.x, length, point.rates, self.mode)
+
+    def evaluate(self, time: float, x: np.ndarray) -> Point:
+        follower = self.follower
+        rates = follower.rates(x[:7], float(x[7]), self.mode)
+        signature = follower._limit_state()
+        return Point(time, x, np.append(rates[0], rates[1]), signature, (rates, follower._solved))
+
+    probe = evaluate

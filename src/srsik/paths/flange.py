@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable, Sequence
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -77,8 +77,16 @@ def check_flange_path(path: object, name: str) -> None:
     check_real(getattr(path, "s_end", None), f"{name}.s_end", minimum=start)
 
 
+@runtime_checkable
 class FlangePath(Protocol):
-    """A flange pose along a path parameter s in [s_start, s_end]."""
+    """A flange pose along a path parameter s in [s_start, s_end].
+
+    ``pose`` and ``tangent`` are what every path has. The path follower also reads where the
+    tangent may jump (``corners``, the joints between segments) and each segment's own
+    continuation past its joint (``segment_index``, ``segment_pose``, ``segment_tangent``);
+    a class that subclasses FlangePath inherits the defaults for a path in one piece (no
+    corners), and :func:`as_flange_path` gives any object with ``pose`` and ``tangent`` them.
+    """
 
     s_start: float
     s_end: float
@@ -91,8 +99,47 @@ class FlangePath(Protocol):
         """d(pose)/ds as a twist (6,): [dp/ds; omega per unit s], world frame."""
         ...
 
+    @property
+    def corners(self) -> np.ndarray:
+        """Path parameters of the joints between segments, sorted (none by default)."""
+        return np.empty(0)
 
-class StraightPath:
+    def segment_index(self, s: float, backwards: bool = False) -> int:
+        """The segment s lies in; at a joint, the next one (the previous one when the motion
+        runs ``backwards``). One segment, 0, by default."""
+        return 0
+
+    def segment_pose(self, k: int, s: float) -> np.ndarray:
+        """Segment k's pose at the path's s, also beyond the segment's own range."""
+        return self.pose(s)
+
+    def segment_tangent(self, k: int, s: float) -> np.ndarray:
+        """Segment k's tangent at the path's s, also beyond its range."""
+        return self.tangent(s)
+
+
+class _OnePiece(FlangePath):
+    """A user's object with ``pose`` and ``tangent`` as a :class:`FlangePath` in one piece."""
+
+    def __init__(self, path: object) -> None:
+        self.path = path
+        self.s_start, self.s_end = path.s_start, path.s_end  # type: ignore[attr-defined]
+
+    def pose(self, s: float) -> np.ndarray:
+        return self.path.pose(s)  # type: ignore[attr-defined]
+
+    def tangent(self, s: float) -> np.ndarray:
+        return self.path.tangent(s)  # type: ignore[attr-defined]
+
+
+def as_flange_path(path: object, name: str = "path") -> FlangePath:
+    """``path`` checked (:func:`check_flange_path`) as a :class:`FlangePath`: itself if it has
+    the whole interface, else a view of it in one piece (no corners)."""
+    check_flange_path(path, name)
+    return path if isinstance(path, FlangePath) else _OnePiece(path)
+
+
+class StraightPath(FlangePath):
     """A straight flange segment from ``start_pose`` to ``end_pose`` (4, 4), s in metres along
     it; the orientation turns at a constant rate about one axis (R(s) = exp(w s / L) R0)."""
 
@@ -131,7 +178,7 @@ class StraightPath:
         return self._tangent.copy()
 
 
-class ArcPath:
+class ArcPath(FlangePath):
     """A circular flange arc: the start position turned about ``axis`` through ``center`` by
     up to ``angle`` rad, s in metres along the arc; the orientation is held, or turns with the
     arc (``rotate=True``)."""
@@ -188,7 +235,7 @@ class ArcPath:
         return tangent
 
 
-class CallablePath:
+class CallablePath(FlangePath):
     """A user's path: ``pose(s) -> (4, 4)`` on [s_start, s_end]; its tangent by central
     differences (step ``step`` in s) unless ``tangent(s) -> (6,)`` is given.
 
@@ -230,7 +277,7 @@ class CallablePath:
         return np.concatenate([velocity, rate])
 
 
-class CompositePath:
+class CompositePath(FlangePath):
     """Flange paths run one after the other: segment k covers its own length of s, starting
     where segment k-1 ends. Each segment must start at the pose where the previous one ends
     (``tolerance`` in m and rad). At a joint the tangent is the next segment's (a corner's two
@@ -302,7 +349,7 @@ class CompositePath:
         return segment.tangent(segment.s_start + (s - self._offsets[k]))
 
 
-class SplinePath:
+class SplinePath(FlangePath):
     """A C2 flange path through waypoints, s = the cumulative chord length between them (m).
 
     Positions: a cubic spline (scipy ``CubicSpline``). Orientations: one held along the path,
