@@ -2,7 +2,7 @@
 
 ``srsik bench`` (and ``benchmarks/bench_step.py``) time, in one run and on the same problems,
 how long each library takes to turn a flange twist into joint rates for the same arm (the KUKA
-iiwa 14 preset, exported with :func:`srsik.model.urdf.to_urdf` for the URDF-based peers and as a
+iiwa 14 preset, exported with :func:`srsik.to_urdf` for the URDF-based peers and as a
 small MJCF for mink). A problem is a configuration q (rad, the robot's joint order) and a flange
 twist [v; omega] (world frame, m/s and rad/s); every peer's step returns qdot (7,) in rad/s with
 ``arm.jacobian(q) @ qdot ~ twist``, and the table shows how closely (its last column).
@@ -60,7 +60,7 @@ from srsik import _kernels as compiled
 from srsik._validation import check_integer
 from srsik.method.singularity import singularity_measures
 from srsik.model.arm import SRSArm
-from srsik.model.urdf import _export_joints, to_urdf
+from srsik.model.urdf_export import export_joints, to_urdf
 from srsik.solvers import SingularityConsistentSolver
 
 #: Integration step of the peers that solve for a position increment (mink, pink, Drake), s.
@@ -343,7 +343,7 @@ def _quaternion(rotation: np.ndarray) -> np.ndarray:
 
 
 def _mjcf(arm: SRSArm) -> str:
-    """MJCF of the arm (the chain of :func:`srsik.model.urdf.to_urdf`), with a ``flange`` site.
+    """MJCF of the arm (the chain of :func:`srsik.to_urdf`), with a ``flange`` site.
 
     The bodies carry placeholder inertia (MuJoCo needs mass on moving bodies); only the
     kinematics is used.
@@ -352,7 +352,7 @@ def _mjcf(arm: SRSArm) -> str:
     def numbers(values) -> str:
         return " ".join(repr(float(v) + 0.0) for v in values)
 
-    joints = _export_joints(arm)
+    joints = export_joints(arm)
     lines = [
         '<mujoco model="srsik_arm">',
         '  <compiler angle="radian" autolimits="true"/>',

@@ -1,4 +1,4 @@
-"""URDF export (``srsik.model.urdf.to_urdf``): read back by srsik and by Pinocchio, it is the
+"""URDF export (``srsik.to_urdf``): read back by srsik and by Pinocchio, it is the
 same arm.
 
 The exported chain must reproduce ``arm.fk`` (flange pose, world frame) and ``arm.jacobian``
@@ -16,7 +16,7 @@ import pytest
 import srsik
 from conftest import GEOMETRIES, MAPPED, _rigid, random_configurations
 from srsik.exceptions import InvalidParameterError
-from srsik.model.urdf import _rpy, to_urdf
+from srsik.model.urdf_export import rpy, to_urdf
 
 TOL = 1e-12
 
@@ -163,5 +163,5 @@ def test_rpy_reproduces_rotations_near_gimbal_lock():
         else:  # pitch within 1e-15 ... 1 rad of +-pi/2
             pitch = math.copysign(math.pi / 2 - 10.0 ** -rng.uniform(0, 15), rng.normal())
             rotation = rot_z(rng.uniform(-3, 3)) @ rot_y(pitch) @ rot_x(rng.uniform(-3, 3))
-        roll, pitch, yaw = _rpy(rotation)
+        roll, pitch, yaw = rpy(rotation)
         assert _max_error(rot_z(yaw) @ rot_y(pitch) @ rot_x(roll), rotation) < 4e-15

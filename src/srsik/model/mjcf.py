@@ -4,9 +4,9 @@
 MuJoCo compiles the description (defaults, ``childclass``, quaternions or Euler angles, ...)
 into an ``MjModel``; its kinematics at the zero configuration give what the URDF importer reads
 from a URDF: each joint's axis and anchor point, and the tip pose, in the base body's frame.
-The S-R-S checks, the tolerances, the derivation of the arm and the reports (idealisation,
-placeholder velocity limits) are the URDF importer's (:mod:`srsik.model.urdf`), so the two importers
-accept and refuse the same chains.
+The S-R-S checks, the tolerances, the derivation of the arm and the idealisation report are
+:mod:`srsik.model.chain`'s, shared with the URDF importer, so the two importers accept and
+refuse the same chains.
 
 The chain runs from ``base_body`` down the body tree to the tip (a site, or a body), and must
 hold exactly seven hinge joints; a slide, ball or free joint in it is refused, and so is a
@@ -32,16 +32,16 @@ from srsik.exceptions import (
     RobotDescriptionError,
 )
 from srsik.model.arm import SRSArm
-from srsik.model.urdf import (
+from srsik.model.chain import (
     ANGLE_TOLERANCE,
     LENGTH_TOLERANCE,
-    _arm_from_chain,
-    _check_xml,
-    _is_xml_text,
-    _Joint,
-    _read_source,
-    _tolerances,
-    _velocity_override,
+    ChainJoint,
+    arm_from_chain,
+    check_tolerances,
+    check_velocity_override,
+    check_xml,
+    is_xml_text,
+    read_source,
 )
 
 
@@ -58,9 +58,9 @@ def _model(source: object) -> Any:
     mujoco = _mujoco()
     if isinstance(source, mujoco.MjModel):
         return source
-    data, label = _read_source(source, "MJCF")
-    _check_xml(data, label, "mujoco", "MJCF")
-    is_text = isinstance(source, str) and _is_xml_text(source)
+    data, label = read_source(source, "MJCF")
+    check_xml(data, label, "mujoco", "MJCF")
+    is_text = isinstance(source, str) and is_xml_text(source)
     try:
         if is_text:
             return mujoco.MjModel.from_xml_string(source)
@@ -148,7 +148,7 @@ def _refuse_constraints(model: Any, joint_ids: list[int], bodies: list[int]) -> 
                 )
 
 
-def _chain(model: Any, base_body: str, tip: str) -> tuple[list[_Joint], np.ndarray, list[int]]:
+def _chain(model: Any, base_body: str, tip: str) -> tuple[list[ChainJoint], np.ndarray, list[int]]:
     """The chain's 7 hinges (axes and anchors at qpos = 0, base-body frame), the tip pose
     there, and the hinges' qpos addresses."""
     mujoco = _mujoco()
@@ -195,7 +195,7 @@ def _chain(model: Any, base_body: str, tip: str) -> tuple[list[_Joint], np.ndarr
         if limited and not lower < upper:  # type: ignore[operator]
             raise RobotDescriptionError("source", name, f"joint range {lower} >= {upper}")
         joints.append(
-            _Joint(
+            ChainJoint(
                 name=name,
                 axis=axis / np.linalg.norm(axis),
                 point=local(data.xanchor[j]),
@@ -257,12 +257,12 @@ def from_mjcf(
         InvalidParameterError: unknown names, no chain, not 7 hinges, bad tolerances or
             velocity limits.
     """
-    tolerances = _tolerances(length_tolerance, angle_tolerance, None)
-    override = _velocity_override(velocity_limits)
+    tolerances = check_tolerances(length_tolerance, angle_tolerance, None)
+    override = check_velocity_override(velocity_limits)
     model = _model(source)
     joints, tip_pose, _ = _chain(model, base_body, tip_site_or_body)
     label = bytes(model.names).split(b"\0", 1)[0].decode() or "MJCF arm"
-    arm = _arm_from_chain(
+    arm = arm_from_chain(
         joints,
         tip_pose,
         tolerances,
