@@ -107,6 +107,99 @@ def _rigid(value: object, parameter: str) -> np.ndarray:
     return pose
 
 
+def _rotation(value: object, parameter: str) -> np.ndarray:
+    """A (3, 3) rotation matrix, or the error."""
+    rotation = _matrix(value, parameter, (3, 3))
+    _check_rotation(rotation, parameter, value)
+    return rotation
+
+
+def _rows(matrix: np.ndarray) -> tuple[tuple[float, ...], ...]:
+    return tuple(tuple(row) for row in matrix.tolist())
+
+
+def _joint_signs(value: object) -> tuple[int, ...]:
+    """Seven entries +1 or -1 (None: all +1)."""
+    signs = _tuple7(value, "joint_signs", (1,) * _SEVEN)
+    if any(s not in (1, -1) for s in signs):
+        raise InvalidParameterError("joint_signs", value, "entries must be +1 or -1")
+    return tuple(int(s) for s in signs)
+
+
+def _joint_offsets(value: object) -> tuple[float, ...]:
+    """Seven finite offsets, rad (None: all 0)."""
+    offsets = _tuple7(value, "joint_offsets", (0.0,) * _SEVEN)
+    return tuple(check_real(o, "joint_offsets", minimum=-math.inf) for o in offsets)
+
+
+def _position_limits(value: object) -> tuple[tuple[float, float], ...] | None:
+    """Seven (lower, upper) pairs, rad, at least MIN_JOINT_RANGE apart (+-inf: none)."""
+    if value is None:
+        return None
+    limits = _real_array(value, "position_limits")
+    if (
+        limits.shape != (_SEVEN, 2)
+        or np.any(np.isnan(limits))
+        or not np.all(limits[:, 1] - limits[:, 0] >= MIN_JOINT_RANGE)
+        or np.any(np.isfinite(limits) & (np.abs(limits) > MAX_MAGNITUDE))
+    ):
+        raise InvalidParameterError(
+            "position_limits",
+            value,
+            "needs 7 (lower, upper) pairs with lower < upper, at least 1e-6 apart (rad; "
+            "+-inf for none; finite ones within +-1e100)",
+        )
+    return tuple((float(a), float(b)) for a, b in limits)
+
+
+def _velocity_limits(value: object) -> tuple[float, ...] | None:
+    """Seven rates >= MIN_RATE_LIMIT, rad/s (inf: none)."""
+    if value is None:
+        return None
+    speeds = np.asarray(_tuple7(value, "velocity_limits", ()), dtype=float)
+    if not np.all((speeds >= MIN_RATE_LIMIT) & ((speeds <= MAX_MAGNITUDE) | (speeds == np.inf))):
+        raise InvalidParameterError(
+            "velocity_limits",
+            value,
+            "entries must be >= 1e-6 rad/s (inf for none; finite ones <= 1e100)",
+        )
+    return tuple(float(v) for v in speeds)
+
+
+def _mapping_cache(arm: SRSArm) -> dict[str, np.ndarray | None]:
+    """Read-only arrays of a checked arm for the joint and frame mappings (None where the
+    mapping is the identity: skipped entirely)."""
+    identity_joints = arm.joint_signs == (1,) * _SEVEN and arm.joint_offsets == (0.0,) * _SEVEN
+    table = None if arm.position_limits is None else np.array(arm.position_limits)
+    tool = tool_offset = tool_inverse = None
+    if arm.tool_pose is not None:
+        tool = np.array(arm.tool_pose)
+        tool_inverse = np.eye(4)
+        tool_inverse[:3, :3] = tool[:3, :3].T
+        tool_inverse[:3, 3] = -tool[:3, :3].T @ tool[:3, 3]
+        # The TCP's offset from the flange in the model's flange frame (tip rotation applied).
+        tool_offset = tool[:3, 3].copy()
+        if arm.tip_rotation is not None:
+            tool_offset = np.array(arm.tip_rotation) @ tool_offset
+    maps = {
+        "signs": None if identity_joints else np.array(arm.joint_signs, dtype=float),
+        "offsets": None if identity_joints else np.array(arm.joint_offsets),
+        "base": None if arm.base_pose is None else np.array(arm.base_pose),
+        "tip": None if arm.tip_rotation is None else np.array(arm.tip_rotation),
+        "tool": tool,
+        "tool_inverse": tool_inverse,
+        "tool_offset": tool_offset,
+        "lower": None if table is None else table[:, 0].copy(),
+        "upper": None if table is None else table[:, 1].copy(),
+        "rates": None if arm.velocity_limits is None else np.array(arm.velocity_limits),
+    }
+    for key in ("lower", "upper", "rates", "tool", "tool_inverse", "tool_offset"):
+        array = maps[key]
+        if array is not None:
+            array.flags.writeable = False
+    return maps
+
+
 @dataclass(frozen=True)
 class SRSArm:
     """Immutable model of a 7-DOF S-R-S arm.
@@ -156,80 +249,19 @@ class SRSArm:
         set_(self, "d_bs", check_length(self.d_bs, "d_bs", allow_zero=True))
         for name in ("d_se", "d_ew", "d_wf"):
             set_(self, name, check_length(getattr(self, name), name))
-        signs = _tuple7(self.joint_signs, "joint_signs", (1,) * _SEVEN)
-        if any(s not in (1, -1) for s in signs):
-            raise InvalidParameterError("joint_signs", self.joint_signs, "entries must be +1 or -1")
-        set_(self, "joint_signs", tuple(int(s) for s in signs))
-        offsets = _tuple7(self.joint_offsets, "joint_offsets", (0.0,) * _SEVEN)
-        set_(
-            self,
-            "joint_offsets",
-            tuple(check_real(o, "joint_offsets", minimum=-math.inf) for o in offsets),
-        )
-        if self.position_limits is not None:
-            limits = _real_array(self.position_limits, "position_limits")
-            if (
-                limits.shape != (_SEVEN, 2)
-                or np.any(np.isnan(limits))
-                or not np.all(limits[:, 1] - limits[:, 0] >= MIN_JOINT_RANGE)
-                or np.any(np.isfinite(limits) & (np.abs(limits) > MAX_MAGNITUDE))
-            ):
-                raise InvalidParameterError(
-                    "position_limits",
-                    self.position_limits,
-                    "needs 7 (lower, upper) pairs with lower < upper, at least 1e-6 apart (rad; "
-                    "+-inf for none; finite ones within +-1e100)",
-                )
-            set_(self, "position_limits", tuple((float(a), float(b)) for a, b in limits))
-        if self.velocity_limits is not None:
-            speeds = np.asarray(_tuple7(self.velocity_limits, "velocity_limits", ()), dtype=float)
-            if not np.all(
-                (speeds >= MIN_RATE_LIMIT) & ((speeds <= MAX_MAGNITUDE) | (speeds == np.inf))
-            ):
-                raise InvalidParameterError(
-                    "velocity_limits",
-                    self.velocity_limits,
-                    "entries must be >= 1e-6 rad/s (inf for none; finite ones <= 1e100)",
-                )
-            set_(self, "velocity_limits", tuple(float(v) for v in speeds))
+        set_(self, "joint_signs", _joint_signs(self.joint_signs))
+        set_(self, "joint_offsets", _joint_offsets(self.joint_offsets))
+        set_(self, "position_limits", _position_limits(self.position_limits))
+        set_(self, "velocity_limits", _velocity_limits(self.velocity_limits))
         if self.base_pose is not None:
-            pose = _rigid(self.base_pose, "base_pose")
-            set_(self, "base_pose", tuple(tuple(row) for row in pose.tolist()))
+            set_(self, "base_pose", _rows(_rigid(self.base_pose, "base_pose")))
         if self.tip_rotation is not None:
-            rotation = _matrix(self.tip_rotation, "tip_rotation", (3, 3))
-            _check_rotation(rotation, "tip_rotation", self.tip_rotation)
-            set_(self, "tip_rotation", tuple(tuple(row) for row in rotation.tolist()))
-        tool = tool_offset = tool_inverse = None
+            set_(self, "tip_rotation", _rows(_rotation(self.tip_rotation, "tip_rotation")))
         if self.tool_pose is not None:
-            tool = _rigid(self.tool_pose, "tool_pose")
-            set_(self, "tool_pose", tuple(tuple(row) for row in tool.tolist()))
-            tool_inverse = np.eye(4)
-            tool_inverse[:3, :3] = tool[:3, :3].T
-            tool_inverse[:3, 3] = -tool[:3, :3].T @ tool[:3, 3]
-            # The TCP's offset from the flange in the model's flange frame (tip rotation applied).
-            tool_offset = tool[:3, 3].copy()
-            if self.tip_rotation is not None:
-                tool_offset = np.array(self.tip_rotation) @ tool_offset
+            set_(self, "tool_pose", _rows(_rigid(self.tool_pose, "tool_pose")))
         if not isinstance(self.name, str):
             raise InvalidParameterError("name", self.name, "must be a str")
-        # Cached arrays for the mapping (None where it is the identity: skipped entirely).
-        identity_joints = signs == (1,) * _SEVEN and offsets == (0.0,) * _SEVEN
-        table = None if self.position_limits is None else np.array(self.position_limits)
-        self._maps.update(
-            signs=None if identity_joints else np.array(self.joint_signs, dtype=float),
-            offsets=None if identity_joints else np.array(self.joint_offsets),
-            base=None if self.base_pose is None else np.array(self.base_pose),
-            tip=None if self.tip_rotation is None else np.array(self.tip_rotation),
-            tool=tool,
-            tool_inverse=tool_inverse,
-            tool_offset=tool_offset,
-            lower=None if table is None else table[:, 0].copy(),
-            upper=None if table is None else table[:, 1].copy(),
-            rates=None if self.velocity_limits is None else np.array(self.velocity_limits),
-        )
-        for key in ("lower", "upper", "rates", "tool", "tool_inverse", "tool_offset"):
-            if self._maps[key] is not None:
-                self._maps[key].flags.writeable = False
+        self._maps.update(_mapping_cache(self))
 
     @classmethod
     def paper(cls) -> SRSArm:
