@@ -58,6 +58,7 @@ import numpy as np
 
 from srsik import _kernels as compiled
 from srsik._validation import check_integer
+from srsik.exceptions import InvalidParameterError
 from srsik.method.singularity import singularity_measures
 from srsik.model.arm import SRSArm
 from srsik.model.urdf_export import export_joints, to_urdf
@@ -238,7 +239,9 @@ def sample_problems(
         q_rows.append(q)
         twist_rows.append(twist)
     if len(q_rows) < count:
-        raise ValueError(f"found {len(q_rows)} of {count} problems away from singularities")
+        raise InvalidParameterError(
+            "arm", arm.name, f"gave {len(q_rows)} of {count} problems away from singularities"
+        )
     return np.array(q_rows), np.array(twist_rows)
 
 
@@ -520,7 +523,9 @@ def build_peers(
     wanted = PEER_NAMES if names is None else tuple(names)
     unknown = sorted(set(wanted) - set(PEER_NAMES))
     if unknown:
-        raise ValueError(f"unknown peers {unknown}; choose from {PEER_NAMES}")
+        raise InvalidParameterError(
+            "peers", list(wanted), f"unknown peers {unknown}; choose from {PEER_NAMES}"
+        )
     peers: list[Peer] = []
     skipped: list[Skipped] = []
     if any(name.startswith("srsik") for name in wanted):
@@ -792,62 +797,25 @@ def run_bench(
             one column of conditions each; () skips the table.
         load_sizes: Rows of the batch-under-load table.
     """
-    if samples < 1 or repeats < 1 or rounds < 1:
-        raise ValueError("samples, repeats and rounds must be >= 1")
+    for value, parameter in ((samples, "samples"), (repeats, "repeats"), (rounds, "rounds")):
+        check_integer(value, parameter, 1, 10**9)
     arm = SRSArm.kuka_iiwa14() if arm is None else arm
     machine = machine_info()
     q, twists = sample_problems(arm, samples, seed)
-    configurations = [np.ascontiguousarray(row) for row in q]
-    twist_rows = [np.ascontiguousarray(row) for row in twists]
-    problems = list(zip(configurations, twist_rows, strict=True))
     # The batch runs first, before any peer is imported: some peers leave worker threads (BLAS
     # pools, solvers) that compete with numba's threads for the cores long after they return.
     batch_throughputs: list[tuple[str, int, float]] = []
+    batch_loads: tuple[BatchLoadResult, ...] = ()
     if not skip_batch:
         runs: list[tuple[str, int]] = [("srsik compiled", int(n)) for n in batch_sizes]
         if numpy_batch_size:
             runs.append(("srsik numpy reference", int(numpy_batch_size)))
-        for label, count in runs:
-            backend = "numpy" if "numpy" in label else "compiled"
-            solver = SingularityConsistentSolver(arm, backend=backend)
-            rows = np.resize(np.arange(samples), count)
-            throughput = _batch_throughput(
-                solver, q[rows], twists[rows], batch_runs if backend == "compiled" else 1
-            )
-            batch_throughputs.append((label, count, throughput))
-    batch_loads: tuple[BatchLoadResult, ...] = ()
-    if not skip_batch and busy:
-        batch_loads = batch_under_load(arm, sizes=load_sizes, busy=busy, seed=seed)
+        batch_throughputs = _batch_throughputs(arm, q, twists, runs, batch_runs)
+        if busy:
+            batch_loads = batch_under_load(arm, sizes=load_sizes, busy=busy, seed=seed)
     built, skipped = build_peers(arm, peers)
-    residuals = {}
-    for peer in built:
-        residuals[peer.key] = math.nan
-        if peer.rates is not None:
-            residuals[peer.key] = max(
-                relative_residual(arm, row, twist, np.asarray(peer.rates(row, twist), float))
-                for row, twist in problems
-            )
-        else:
-            for row, twist in problems:
-                peer.step(row, twist)  # warm-up
-    best = {peer.key: np.full(samples, np.inf) for peer in built}
-    for _ in range(rounds):
-        for peer in built:
-            per_call = _time_per_call(peer.step, configurations, twist_rows, repeats)
-            np.minimum(best[peer.key], per_call, out=best[peer.key])
-    reference = float(np.median(best[REFERENCE])) if REFERENCE in best else math.nan
-    steps = tuple(
-        StepResult(
-            name=peer.key,
-            label=peer.label,
-            median_us=float(np.median(best[peer.key])),
-            p90_us=float(np.percentile(best[peer.key], 90)),
-            ratio=float(np.median(best[peer.key])) / reference,
-            residual=residuals[peer.key],
-            includes=peer.includes,
-        )
-        for peer in built
-    )
+    steps = _time_steps(arm, built, q, twists, repeats, rounds)
+    reference = next((row.median_us for row in steps if row.name == REFERENCE), math.nan)
     batches: list[BatchResult] = []
     notes: list[str] = []
     if not skip_batch:
@@ -870,6 +838,71 @@ def run_bench(
         batch_loads=batch_loads,
         skipped=tuple(skipped),
         notes=tuple(notes),
+    )
+
+
+def _batch_throughputs(
+    arm: SRSArm,
+    q: np.ndarray,
+    twists: np.ndarray,
+    runs: Sequence[tuple[str, int]],
+    batch_runs: int,
+) -> list[tuple[str, int, float]]:
+    """(label, rows, steps/s) of ``solve_batch`` for each (label, rows) run: the problems
+    ``q`` (n, 7) and ``twists`` (n, 6) repeated to the rows; the fastest of ``batch_runs``
+    calls for the compiled backend, one call for the numpy reference."""
+    found = []
+    for label, count in runs:
+        backend = "numpy" if "numpy" in label else "compiled"
+        solver = SingularityConsistentSolver(arm, backend=backend)
+        rows = np.resize(np.arange(len(q)), count)
+        throughput = _batch_throughput(
+            solver, q[rows], twists[rows], batch_runs if backend == "compiled" else 1
+        )
+        found.append((label, count, throughput))
+    return found
+
+
+def _time_steps(
+    arm: SRSArm,
+    built: Sequence[Peer],
+    q: np.ndarray,
+    twists: np.ndarray,
+    repeats: int,
+    rounds: int,
+) -> tuple[StepResult, ...]:
+    """Each peer's row: a warm-up over the problems that measures its residual, then the best
+    of ``rounds`` interleaved rounds of ``repeats`` calls per problem (microseconds)."""
+    configurations = [np.ascontiguousarray(row) for row in q]
+    twist_rows = [np.ascontiguousarray(row) for row in twists]
+    residuals = {}
+    for peer in built:
+        residuals[peer.key] = math.nan
+        if peer.rates is not None:
+            residuals[peer.key] = max(
+                relative_residual(arm, row, twist, np.asarray(peer.rates(row, twist), float))
+                for row, twist in zip(configurations, twist_rows, strict=True)
+            )
+        else:
+            for row, twist in zip(configurations, twist_rows, strict=True):
+                peer.step(row, twist)  # warm-up
+    best = {peer.key: np.full(len(q), np.inf) for peer in built}
+    for _ in range(rounds):
+        for peer in built:
+            per_call = _time_per_call(peer.step, configurations, twist_rows, repeats)
+            np.minimum(best[peer.key], per_call, out=best[peer.key])
+    reference = float(np.median(best[REFERENCE])) if REFERENCE in best else math.nan
+    return tuple(
+        StepResult(
+            name=peer.key,
+            label=peer.label,
+            median_us=float(np.median(best[peer.key])),
+            p90_us=float(np.percentile(best[peer.key], 90)),
+            ratio=float(np.median(best[peer.key])) / reference,
+            residual=residuals[peer.key],
+            includes=peer.includes,
+        )
+        for peer in built
     )
 
 

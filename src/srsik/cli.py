@@ -8,12 +8,14 @@ import sys
 import time
 from pathlib import Path
 
+from srsik._validation import check_integer
 from srsik.bench import PEER_NAMES  # numpy and srsik only: the peers load when a bench runs
 from srsik.exceptions import SrsikError
 from srsik.solvers.selfcheck import format_results, run_selfcheck
 
 
 def _cmd_selfcheck(args: argparse.Namespace) -> int:
+    check_integer(args.samples, "samples", 1, 10**7)  # no samples would pass every check
     results = run_selfcheck(samples=args.samples, seed=args.seed)
     print(format_results(results))
     return 0 if all(r.passed for r in results) else 1
@@ -39,13 +41,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from srsik.reproduce.report import write_report  # imports matplotlib: only when needed
 
     started = time.perf_counter()
-    try:
-        report = write_report(
-            args.out, dt=args.dt, method=args.method, jobs=args.jobs, gif=not args.no_gif
-        )
-    except SrsikError as error:
-        print(f"srsik reproduce: {error}", file=sys.stderr)
-        return 2
+    report = write_report(
+        args.out, dt=args.dt, method=args.method, jobs=args.jobs, gif=not args.no_gif
+    )
     metrics = json.loads((report.parent / "metrics.json").read_text())
     for key, experiment in metrics["experiments"].items():
         print(f"Experiment {key}: {experiment['title']}")
@@ -106,8 +104,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run a command; a bad argument is reported on stderr with exit status 2 (as argparse
+    does), a failed check with 1."""
     args = build_parser().parse_args(argv)
-    return int(args.func(args))
+    try:
+        return int(args.func(args))
+    except SrsikError as error:
+        print(f"srsik {args.command}: {error}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

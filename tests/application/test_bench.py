@@ -159,8 +159,14 @@ def test_importing_srsik_and_its_cli_imports_no_peer():
 
 
 def test_unknown_peers_are_refused():
-    with pytest.raises(ValueError, match="unknown peers"):
+    with pytest.raises(srsik.exceptions.InvalidParameterError, match="unknown peers"):
         bench.build_peers(ARM, ["nope"])
+
+
+@pytest.mark.parametrize("parameter", ["samples", "repeats", "rounds"])
+def test_the_run_counts_are_checked(parameter):
+    with pytest.raises(srsik.exceptions.InvalidParameterError, match=rf"{parameter}=0: must be"):
+        bench.run_bench(ARM, **{parameter: 0})
 
 
 def test_the_batch_under_load_table(monkeypatch):

@@ -1,9 +1,12 @@
-"""The command line: ``srsik reproduce`` writes its report, ``srsik selfcheck`` passes."""
+"""The command line: ``srsik reproduce`` writes its report, ``srsik selfcheck`` passes, a bad
+argument is a message and exit status 2, not a traceback."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
+
+import pytest
 
 from srsik.cli import main
 from srsik.solvers.selfcheck import run_selfcheck
@@ -35,3 +38,17 @@ def test_module_entry_point():
     )
     assert done.returncode == 0, done.stderr
     assert "| check |" in done.stdout
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["bench", "--samples", "0", "--skip-batch"], "srsik bench: samples=0"),
+        (["bench", "--rounds", "-1", "--skip-batch"], "srsik bench: rounds=-1"),
+        (["selfcheck", "--samples", "0"], "srsik selfcheck: samples=0"),
+    ],
+)
+def test_a_bad_argument_is_a_message_and_status_2(argv, message, capsys):
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert message in captured.err and "Traceback" not in captured.err
