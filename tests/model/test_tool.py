@@ -19,7 +19,6 @@ from srsik.exceptions import InvalidParameterError, ToolOffsetWarning
 from srsik.model.rotations import exp_so3, log_so3
 from srsik.motion.following import PathFollower
 from srsik.paths.flange import StraightPath, WristPath
-from srsik.reproduce import cases as following_cases
 
 #: 0.1 m along x and 0.15 m along z of the flange, turned: a torch-like tool.
 TOOL = _rigid(0.9, [1.0, -2.0, 0.5], [0.1, 0.0, 0.15])
@@ -297,6 +296,27 @@ def _pose_ik(arm: srsik.SRSArm, target: np.ndarray, q: np.ndarray) -> np.ndarray
     raise AssertionError("no inverse kinematics")  # pragma: no cover
 
 
+def _unit(vector) -> np.ndarray:
+    vector = np.asarray(vector, dtype=float)
+    return vector / np.linalg.norm(vector)
+
+
+def _farthest(arm: srsik.SRSArm, wrist: WristPath, s_end: float) -> np.ndarray:
+    """The wrist path's point farthest from the shoulder over s in [0, s_end]: a grid, then a
+    bounded scalar search around its best point."""
+    from scipy.optimize import minimize_scalar
+
+    grid = np.linspace(0.0, s_end, 2001)
+    k = int(np.argmax(np.linalg.norm(wrist(grid) - arm.shoulder, axis=1)))
+    found = minimize_scalar(
+        lambda s: -float(np.linalg.norm(wrist(np.array([s]))[0] - arm.shoulder)),
+        bounds=(grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]),
+        method="bounded",
+        options={"xatol": 1e-12},
+    )
+    return wrist(np.array([found.x]))[0]
+
+
 def _tangent_tcp_line(arm: srsik.SRSArm) -> tuple[StraightPath, np.ndarray]:
     """A straight TCP segment, 0.3 m, the tool turning at 5 rad/m, whose wrist path touches the
     outer boundary from inside at its middle.
@@ -305,14 +325,14 @@ def _tangent_tcp_line(arm: srsik.SRSArm) -> tuple[StraightPath, np.ndarray]:
     (lever l = p_tcp - w with l . u < 0). The tool turns about a, the unit part of l normal to
     u, while the TCP moves along d = u x a: then (w - p_S) . w' = 0 there, and the distance
     has a maximum if |w'|^2 + r kappa^2 (l . u) < 0 (here 2 < 5.5 per m^2). The segment is
-    shifted radially until that maximum is on the boundary (as following_cases does)."""
-    u = following_cases.unit([0.6, 0.3, 0.74])
+    shifted radially until that maximum is on the boundary."""
+    u = _unit([0.6, 0.3, 0.74])
     wrist = arm.shoulder + 0.98 * arm.outer_reach * u
-    q_mid = following_cases.start_configuration(arm, wrist, 1, (0.4, 2.3, 0.5))
+    q_mid = np.concatenate([arm.wrist_position_ik(wrist, 1), (0.4, 2.3, 0.5)])
     middle = arm.fk(q_mid)
     lever = middle[:3, 3] - wrist
     assert lever @ u < -0.2
-    a = following_cases.perpendicular_unit(lever, u)
+    a = _unit(lever - (lever @ u) * u)
     d = np.cross(u, a)
     kappa, half = 5.0, 0.15
 
@@ -326,7 +346,7 @@ def _tangent_tcp_line(arm: srsik.SRSArm) -> tuple[StraightPath, np.ndarray]:
     for _ in range(20):
         path = StraightPath(pose(-half, shift), pose(half, shift))
         q0 = _pose_ik(arm, path.start, q0)
-        farthest = following_cases._farthest(arm, WristPath(arm, path), 0.0, path.s_end)
+        farthest = _farthest(arm, WristPath(arm, path), path.s_end)
         radial = farthest - arm.shoulder
         step = arm.outer_reach - float(np.linalg.norm(radial))
         shift = shift + step * radial / np.linalg.norm(radial)
