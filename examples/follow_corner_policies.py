@@ -1,10 +1,11 @@
 """A flange path whose wrist path reaches the outer boundary at a corner, under each policy.
 
 Two straight flange segments (orientation held) take the wrist centre of the paper's arm out to
-the sphere r_s = d3 + d5 and back inside (:func:`srsik.reproduce.cases.corner_path`): at the
-corner the wrist arrives with a radial speed and leaves inward, a *turning* contact. It is
-degenerate like a path leaving the workspace, since the stretched arm (S4 = 0) cannot move the
-wrist radially, so the singularity-consistent scale b falls to 0 there, and
+the sphere r_s = d3 + d5 and back inside (:func:`corner_path`, a :class:`srsik.CompositePath`
+of two :class:`srsik.StraightPath`): at the corner the wrist arrives with a radial speed and
+leaves inward, a *turning* contact. It is degenerate like a path leaving the workspace, since
+the stretched arm (S4 = 0) cannot move the wrist radially, so the singularity-consistent scale
+b falls to 0 there, and
 :class:`srsik.PathFollower`'s ``at_boundary`` decides:
 
 * ``"reflect"`` (the paper's behaviour): b turns negative and s runs back to the start of the
@@ -23,12 +24,84 @@ Run:  python examples/follow_corner_policies.py
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
+import numpy as np
+
 import srsik
-from srsik.reproduce import cases as following_cases
 
 POLICIES = ("reflect", "hold", "pass")
+#: Robot joints 5-7 at the start (rad): away from the wrist singularity S6 = 0.
+WRIST_JOINTS = (math.radians(40.0), math.radians(50.0), math.radians(10.0))
+
+
+def unit(vector) -> np.ndarray:
+    vector = np.asarray(vector, dtype=float)
+    return vector / np.linalg.norm(vector)
+
+
+def held_pose(start: np.ndarray, wrist_start: np.ndarray, wrist_point: np.ndarray) -> np.ndarray:
+    """The flange pose (4, 4) with the start orientation whose wrist centre is ``wrist_point``:
+    with the orientation held, the flange path is the wrist path moved by the tool offset."""
+    pose = start.copy()
+    pose[:3, 3] = wrist_point + (start[:3, 3] - wrist_start)
+    return pose
+
+
+def corner_path(
+    arm: srsik.SRSArm,
+    direction,
+    side,
+    *,
+    depth: float = 0.25,
+    width_in: float = 0.1,
+    width_out: float = 0.15,
+    elbow_sign: int = 1,
+) -> tuple[srsik.CompositePath, np.ndarray]:
+    """Two straight flange segments whose wrist path runs out to the outer boundary at
+    p_S + (d3 + d5) ``direction`` (a corner there, arriving with a radial speed: a turning
+    contact) and back inside: from ``depth`` m in and ``width_in`` m along ``side`` to
+    ``depth`` m in and ``width_out`` m the other way. Returns (path, q0): q0 (7,) rad."""
+    u = unit(direction)
+    side = np.asarray(side, dtype=float)
+    t = unit(side - (side @ u) * u)
+    corner = arm.shoulder + arm.outer_reach * u
+    wrist_start = corner - depth * u + width_in * t
+    wrist_end = corner - depth * u - width_out * t
+    q0 = np.concatenate([arm.wrist_position_ik(wrist_start, elbow_sign), WRIST_JOINTS])
+    start = arm.fk(q0)
+    middle = held_pose(start, wrist_start, corner)
+    end = held_pose(start, wrist_start, wrist_end)
+    segments = [srsik.StraightPath(start, middle), srsik.StraightPath(middle, end)]
+    return srsik.CompositePath(segments), q0
+
+
+def save_figure(
+    runs: dict[str, srsik.FollowRun], arm: srsik.SRSArm, path: str | Path, title: str
+) -> Path:
+    """s, the applied scale b, S4 and the shoulder-wrist distance over time, with matplotlib."""
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(10, 7), layout="constrained")
+    axes = figure.subplots(2, 2, sharex=True).ravel()
+    for name, run in runs.items():
+        distance = np.linalg.norm(arm.wrist_center_batch(run.q) - arm.shoulder, axis=1)
+        for ax, values in zip(axes, (run.s, run.scale, run.elbow_index, distance), strict=True):
+            ax.plot(run.time, values, label=name)
+    for reach in (arm.outer_reach, arm.inner_reach):
+        axes[3].axhline(reach, color="k", linestyle="--", linewidth=0.6)
+    for ax, label in zip(
+        axes, ("path parameter s (m)", "scale b", "elbow index S4", "|w - p_S| (m)"), strict=True
+    ):
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8)
+    for ax in axes[2:]:
+        ax.set_xlabel("time (s)")
+    figure.suptitle(title)
+    figure.savefig(path, dpi=110)
+    return Path(path)
 
 
 def main(
@@ -40,9 +113,7 @@ def main(
     arm = srsik.SRSArm.paper()
     # The corner is at p_S + (d3 + d5) u; the wrist starts 0.25 m in and 0.1 m to one side
     # (along +z) and ends 0.25 m in and 0.15 m to the other.
-    path, q0 = following_cases.corner_path(
-        arm, direction=[0.6, 0.3, 0.74], side=[0.0, 0.0, 1.0], depth=0.25
-    )
+    path, q0 = corner_path(arm, direction=[0.6, 0.3, 0.74], side=[0.0, 0.0, 1.0], depth=0.25)
     print(f"corner path: two segments, {path.s_end:.4f} m, the corner at s = {path.corners[0]:.4f}")
     followers = {
         policy: srsik.PathFollower(
@@ -52,19 +123,16 @@ def main(
     }
     for contact in followers["reflect"].contacts:
         print(f"contact: {contact.kind} ({contact.boundary} boundary) at s = {contact.s:.4f} m")
-    runs, contacts = {}, {}
+    runs = {}
     for policy, follower in followers.items():
         run = follower.run(q0, duration, dt)
-        runs[policy], contacts[policy] = run, follower.contacts
+        runs[policy] = run
 
         print(f"at_boundary={policy!r}: (path end {path.s_end:.4f} m)")
         print(run.summary(indent="  "))
     if figure is not None:
-        from srsik.reproduce import plots
-
         title = "Corner on the outer boundary (turning contact): reflect, hold, pass"
-        drawing = plots.following_figure(runs, arm, contacts, title=title)
-        print(f"figure written to {plots.save_figure(drawing, figure)}")
+        print(f"figure written to {save_figure(runs, arm, figure, title)}")
     return runs
 
 

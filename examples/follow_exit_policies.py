@@ -1,9 +1,10 @@
-"""A straight flange line whose wrist line leaves the workspace, under each policy (issue 6).
+"""A straight flange line whose wrist line leaves the workspace, under each policy .
 
-The wrist line (:func:`srsik.reproduce.cases.exit_line`) starts 0.2 m inside the outer
-boundary r_s = d3 + d5 of the paper's arm and runs radially out to 0.2 m beyond it: a
-*transversal* contact at s = 0.2 m, where the arm is stretched (S4 = 0) and the rest of the path
-is out of reach. The singularity-consistent scale b falls to 0 there and
+The wrist line (:func:`exit_line`, a :class:`srsik.StraightPath` of the flange with its
+orientation held) starts 0.2 m inside the outer boundary r_s = d3 + d5 of the paper's arm and
+runs radially out to 0.2 m beyond it: a *transversal* contact at s = 0.2 m, where the arm is
+stretched (S4 = 0) and the rest of the path is out of reach. The singularity-consistent scale
+b falls to 0 there and
 :class:`srsik.PathFollower`'s ``at_boundary`` decides:
 
 * ``"reflect"`` (the paper's behaviour): b turns negative and s runs back to the start of the
@@ -22,12 +23,75 @@ Run:  python examples/follow_exit_policies.py
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
+import numpy as np
+
 import srsik
-from srsik.reproduce import cases as following_cases
 
 POLICIES = ("reflect", "hold", "pass")
+#: Robot joints 5-7 at the start (rad): away from the wrist singularity S6 = 0.
+WRIST_JOINTS = (math.radians(40.0), math.radians(50.0), math.radians(10.0))
+
+
+def unit(vector) -> np.ndarray:
+    vector = np.asarray(vector, dtype=float)
+    return vector / np.linalg.norm(vector)
+
+
+def held_pose(start: np.ndarray, wrist_start: np.ndarray, wrist_point: np.ndarray) -> np.ndarray:
+    """The flange pose (4, 4) with the start orientation whose wrist centre is ``wrist_point``:
+    with the orientation held, the flange path is the wrist path moved by the tool offset."""
+    pose = start.copy()
+    pose[:3, 3] = wrist_point + (start[:3, 3] - wrist_start)
+    return pose
+
+
+def exit_line(
+    arm: srsik.SRSArm,
+    direction,
+    *,
+    depth: float = 0.2,
+    beyond: float = 0.2,
+    elbow_sign: int = 1,
+) -> tuple[srsik.StraightPath, np.ndarray]:
+    """A straight flange line whose wrist line leaves the workspace: it starts ``depth`` m
+    inside the outer boundary along -``direction`` and would end ``beyond`` m outside (a
+    transversal contact at s = depth). Returns (path, q0): q0 (7,) rad on the path's start."""
+    u = unit(direction)
+    wrist_start = arm.shoulder + (arm.outer_reach - depth) * u
+    q0 = np.concatenate([arm.wrist_position_ik(wrist_start, elbow_sign), WRIST_JOINTS])
+    start = arm.fk(q0)
+    end = held_pose(start, wrist_start, wrist_start + (depth + beyond) * u)
+    return srsik.StraightPath(start, end), q0
+
+
+def save_figure(
+    runs: dict[str, srsik.FollowRun], arm: srsik.SRSArm, path: str | Path, title: str
+) -> Path:
+    """s, the applied scale b, S4 and the shoulder-wrist distance over time, with matplotlib."""
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(10, 7), layout="constrained")
+    axes = figure.subplots(2, 2, sharex=True).ravel()
+    for name, run in runs.items():
+        distance = np.linalg.norm(arm.wrist_center_batch(run.q) - arm.shoulder, axis=1)
+        for ax, values in zip(axes, (run.s, run.scale, run.elbow_index, distance), strict=True):
+            ax.plot(run.time, values, label=name)
+    for reach in (arm.outer_reach, arm.inner_reach):
+        axes[3].axhline(reach, color="k", linestyle="--", linewidth=0.6)
+    for ax, label in zip(
+        axes, ("path parameter s (m)", "scale b", "elbow index S4", "|w - p_S| (m)"), strict=True
+    ):
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8)
+    for ax in axes[2:]:
+        ax.set_xlabel("time (s)")
+    figure.suptitle(title)
+    figure.savefig(path, dpi=110)
+    return Path(path)
 
 
 def main(
@@ -37,7 +101,7 @@ def main(
     figure: str | Path | None = None,
 ) -> dict[str, srsik.FollowRun]:
     arm = srsik.SRSArm.paper()
-    path, q0 = following_cases.exit_line(arm, direction=[0.5, -0.6, 0.6], depth=0.2, beyond=0.2)
+    path, q0 = exit_line(arm, direction=[0.5, -0.6, 0.6], depth=0.2, beyond=0.2)
     print(f"exit line: {path.s_end:.4f} m, radially out of the workspace")
     followers = {
         policy: srsik.PathFollower(
@@ -47,19 +111,16 @@ def main(
     }
     for contact in followers["reflect"].contacts:
         print(f"contact: {contact.kind} ({contact.boundary} boundary) at s = {contact.s:.4f} m")
-    runs, contacts = {}, {}
+    runs = {}
     for policy, follower in followers.items():
         run = follower.run(q0, duration, dt)
-        runs[policy], contacts[policy] = run, follower.contacts
+        runs[policy] = run
 
         print(f"at_boundary={policy!r}: (path end {path.s_end:.4f} m)")
         print(run.summary(indent="  "))
     if figure is not None:
-        from srsik.reproduce import plots
-
         title = "Line leaving the workspace (transversal contact): reflect, hold, pass"
-        drawing = plots.following_figure(runs, arm, contacts, title=title)
-        print(f"figure written to {plots.save_figure(drawing, figure)}")
+        print(f"figure written to {save_figure(runs, arm, figure, title)}")
     return runs
 
 

@@ -1,4 +1,4 @@
-"""Follow a straight flange line whose wrist line touches the inner workspace boundary (issue 6).
+"""Follow a straight flange line whose wrist line touches the inner workspace boundary.
 
 The wrist centre of the paper's arm reaches the shell |d3 - d5| <= r_s <= d3 + d5 around the
 shoulder (0.05 to 0.95 m). Along a straight line the squared distance from the shoulder is a
@@ -21,19 +21,85 @@ Run:  python examples/follow_inner_tangent_line.py
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 
 import srsik
-from srsik.reproduce import cases as following_cases
+
+#: Robot joints 5-7 at the start (rad): away from the wrist singularity S6 = 0.
+WRIST_JOINTS = (math.radians(40.0), math.radians(50.0), math.radians(10.0))
+
+
+def unit(vector) -> np.ndarray:
+    vector = np.asarray(vector, dtype=float)
+    return vector / np.linalg.norm(vector)
+
+
+def held_pose(start: np.ndarray, wrist_start: np.ndarray, wrist_point: np.ndarray) -> np.ndarray:
+    """The flange pose (4, 4) with the start orientation whose wrist centre is ``wrist_point``:
+    with the orientation held, the flange path is the wrist path moved by the tool offset."""
+    pose = start.copy()
+    pose[:3, 3] = wrist_point + (start[:3, 3] - wrist_start)
+    return pose
+
+
+def inner_tangent_line(
+    arm: srsik.SRSArm,
+    direction,
+    tangent,
+    *,
+    before: float = 0.25,
+    after: float = 0.25,
+    elbow_sign: int = 1,
+) -> tuple[srsik.StraightPath, np.ndarray]:
+    """A straight flange line (orientation held) whose wrist line touches the inner boundary
+    r_s = |d3 - d5| at p_S + |d3 - d5| ``direction`` along ``tangent``, ``before`` m up to the
+    contact and ``after`` m beyond. Returns (path, q0): q0 (7,) rad at the path's start."""
+    u = unit(direction)
+    tangent = np.asarray(tangent, dtype=float)
+    t = unit(tangent - (tangent @ u) * u)
+    contact = arm.shoulder + arm.inner_reach * u
+    wrist_start = contact - before * t
+    q0 = np.concatenate([arm.wrist_position_ik(wrist_start, elbow_sign), WRIST_JOINTS])
+    start = arm.fk(q0)
+    end = held_pose(start, wrist_start, contact + after * t)
+    return srsik.StraightPath(start, end), q0
+
+
+def save_figure(
+    runs: dict[str, srsik.FollowRun], arm: srsik.SRSArm, path: str | Path, title: str
+) -> Path:
+    """s, the applied scale b, S4 and the shoulder-wrist distance over time, with matplotlib."""
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(10, 7), layout="constrained")
+    axes = figure.subplots(2, 2, sharex=True).ravel()
+    for name, run in runs.items():
+        distance = np.linalg.norm(arm.wrist_center_batch(run.q) - arm.shoulder, axis=1)
+        for ax, values in zip(axes, (run.s, run.scale, run.elbow_index, distance), strict=True):
+            ax.plot(run.time, values, label=name)
+    for reach in (arm.outer_reach, arm.inner_reach):
+        axes[3].axhline(reach, color="k", linestyle="--", linewidth=0.6)
+    for ax, label in zip(
+        axes, ("path parameter s (m)", "scale b", "elbow index S4", "|w - p_S| (m)"), strict=True
+    ):
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8)
+    for ax in axes[2:]:
+        ax.set_xlabel("time (s)")
+    figure.suptitle(title)
+    figure.savefig(path, dpi=110)
+    return Path(path)
 
 
 def main(speed: float = 0.1, dt: float = 2e-3, figure: str | Path | None = None) -> srsik.FollowRun:
     arm = srsik.SRSArm.paper()
     # The wrist line touches the inner sphere at p_S + |d3 - d5| u along the given tangent,
     # 0.25 m before the contact and 0.25 m beyond; the flange orientation is held.
-    path, q0 = following_cases.inner_tangent_line(
+    path, q0 = inner_tangent_line(
         arm, direction=[0.8, -0.5, 0.1], tangent=[0.4, 0.7, -0.3], before=0.25, after=0.25
     )
     follower = srsik.PathFollower(srsik.SingularityConsistentSolver(arm), path, speed)
@@ -58,12 +124,8 @@ def main(speed: float = 0.1, dt: float = 2e-3, figure: str | Path | None = None)
     )
     print(f"largest joint rate: {np.abs(run.qdot).max():.3f} rad/s")
     if figure is not None:
-        from srsik.reproduce import plots
-
-        name = f"{speed} m/s"
         title = "Straight wrist line tangent to the inner boundary (folded arm)"
-        drawing = plots.following_figure({name: run}, arm, {name: follower.contacts}, title=title)
-        print(f"figure written to {plots.save_figure(drawing, figure)}")
+        print(f"figure written to {save_figure({f'{speed} m/s': run}, arm, figure, title)}")
     return run
 
 

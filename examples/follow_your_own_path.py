@@ -1,4 +1,4 @@
-"""Follow your own flange path: a straight segment, then an arc, on a KUKA iiwa 14 (issue 6).
+"""Follow your own flange path: a straight segment, then an arc, on a KUKA iiwa 14.
 
 Build the path from poses (4, 4) in the base frame: :class:`srsik.StraightPath` from a start
 pose to an end pose (the tool turning at a constant rate between them), then

@@ -1,10 +1,12 @@
-"""Flange paths that meet the elbow boundary, built for :class:`srsik.PathFollower` (issue 6).
+"""Flange paths that meet the elbow boundary, built for :class:`srsik.PathFollower`.
 
-Used by the report of ``srsik reproduce`` (section "Path following beyond the paper"), by
-``examples/`` and by the tests. Each builder constructs the *wrist* path it wants (tangent to a
-boundary, reaching it at a corner, leaving the workspace) and returns the flange path that has
-it, with a start configuration on the path: the flange orientation is held (or, for the
-spline, interpolated), so the flange path is the wrist path plus the tool offset.
+The cases of the report of ``srsik reproduce`` (section "Path following beyond the paper"),
+built with the library's public API only. Each builder constructs the *wrist* path it wants
+(tangent to a boundary, reaching it at a corner, leaving the workspace) and returns the flange
+path that has it, with a start configuration on the path: the flange orientation is held (or,
+for the spline, interpolated), so the flange path is the wrist path plus the tool offset.
+The ``follow_*`` scripts in ``examples/`` build the same paths on their own (a user copies
+them); ``tests/reproduce/test_cases.py`` checks that they are the report's.
 """
 
 from __future__ import annotations
@@ -15,18 +17,19 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik.model.arm import SRSArm
-from srsik.model.rotations import exp_so3
-from srsik.motion.following import POLICIES, FollowRun, PathFollower
-from srsik.paths.flange import (
+from srsik import (
     ArcPath,
     CompositePath,
-    FlangePath,
+    FollowRun,
+    PathFollower,
+    SingularityConsistentSolver,
     SplinePath,
+    SRSArm,
     StraightPath,
-    WristPath,
 )
-from srsik.solvers.singularity_consistent import SingularityConsistentSolver
+from srsik.model.rotations import exp_so3
+from srsik.motion.following import POLICIES
+from srsik.paths import FlangePath, WristPath
 
 #: Robot joints 5-7 at the start of the cases (rad): away from the wrist singularity S6 = 0.
 WRIST_JOINTS = (math.radians(40.0), math.radians(50.0), math.radians(10.0))
