@@ -85,7 +85,7 @@ def test_bad_arguments_are_reported_before_any_work(tmp_path, capsys):
 
 
 def test_the_report_has_the_path_following_section(report_folder):
-    """Issue 6: every group's figure, the metrics of every case, and the text's numbers."""
+    """Every group's figure, the metrics of every case, and the text's numbers."""
     metrics = json.loads((report_folder / "metrics.json").read_text())
     following = metrics["path_following"]
     assert set(following) == {

@@ -140,7 +140,8 @@ def test_b_path_factor_follows_the_circle_tangentially_at_full_speed(b_runs):
 
 
 def test_b_sc_rule_cuts_the_circle(b_runs):
-    """ERRATA 10: with b_z active the wrist falls behind and cuts the circle by centimetres."""
+    """With b_z active the wrist falls behind and cuts the circle by centimetres
+    (docs/derivation.md, section 10)."""
     experiment, runs = b_runs
     run = runs["srsik SC (positioning, n=2)"]
     deviation = metrics.wrist_path_deviation(run, experiment.command)
@@ -164,7 +165,8 @@ def test_evaluate_reports_plain_json_numbers(b_runs):
 
 
 class _Eq20Solver(SingularityConsistentSolver):
-    """Eq. (23) with eq. (20)'s radial reference sgn(S4) p_z^des on top of b_z (ERRATA 10)."""
+    """Eq. (23) with eq. (20)'s radial reference sgn(S4) p_z^des on top of b_z
+    (docs/derivation.md, section 10)."""
 
     def solve(self, q, twist, **options):
         state = self._state(q, (7,))
@@ -176,7 +178,8 @@ class _Eq20Solver(SingularityConsistentSolver):
 
 
 def test_eq20_sign_rule_sticks_at_the_boundary():
-    """ERRATA 10: with eq. (20) the arm never passes S4 = 0; with Euler q4 chatters."""
+    """With eq. (20) the arm never passes S4 = 0; with Euler q4 chatters (docs/derivation.md,
+    section 10)."""
     experiment = experiment_a()
     solver = _Eq20Solver(experiment.arm)
     runs = {

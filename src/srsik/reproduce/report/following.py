@@ -1,4 +1,4 @@
-"""The report's section "Path following beyond the paper" (issue 6).
+"""The report's section "Path following beyond the paper".
 
 Each group of :data:`srsik.reproduce.cases.REPORT_GROUPS` is one worker task
 (:func:`run_group`): it builds the cases, runs :class:`srsik.PathFollower` on each, measures
