@@ -807,9 +807,8 @@ def run_bench(
     batch_throughputs: list[tuple[str, int, float]] = []
     batch_loads: tuple[BatchLoadResult, ...] = ()
     if not skip_batch:
-        runs: list[tuple[str, int]] = [("srsik compiled", int(n)) for n in batch_sizes]
-        if numpy_batch_size:
-            runs.append(("srsik numpy reference", int(numpy_batch_size)))
+        runs = [("srsik compiled", int(n)) for n in batch_sizes]
+        runs += [("srsik numpy reference", int(numpy_batch_size))] if numpy_batch_size else []
         batch_throughputs = _batch_throughputs(arm, q, twists, runs, batch_runs)
         if busy:
             batch_loads = batch_under_load(arm, sizes=load_sizes, busy=busy, seed=seed)

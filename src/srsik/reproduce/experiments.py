@@ -285,74 +285,100 @@ def evaluate(
     """
     results: dict[str, dict[str, Any]] = {}
     for name, trajectory in trajectories.items():
-        peaks = metrics.peak_joint_rates(trajectory)
-        crossings = metrics.crossing_times(trajectory)
-        entry: dict[str, Any] = {
-            "status": trajectory.status,
-            "message": trajectory.message,
-            "simulated_time_s": float(trajectory.time[-1]),
-            "stop_joint_rate_rad_s": trajectory.stop_joint_rate,
-            "stop_time_s": trajectory.stop_time,
-            "crossing_times_s": crossings,
-            "changes_elbow_branch": metrics.changes_elbow_branch(trajectory),
-            **_directional_entries(trajectory),
-            "peak_joint_rate_rad_s": float(peaks.max()),
-            "peak_joint_rates_rad_s": [float(x) for x in peaks],
-            "time_in_singular_region_s": metrics.time_in_singular_region(trajectory, experiment.n),
-            "scale_min": float(trajectory.scale.min()),
-            "scale_max": float(trajectory.scale.max()),
-            "inexact_samples": int((~trajectory.exact).sum()),
-            "samples": len(trajectory),
-            "initial_boundary_distance_m": float(trajectory.measures["boundary_distance"][0]),
-        }
-        entry["elbow_rate_sign_flips_per_s"] = metrics.rate_sign_flips_per_second(trajectory, 3)
-        entry["min_limit_scale"] = float(trajectory.limit_scale.min())
-        entry["time_limited_s"] = float(
-            np.diff(trajectory.time)[trajectory.limit_active[:-1]].sum()
-        )
-        arm = experiment.arm
-        if arm.max_joint_rates is not None:
-            entry["peak_rate_over_velocity_limit"] = metrics.peak_rate_over_limit(
-                trajectory, arm.max_joint_rates
-            )
-        if arm.lower_limits is not None and arm.upper_limits is not None:
-            entry["position_limit_margin_rad"] = metrics.position_limit_margin(
-                trajectory, arm.lower_limits, arm.upper_limits
-            )
-        completed = trajectory.completed
+        entry = _run_entries(experiment, trajectory)
+        entry.update(_limit_entries(experiment.arm, trajectory))
         if isinstance(experiment.command, ConstantTwist):
-            position, orientation = metrics.twist_path_deviation(trajectory, experiment.command)
-            entry["max_path_deviation_m"] = float(position.max())
-            entry["max_orientation_deviation_rad"] = float(orientation.max())
-            entry["crossing_path_parameters_s"] = metrics.crossing_path_parameters(
-                trajectory, experiment.command
-            )
-            entry["gets_through"] = bool(
-                completed
-                and crossings
-                and position.max() < PASS_TOLERANCE
-                and orientation.max() < PASS_TOLERANCE
-            )
+            entry.update(_line_entries(experiment.command, trajectory, entry["crossing_times_s"]))
         if isinstance(experiment.command, CircularWristPath):
-            path = experiment.command
-            deviation = metrics.wrist_path_deviation(trajectory, path)
-            entry["max_path_deviation_m"] = float(deviation.max())
-            entry["initial_path_deviation_m"] = float(deviation[0])
-            entry["speed_at_crossings_m_s"] = metrics.speed_at_crossings(trajectory)
-            entry["commanded_speed_m_s"] = abs(path.radius * path.gamma_rate)
-            entry["final_position_error_m"] = float(
-                np.linalg.norm(trajectory.wrist_center[-1] - path.position(path.gamma_end))
-            )
-            if path.as_twist and trajectory.flange_pose is not None:
-                # The orientation is commanded to stay as it was at the start.
-                entry["max_orientation_deviation_rad"] = float(
-                    metrics.orientation_drift(trajectory).max()
-                )
-            entry["gets_through"] = bool(
-                completed and entry["changes_elbow_branch"] and deviation.max() < PASS_TOLERANCE
+            entry.update(
+                _circle_entries(experiment.command, trajectory, entry["changes_elbow_branch"])
             )
         results[name] = entry
     return results
+
+
+def _run_entries(experiment: Experiment, trajectory: Trajectory) -> dict[str, Any]:
+    """The metrics of any run: status, crossings, directions, joint rates, scale."""
+    peaks = metrics.peak_joint_rates(trajectory)
+    return {
+        "status": trajectory.status,
+        "message": trajectory.message,
+        "simulated_time_s": float(trajectory.time[-1]),
+        "stop_joint_rate_rad_s": trajectory.stop_joint_rate,
+        "stop_time_s": trajectory.stop_time,
+        "crossing_times_s": metrics.crossing_times(trajectory),
+        "changes_elbow_branch": metrics.changes_elbow_branch(trajectory),
+        **_directional_entries(trajectory),
+        "peak_joint_rate_rad_s": float(peaks.max()),
+        "peak_joint_rates_rad_s": [float(x) for x in peaks],
+        "time_in_singular_region_s": metrics.time_in_singular_region(trajectory, experiment.n),
+        "scale_min": float(trajectory.scale.min()),
+        "scale_max": float(trajectory.scale.max()),
+        "inexact_samples": int((~trajectory.exact).sum()),
+        "samples": len(trajectory),
+        "initial_boundary_distance_m": float(trajectory.measures["boundary_distance"][0]),
+        "elbow_rate_sign_flips_per_s": metrics.rate_sign_flips_per_second(trajectory, 3),
+    }
+
+
+def _limit_entries(arm: SRSArm, trajectory: Trajectory) -> dict[str, Any]:
+    """The joint-limit metrics: the limit scale, and the margins where the arm has limits."""
+    entry: dict[str, Any] = {
+        "min_limit_scale": float(trajectory.limit_scale.min()),
+        "time_limited_s": float(np.diff(trajectory.time)[trajectory.limit_active[:-1]].sum()),
+    }
+    if arm.max_joint_rates is not None:
+        entry["peak_rate_over_velocity_limit"] = metrics.peak_rate_over_limit(
+            trajectory, arm.max_joint_rates
+        )
+    if arm.lower_limits is not None and arm.upper_limits is not None:
+        entry["position_limit_margin_rad"] = metrics.position_limit_margin(
+            trajectory, arm.lower_limits, arm.upper_limits
+        )
+    return entry
+
+
+def _line_entries(
+    command: ConstantTwist, trajectory: Trajectory, crossings: list[float]
+) -> dict[str, Any]:
+    """A constant-twist command: the deviations from its flange path, where S4 = 0 is crossed,
+    and whether the run gets through."""
+    position, orientation = metrics.twist_path_deviation(trajectory, command)
+    return {
+        "max_path_deviation_m": float(position.max()),
+        "max_orientation_deviation_rad": float(orientation.max()),
+        "crossing_path_parameters_s": metrics.crossing_path_parameters(trajectory, command),
+        "gets_through": bool(
+            trajectory.completed
+            and crossings
+            and position.max() < PASS_TOLERANCE
+            and orientation.max() < PASS_TOLERANCE
+        ),
+    }
+
+
+def _circle_entries(
+    path: CircularWristPath, trajectory: Trajectory, changes_branch: bool
+) -> dict[str, Any]:
+    """A wrist circle: the deviation from it, the speed at the crossings, the end point error,
+    the orientation drift (where commanded), and whether the run gets through."""
+    deviation = metrics.wrist_path_deviation(trajectory, path)
+    entry: dict[str, Any] = {
+        "max_path_deviation_m": float(deviation.max()),
+        "initial_path_deviation_m": float(deviation[0]),
+        "speed_at_crossings_m_s": metrics.speed_at_crossings(trajectory),
+        "commanded_speed_m_s": abs(path.radius * path.gamma_rate),
+        "final_position_error_m": float(
+            np.linalg.norm(trajectory.wrist_center[-1] - path.position(path.gamma_end))
+        ),
+    }
+    if path.as_twist and trajectory.flange_pose is not None:
+        # The orientation is commanded to stay as it was at the start.
+        entry["max_orientation_deviation_rad"] = float(metrics.orientation_drift(trajectory).max())
+    entry["gets_through"] = bool(
+        trajectory.completed and changes_branch and deviation.max() < PASS_TOLERANCE
+    )
+    return entry
 
 
 def boundary_contacts(

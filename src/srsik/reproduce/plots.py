@@ -18,8 +18,9 @@ with :func:`save_figure`.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 import matplotlib.image
@@ -397,22 +398,7 @@ def animate(
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
-    artists = []
-    for (name, trajectory), color, style in zip(
-        trajectories.items(), COLORS, LINESTYLES, strict=False
-    ):
-        (links,) = ax.plot(
-            [],
-            [],
-            [],
-            color=color,
-            marker="o",
-            linewidth=2.0,
-            linestyle=style,
-            label=_run_label(name, trajectory),
-        )
-        (trace,) = ax.plot([], [], [], color=color, linewidth=0.8)
-        artists.append((trajectory, _tip(trajectory), links, trace))
+    artists = _run_artists(ax, trajectories)
     legend = ax.legend(fontsize=7, loc="upper left")
     label = ax.set_title(title, fontsize=9)
     first = next(iter(trajectories.values()))
@@ -431,6 +417,44 @@ def animate(
         )
 
     lines = [artist for *_, links, trace in artists for artist in (links, trace)]
+    images = _blitted_frames(canvas, ax, label, legend, lines, update, frames)
+    path = Path(path)
+    _write_gif(images, path, fps)
+    return path
+
+
+def _run_artists(ax: Any, trajectories: dict[str, Trajectory]) -> list[tuple[Any, ...]]:
+    """Per run (trajectory, tip trace (N, 3), arm line, trace line), in its colour and style."""
+    artists = []
+    for (name, trajectory), color, style in zip(
+        trajectories.items(), COLORS, LINESTYLES, strict=False
+    ):
+        (links,) = ax.plot(
+            [],
+            [],
+            [],
+            color=color,
+            marker="o",
+            linewidth=2.0,
+            linestyle=style,
+            label=_run_label(name, trajectory),
+        )
+        (trace,) = ax.plot([], [], [], color=color, linewidth=0.8)
+        artists.append((trajectory, _tip(trajectory), links, trace))
+    return artists
+
+
+def _blitted_frames(
+    canvas: FigureCanvasAgg,
+    ax: Any,
+    label: Any,
+    legend: Any,
+    lines: list[Any],
+    update: Callable[[int], None],
+    frames: int,
+) -> list[Image.Image]:
+    """The frames: the static part drawn once, then per frame the lines and the title."""
+    figure = canvas.figure
     update(0)
     # Lay the figure out with the title's two lines in place. Twice: the 3D axes' extent (and
     # so the layout) depends on a previous draw, and the second layout is the settled one.
@@ -457,9 +481,7 @@ def animate(
         ax.draw_artist(label)
         canvas.restore_region(legend_box)
         images.append(_canvas_image(canvas))
-    path = Path(path)
-    _write_gif(images, path, fps)
-    return path
+    return images
 
 
 def following_figure(

@@ -303,6 +303,58 @@ def write_report(
 
     paper_experiments = [experiment_a(), experiment_b()]
     experiments = paper_experiments + [experiment_iiwa_line(), experiment_iiwa_circle()]
+    by_step = _simulate(experiments, paper_experiments, dt, method, jobs, progress)
+    simulated = time.perf_counter()
+    entries, made, checks, following = _analyse(
+        experiments,
+        by_step,
+        dt,
+        out,
+        jobs=jobs,
+        gif=gif,
+        selfcheck_samples=selfcheck_samples,
+    )
+    results: dict[str, Any] = {
+        "srsik_version": __version__,
+        "dt_s": dt,
+        "integrator": method,
+        "machine": _machine(),
+        "experiments": entries,
+        "path_following": {
+            group: {
+                "cases": result["cases"],
+                "figure": Path(result["figure"]).relative_to(out).as_posix(),
+            }
+            for group, result in following.items()
+        },
+        "selfcheck": [
+            {"check": c.name, "worst": c.worst, "bound": c.bound, "samples": c.samples}
+            for c in checks
+        ],
+        "runtime_s": {
+            "simulation": simulated - started,
+            "analysis_and_figures": time.perf_counter() - simulated,
+        },
+    }
+    (out / "metrics.json").write_text(json.dumps(results, indent=2))
+
+    document = _build_document(experiments, results, made, checks, dt, following)
+    report = out / "report.md"
+    report.write_text(document.markdown(out))
+    (out / "report.html").write_text(document.html("srsik: reproduction of section V"))
+    return report
+
+
+def _simulate(
+    experiments: list[Experiment],
+    paper_experiments: list[Experiment],
+    dt: float,
+    method: str,
+    jobs: int,
+    progress: bool,
+) -> dict[tuple[str, float], dict[str, Trajectory]]:
+    """Every solver of every experiment at ``dt`` (s), and the paper experiments' convergence
+    solvers at 2 dt; the trajectories by (experiment key, step) and solver name."""
     runs = [Run(e, s, dt, method) for e in experiments for s in e.solvers]
     runs += [Run(e, s, 2 * dt, method) for e in paper_experiments for s in _coarse_step_solvers(e)]
     finished = 0
@@ -316,49 +368,10 @@ def write_report(
     trajectories = run_all(
         runs, jobs=jobs, progress=progress and jobs == 1, on_done=report_progress
     )
-    simulated = time.perf_counter()
     by_step: dict[tuple[str, float], dict[str, Trajectory]] = {}
     for run, trajectory in zip(runs, trajectories, strict=True):
         by_step.setdefault((run.experiment.key, run.dt), {})[run.solver.name] = trajectory
-
-    results: dict[str, Any] = {
-        "srsik_version": __version__,
-        "dt_s": dt,
-        "integrator": method,
-        "machine": _machine(),
-        "experiments": {},
-    }
-    entries, made, checks, following = _analyse(
-        experiments,
-        by_step,
-        dt,
-        out,
-        jobs=jobs,
-        gif=gif,
-        selfcheck_samples=selfcheck_samples,
-    )
-    results["experiments"] = entries
-    results["path_following"] = {
-        group: {
-            "cases": result["cases"],
-            "figure": Path(result["figure"]).relative_to(out).as_posix(),
-        }
-        for group, result in following.items()
-    }
-    results["selfcheck"] = [
-        {"check": c.name, "worst": c.worst, "bound": c.bound, "samples": c.samples} for c in checks
-    ]
-    results["runtime_s"] = {
-        "simulation": simulated - started,
-        "analysis_and_figures": time.perf_counter() - simulated,
-    }
-    (out / "metrics.json").write_text(json.dumps(results, indent=2))
-
-    document = _build_document(experiments, results, made, checks, dt, following)
-    report = out / "report.md"
-    report.write_text(document.markdown(out))
-    (out / "report.html").write_text(document.html("srsik: reproduction of section V"))
-    return report
+    return by_step
 
 
 def _build_document(

@@ -131,6 +131,16 @@ def section(doc: Document, groups: dict[str, dict[str, Any]]) -> None:
     """The path-following section from :func:`run_group`'s results, in group order."""
     doc.heading(2, "Path following beyond the paper")
     first = next(iter(next(iter(groups.values()))["cases"].values()))
+    _introduction(doc, first["dt_s"])
+    cases = {key: m for g in groups.values() for key, m in g["cases"].items()}
+    _table(doc, cases)
+    _tangent_contacts(doc, cases)
+    _degenerate_contacts(doc, cases)
+    for result in groups.values():
+        doc.image(Path(result["figure"]), result["caption"])
+
+
+def _introduction(doc: Document, dt: float) -> None:
     doc.paragraph(
         "`srsik.PathFollower` follows a geometric flange path (straight segments, arcs, "
         "splines through waypoints, user callables) with a nominal speed, advancing the path "
@@ -142,28 +152,31 @@ def section(doc: Document, groups: dict[str, dict[str, Any]]) -> None:
         "24-25, replaces the SC scale around the contact, so b = 1), *transversal* (the path "
         "leaves the workspace) or *turning* (it reaches the boundary at a corner and turns "
         "back inside); at the last two `at_boundary` chooses reflect, hold or pass. Paper "
-        f"arm, RK4 at dt = {first['dt_s']:g} s; the path error is the forward kinematics of "
+        f"arm, RK4 at dt = {dt:g} s; the path error is the forward kinematics of "
         "the integrated joints against the path's pose at s (docs/derivation.md sections "
         "17-19)."
     )
+
+
+def _table(doc: Document, cases: dict[str, dict[str, Any]]) -> None:
+    """One row per case: contacts, policy, scale range, events, s, S4, errors, joint rate."""
     rows = []
-    for entry_group in groups.values():
-        for key, m in entry_group["cases"].items():
-            kinds = ", ".join(f"{c['kind']} ({c['boundary']})" for c in m["contacts"]) or "none"
-            rows.append(
-                [
-                    key.replace("_", " "),
-                    kinds,
-                    m["at_boundary"] if any(c["kind"] != "tangent" for c in m["contacts"]) else "-",
-                    f"{number(m['scale_min'])} .. {number(m['scale_max'])}",
-                    _events(m),
-                    f"{number(m['final_s_m'])} / {number(m['path_length_m'])}",
-                    f"{m['s4_start']:+.2f} -> {m['s4_end']:+.2f}",
-                    number(m["max_position_error_m"]),
-                    number(m["max_orientation_error_rad"]),
-                    number(m["max_joint_rate_rad_s"]),
-                ]
-            )
+    for key, m in cases.items():
+        kinds = ", ".join(f"{c['kind']} ({c['boundary']})" for c in m["contacts"]) or "none"
+        rows.append(
+            [
+                key.replace("_", " "),
+                kinds,
+                m["at_boundary"] if any(c["kind"] != "tangent" for c in m["contacts"]) else "-",
+                f"{number(m['scale_min'])} .. {number(m['scale_max'])}",
+                _events(m),
+                f"{number(m['final_s_m'])} / {number(m['path_length_m'])}",
+                f"{m['s4_start']:+.2f} -> {m['s4_end']:+.2f}",
+                number(m["max_position_error_m"]),
+                number(m["max_orientation_error_rad"]),
+                number(m["max_joint_rate_rad_s"]),
+            ]
+        )
     doc.table(
         [
             "case",
@@ -179,39 +192,38 @@ def section(doc: Document, groups: dict[str, dict[str, Any]]) -> None:
         ],
         rows,
     )
-    tangent = [
-        m
-        for g in groups.values()
-        for m in g["cases"].values()
-        if any(c["kind"] == "tangent" for c in m["contacts"]) and m["path_factor"]
-    ]
-    alone = [
-        (key, m)
-        for g in groups.values()
-        for key, m in g["cases"].items()
-        if any(c["kind"] == "tangent" for c in m["contacts"]) and not m["path_factor"]
-    ]
-    if tangent:
-        passed = [m for m in tangent if m["full_speed"] and m["s4_start"] * m["s4_end"] < 0.0]
-        worst = max(m["max_position_error_m"] for m in tangent)
-        doc.paragraph(
-            f"**Tangent contacts.** {len(passed)} of {len(tangent)} tangent paths are passed "
-            "with b = 1 at every sample while S4 changes sign, within "
-            f"{number(worst)} m of the path at every sample."
-            + "".join(
-                f" With the SC scale alone ({key.replace('_', ' ')}), b falls to "
-                f"{number(m['scale_min'])}: s reaches {m['final_s_m']:.5f} of the contact's "
-                f"{m['contacts'][0]['s_m']:.5f} m in {m['duration_s']:.2f} s: b ~ S4 ~ the "
-                "distance to the contact, so s approaches it exponentially and never passes "
-                f"(S4 = {number(m['s4_end'])} at the end), the stall the path factor removes."
-                for key, m in alone
-            )
+
+
+def _tangent_contacts(doc: Document, cases: dict[str, dict[str, Any]]) -> None:
+    """The tangent paths passed at full speed, and the stall of the SC scale alone."""
+    touching = {
+        key: m for key, m in cases.items() if any(c["kind"] == "tangent" for c in m["contacts"])
+    }
+    tangent = [m for m in touching.values() if m["path_factor"]]
+    alone = [(key, m) for key, m in touching.items() if not m["path_factor"]]
+    if not tangent:
+        return
+    passed = [m for m in tangent if m["full_speed"] and m["s4_start"] * m["s4_end"] < 0.0]
+    worst = max(m["max_position_error_m"] for m in tangent)
+    doc.paragraph(
+        f"**Tangent contacts.** {len(passed)} of {len(tangent)} tangent paths are passed "
+        "with b = 1 at every sample while S4 changes sign, within "
+        f"{number(worst)} m of the path at every sample."
+        + "".join(
+            f" With the SC scale alone ({key.replace('_', ' ')}), b falls to "
+            f"{number(m['scale_min'])}: s reaches {m['final_s_m']:.5f} of the contact's "
+            f"{m['contacts'][0]['s_m']:.5f} m in {m['duration_s']:.2f} s: b ~ S4 ~ the "
+            "distance to the contact, so s approaches it exponentially and never passes "
+            f"(S4 = {number(m['s4_end'])} at the end), the stall the path factor removes."
+            for key, m in alone
         )
+    )
+
+
+def _degenerate_contacts(doc: Document, cases: dict[str, dict[str, Any]]) -> None:
+    """What each policy did at a transversal or turning contact."""
     degenerate = {
-        key: m
-        for g in groups.values()
-        for key, m in g["cases"].items()
-        if any(c["kind"] != "tangent" for c in m["contacts"])
+        key: m for key, m in cases.items() if any(c["kind"] != "tangent" for c in m["contacts"])
     }
     doc.paragraph(
         "**Degenerate contacts.** Where the wrist path meets the boundary with a radial speed "
@@ -226,8 +238,6 @@ def section(doc: Document, groups: dict[str, dict[str, Any]]) -> None:
         "on, does not depend on round-off in the order the two arrive. Measured: "
         + " ".join(_policy_sentence(key, m) for key, m in degenerate.items())
     )
-    for result in groups.values():
-        doc.image(Path(result["figure"]), result["caption"])
 
 
 __all__ = ["CAPTIONS", "FOLLOW_DT", "REPORT_GROUPS", "case_metrics", "run_group", "section"]

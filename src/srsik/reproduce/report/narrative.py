@@ -517,7 +517,7 @@ def iiwa_preamble(doc: Document, experiment: Experiment) -> None:
         "orientation is commanded to stay constant in both cases; its error is measured from "
         "the forward kinematics. (The model of this arm is validated against Pinocchio on "
         "pybullet's iiwa URDF and against MuJoCo's kinematics in the test suite: "
-        "tests/test_urdf.py, tests/test_examples.py.)"
+        "tests/model/test_urdf.py, tests/model/test_mjcf.py, tests/test_examples.py.)"
     )
 
 
