@@ -815,16 +815,14 @@ def run_bench(
     built, skipped = build_peers(arm, peers)
     steps = _time_steps(arm, built, q, twists, repeats, rounds)
     reference = next((row.median_us for row in steps if row.name == REFERENCE), math.nan)
-    batches: list[BatchResult] = []
-    notes: list[str] = []
-    if not skip_batch:
-        single = 1e6 / reference if math.isfinite(reference) else math.nan
-        batches = [
-            BatchResult(label, count, throughput, throughput / single)
-            for label, count, throughput in batch_throughputs
-        ]
-        if not math.isfinite(reference):
-            notes.append("batch ratios need the srsik-compiled single-step row")
+    single = 1e6 / reference if math.isfinite(reference) else math.nan
+    batches = [
+        BatchResult(label, count, throughput, throughput / single)
+        for label, count, throughput in batch_throughputs
+    ]
+    notes = []
+    if not skip_batch and not math.isfinite(reference):
+        notes.append("batch ratios need the srsik-compiled single-step row")
     machine["load after"] = _load_average()
     return BenchReport(
         arm=arm.name,

@@ -148,12 +148,9 @@ def _refuse_constraints(model: Any, joint_ids: list[int], bodies: list[int]) -> 
                 )
 
 
-def _chain(model: Any, base_body: str, tip: str) -> tuple[list[ChainJoint], np.ndarray, list[int]]:
-    """The chain's 7 hinges (axes and anchors at qpos = 0, base-body frame), the tip pose
-    there, and the hinges' qpos addresses."""
+def _hinges(model: Any, bodies: list[int], base_body: str, tip: str) -> list[int]:
+    """Ids of the chain's joints: seven hinges, else the error."""
     mujoco = _mujoco()
-    base, tip_body, tip_site = _find(model, base_body, tip)
-    bodies = _chain_bodies(model, base, tip_body, tip)
     joint_ids = [
         j
         for b in bodies
@@ -174,6 +171,36 @@ def _chain(model: Any, base_body: str, tip: str) -> tuple[list[ChainJoint], np.n
             tip,
             f"the chain from {base_body!r} holds {len(joint_ids)} hinge joints; an S-R-S arm has 7",
         )
+    return joint_ids
+
+
+def _hinge(model: Any, data: Any, j: int, local: Any) -> ChainJoint:
+    """Hinge ``j`` at the computed kinematics ``data``; ``local`` maps world points to the
+    base body's frame."""
+    mujoco = _mujoco()
+    axis = local(data.xaxis[j], vector=True)
+    limited = bool(model.jnt_limited[j])
+    lower, upper = (float(v) for v in model.jnt_range[j]) if limited else (None, None)
+    name = _name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
+    if limited and not lower < upper:  # type: ignore[operator]
+        raise RobotDescriptionError("source", name, f"joint range {lower} >= {upper}")
+    return ChainJoint(
+        name=name,
+        axis=axis / np.linalg.norm(axis),
+        point=local(data.xanchor[j]),
+        lower=lower,
+        upper=upper,
+        velocity=None,
+    )
+
+
+def _chain(model: Any, base_body: str, tip: str) -> tuple[list[ChainJoint], np.ndarray, list[int]]:
+    """The chain's 7 hinges (axes and anchors at qpos = 0, base-body frame), the tip pose
+    there, and the hinges' qpos addresses."""
+    mujoco = _mujoco()
+    base, tip_body, tip_site = _find(model, base_body, tip)
+    bodies = _chain_bodies(model, base, tip_body, tip)
+    joint_ids = _hinges(model, bodies, base_body, tip)
     _refuse_constraints(model, joint_ids, bodies)
     data = mujoco.MjData(model)
     addresses = [int(model.jnt_qposadr[j]) for j in joint_ids]
@@ -183,27 +210,12 @@ def _chain(model: Any, base_body: str, tip: str) -> tuple[list[ChainJoint], np.n
     base_rotation = data.xmat[base].reshape(3, 3)
     base_origin = data.xpos[base]
 
-    def local(point: np.ndarray) -> np.ndarray:
+    def local(point: np.ndarray, vector: bool = False) -> np.ndarray:
+        if vector:
+            return base_rotation.T @ point
         return base_rotation.T @ (np.asarray(point, dtype=float) - base_origin)
 
-    joints = []
-    for j in joint_ids:
-        axis = base_rotation.T @ data.xaxis[j]
-        limited = bool(model.jnt_limited[j])
-        lower, upper = (float(v) for v in model.jnt_range[j]) if limited else (None, None)
-        name = _name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
-        if limited and not lower < upper:  # type: ignore[operator]
-            raise RobotDescriptionError("source", name, f"joint range {lower} >= {upper}")
-        joints.append(
-            ChainJoint(
-                name=name,
-                axis=axis / np.linalg.norm(axis),
-                point=local(data.xanchor[j]),
-                lower=lower,
-                upper=upper,
-                velocity=None,
-            )
-        )
+    joints = [_hinge(model, data, j, local) for j in joint_ids]
     tip_pose = np.eye(4)
     if tip_site is None:
         tip_pose[:3, :3] = base_rotation.T @ data.xmat[tip_body].reshape(3, 3)
