@@ -132,6 +132,7 @@ def test_the_srs_checks_and_tolerances_are_the_urdf_importers():
     with pytest.warns(IdealisationWarning) as record:
         arm = srsik.from_mjcf(shifted, BASE, SITE, length_tolerance=1e-3, angle_tolerance=1e-3)
     (report,) = [w for w in record if w.category is IdealisationWarning]
+    assert report.filename == __file__
     # MuJoCo's own kinematics of the shifted model, over other random angles.
     model = mujoco.MjModel.from_xml_string(shifted)
     data = mujoco.MjData(model)

@@ -142,6 +142,7 @@ def test_a_nearly_srs_chain_is_refused_with_the_measured_offset(reference):
             urdf, BASE, TIP, length_tolerance=1e-3, angle_tolerance=1e-3, velocity_limits=KUKA_RATES
         )
     (report,) = record
+    assert report.filename == __file__  # the warning points at the caller's line
     assert ("shoulder axes 1-3 meet in one point", pytest.approx(3e-4, rel=1e-3), "m") in (
         report.message.conditions
     )
@@ -223,6 +224,7 @@ def test_a_tool_point_off_the_last_axis_becomes_the_tool():
     with pytest.warns(ToolOffsetWarning, match="0.02 m off the last joint axis") as record:
         arm = srsik.from_urdf(urdf, "l0", "tool")
     assert record[0].message.distance == pytest.approx(0.02, rel=1e-9)
+    assert record[0].filename == __file__
     assert arm.d_wf == pytest.approx(0.1, abs=1e-12)
     assert np.linalg.norm(np.array(arm.tool_pose)[:3, 3]) == pytest.approx(0.02, rel=1e-9)
     model = pin.buildModelFromXML(urdf)
@@ -286,8 +288,9 @@ def test_lengths_and_angles_have_separate_tolerances():
 
 
 def test_the_single_tolerance_is_a_deprecated_alias():
-    with pytest.warns(DeprecationWarning, match="length_tolerance= .* angle_tolerance="):
+    with pytest.warns(DeprecationWarning, match="length_tolerance= .* angle_tolerance=") as w:
         arm = srsik.from_urdf(IIWA_URDF, BASE, TIP, tolerance=1e-6, velocity_limits=KUKA_RATES)
+    assert w[0].filename == __file__
     assert arm == srsik.from_urdf(IIWA_URDF, BASE, TIP, velocity_limits=KUKA_RATES)
 
 
@@ -296,6 +299,7 @@ def test_placeholder_velocity_limits_are_named_and_can_be_replaced():
         arm = srsik.from_urdf(IIWA_URDF, BASE, TIP)
     (report,) = record
     assert report.message.velocities == (10.0,) * 7
+    assert report.filename == __file__
     assert report.message.joints[0] == "lbr_iiwa_joint_1"
     assert "velocity_limits=" in str(report.message)
     assert arm.velocity_limits == (10.0,) * 7  # kept as written, not guessed
