@@ -76,3 +76,8 @@ def test_the_policy_groups_run_one_path():
         paths = [case.path for case in cases if case.key.startswith(group)]
         assert len(paths) == 3
         assert all(p is paths[0] for p in paths)
+
+
+def test_an_unknown_group_is_refused():
+    with pytest.raises(srsik.exceptions.InvalidParameterError, match="group='circles'"):
+        report_cases("circles")

@@ -27,6 +27,7 @@ from srsik import (
     SRSArm,
     StraightPath,
 )
+from srsik.exceptions import InvalidParameterError
 from srsik.model.rotations import exp_so3
 from srsik.motion.following import POLICIES
 from srsik.paths import FlangePath, WristPath
@@ -347,6 +348,8 @@ def report_cases(group: str | None = None, speed: float = 0.2) -> list[Following
     """The cases of the report's path-following section (paper arm), all or one group of
     :data:`REPORT_GROUPS`; nominal path speed ``speed`` m/s (half of it on the inner line,
     where the folded arm's joints turn fastest)."""
+    if group is not None and group not in REPORT_GROUPS:
+        raise InvalidParameterError("group", group, f"must be one of {list(REPORT_GROUPS)}")
     arm = SRSArm.paper()
     groups = REPORT_GROUPS if group is None else {group: REPORT_GROUPS[group]}
     return [case for build in groups.values() for case in build(arm, speed)]

@@ -32,6 +32,7 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from PIL import Image
 
+from srsik.exceptions import InvalidParameterError
 from srsik.method.scaling import region_threshold
 from srsik.model.arm import SRSArm
 from srsik.motion import metrics
@@ -177,7 +178,9 @@ def _path_deviation(trajectory: Trajectory, command: Command) -> tuple[np.ndarra
     if isinstance(command, CircularWristPath):
         deviation = metrics.wrist_path_deviation(trajectory, command)
         return deviation, "wrist distance from the circle (m)"
-    raise ValueError("no path deviation for this command")
+    raise InvalidParameterError(
+        "command", type(command).__name__, "has no path deviation (a line needs flange poses)"
+    )
 
 
 def _run_label(name: str, trajectory: Trajectory) -> str:

@@ -145,7 +145,9 @@ def _figure(
         )
     if kind == "wrist_paths":
         if not isinstance(experiment.command, CircularWristPath):
-            raise ValueError("the wrist-path figure needs a circular wrist path")
+            raise InvalidParameterError(
+                "kind", kind, "the wrist-path figure needs a circular wrist path"
+            )
         paths = plots.wrist_paths_figure(
             trajectories, experiment.command, title=f"Experiment {key}: wrist paths"
         )
@@ -163,7 +165,7 @@ def _figure(
             title=f"Experiment {key}",
         )
         return path, f"Experiment {key}: animation of every run (srsik and the baselines)."
-    raise ValueError(f"unknown figure kind {kind!r}")
+    raise InvalidParameterError("kind", kind, "is not a figure kind")
 
 
 def _measure(
