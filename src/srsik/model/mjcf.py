@@ -4,9 +4,9 @@
 MuJoCo compiles the description (defaults, ``childclass``, quaternions or Euler angles, ...)
 into an ``MjModel``; its kinematics at the zero configuration give what the URDF importer reads
 from a URDF: each joint's axis and anchor point, and the tip pose, in the base body's frame.
-The S-R-S checks, the tolerances, the derivation of the arm and the reports (idealisation,
-placeholder velocity limits) are the URDF importer's (:mod:`srsik.model.urdf`), so the two importers
-accept and refuse the same chains.
+The S-R-S checks, the tolerances, the derivation of the arm and the idealisation report are
+:mod:`srsik.model.chain`'s, shared with the URDF importer, so the two importers accept and
+refuse the same chains.
 
 The chain runs from ``base_body`` down the body tree to the tip (a site, or a body), and must
 hold exactly seven hinge joints; a slide, ball or free joint in it is refused, and so is a
@@ -32,16 +32,16 @@ from srsik.exceptions import (
     RobotDescriptionError,
 )
 from srsik.model.arm import SRSArm
-from srsik.model.urdf import (
+from srsik.model.chain import (
     ANGLE_TOLERANCE,
     LENGTH_TOLERANCE,
-    _arm_from_chain,
-    _check_xml,
-    _is_xml_text,
-    _Joint,
-    _read_source,
-    _tolerances,
-    _velocity_override,
+    ChainJoint,
+    arm_from_chain,
+    check_tolerances,
+    check_velocity_override,
+    check_xml,
+    is_xml_text,
+    read_source,
 )
 
 
@@ -58,9 +58,9 @@ def _model(source: object) -> Any:
     mujoco = _mujoco()
     if isinstance(source, mujoco.MjModel):
         return source
-    data, label = _read_source(source, "MJCF")
-    _check_xml(data, label, "mujoco", "MJCF")
-    is_text = isinstance(source, str) and _is_xml_text(source)
+    data, label = read_source(source, "MJCF")
+    check_xml(data, label, "mujoco", "MJCF")
+    is_text = isinstance(source, str) and is_xml_text(source)
     try:
         if is_text:
             return mujoco.MjModel.from_xml_string(source)
@@ -148,12 +148,9 @@ def _refuse_constraints(model: Any, joint_ids: list[int], bodies: list[int]) -> 
                 )
 
 
-def _chain(model: Any, base_body: str, tip: str) -> tuple[list[_Joint], np.ndarray, list[int]]:
-    """The chain's 7 hinges (axes and anchors at qpos = 0, base-body frame), the tip pose
-    there, and the hinges' qpos addresses."""
+def _hinges(model: Any, bodies: list[int], base_body: str, tip: str) -> list[int]:
+    """Ids of the chain's joints: seven hinges, else the error."""
     mujoco = _mujoco()
-    base, tip_body, tip_site = _find(model, base_body, tip)
-    bodies = _chain_bodies(model, base, tip_body, tip)
     joint_ids = [
         j
         for b in bodies
@@ -174,6 +171,36 @@ def _chain(model: Any, base_body: str, tip: str) -> tuple[list[_Joint], np.ndarr
             tip,
             f"the chain from {base_body!r} holds {len(joint_ids)} hinge joints; an S-R-S arm has 7",
         )
+    return joint_ids
+
+
+def _hinge(model: Any, data: Any, j: int, local: Any) -> ChainJoint:
+    """Hinge ``j`` at the computed kinematics ``data``; ``local`` maps world points to the
+    base body's frame."""
+    mujoco = _mujoco()
+    axis = local(data.xaxis[j], vector=True)
+    limited = bool(model.jnt_limited[j])
+    lower, upper = (float(v) for v in model.jnt_range[j]) if limited else (None, None)
+    name = _name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
+    if limited and not lower < upper:  # type: ignore[operator]
+        raise RobotDescriptionError("source", name, f"joint range {lower} >= {upper}")
+    return ChainJoint(
+        name=name,
+        axis=axis / np.linalg.norm(axis),
+        point=local(data.xanchor[j]),
+        lower=lower,
+        upper=upper,
+        velocity=None,
+    )
+
+
+def _chain(model: Any, base_body: str, tip: str) -> tuple[list[ChainJoint], np.ndarray, list[int]]:
+    """The chain's 7 hinges (axes and anchors at qpos = 0, base-body frame), the tip pose
+    there, and the hinges' qpos addresses."""
+    mujoco = _mujoco()
+    base, tip_body, tip_site = _find(model, base_body, tip)
+    bodies = _chain_bodies(model, base, tip_body, tip)
+    joint_ids = _hinges(model, bodies, base_body, tip)
     _refuse_constraints(model, joint_ids, bodies)
     data = mujoco.MjData(model)
     addresses = [int(model.jnt_qposadr[j]) for j in joint_ids]
@@ -183,27 +210,12 @@ def _chain(model: Any, base_body: str, tip: str) -> tuple[list[_Joint], np.ndarr
     base_rotation = data.xmat[base].reshape(3, 3)
     base_origin = data.xpos[base]
 
-    def local(point: np.ndarray) -> np.ndarray:
+    def local(point: np.ndarray, vector: bool = False) -> np.ndarray:
+        if vector:
+            return base_rotation.T @ point
         return base_rotation.T @ (np.asarray(point, dtype=float) - base_origin)
 
-    joints = []
-    for j in joint_ids:
-        axis = base_rotation.T @ data.xaxis[j]
-        limited = bool(model.jnt_limited[j])
-        lower, upper = (float(v) for v in model.jnt_range[j]) if limited else (None, None)
-        name = _name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
-        if limited and not lower < upper:  # type: ignore[operator]
-            raise RobotDescriptionError("source", name, f"joint range {lower} >= {upper}")
-        joints.append(
-            _Joint(
-                name=name,
-                axis=axis / np.linalg.norm(axis),
-                point=local(data.xanchor[j]),
-                lower=lower,
-                upper=upper,
-                velocity=None,
-            )
-        )
+    joints = [_hinge(model, data, j, local) for j in joint_ids]
     tip_pose = np.eye(4)
     if tip_site is None:
         tip_pose[:3, :3] = base_rotation.T @ data.xmat[tip_body].reshape(3, 3)
@@ -257,12 +269,12 @@ def from_mjcf(
         InvalidParameterError: unknown names, no chain, not 7 hinges, bad tolerances or
             velocity limits.
     """
-    tolerances = _tolerances(length_tolerance, angle_tolerance, None)
-    override = _velocity_override(velocity_limits)
+    tolerances = check_tolerances(length_tolerance, angle_tolerance, None)
+    override = check_velocity_override(velocity_limits)
     model = _model(source)
     joints, tip_pose, _ = _chain(model, base_body, tip_site_or_body)
     label = bytes(model.names).split(b"\0", 1)[0].decode() or "MJCF arm"
-    arm = _arm_from_chain(
+    arm = arm_from_chain(
         joints,
         tip_pose,
         tolerances,
