@@ -187,15 +187,8 @@ def test_the_import_graph_has_no_cycles() -> None:
     assert cycles() == []
 
 
-#: Private names still imported across folders while the restructure is under way; only shrinks.
-STILL_PRIVATE = {
-    ("srsik.bench", "srsik.model.urdf._export_joints"),
-    ("srsik.solvers.singularity_consistent", "srsik.method.decomposition._complete_rates"),
-}
-
-
 def test_no_private_name_is_imported_from_another_folder() -> None:
-    assert set(private_imports()) <= STILL_PRIVATE
+    assert private_imports() == []
 
 
 def test_the_graph_reader_sees_function_level_typing_and_relative_imports(tmp_path: Path) -> None:
@@ -221,24 +214,8 @@ def test_the_graph_reader_sees_function_level_typing_and_relative_imports(tmp_pa
     )
 
 
-#: Functions still over the limit while the restructure is under way; this set only shrinks.
-STILL_LONG = {
-    "srsik.model.urdf._arm_from_chain",
-    "srsik.motion.simulation.simulate",
-    "srsik.bench.run_bench",
-    "srsik.model.urdf.to_urdf",
-    "srsik.motion.following.run",
-    "srsik.reproduce.report.following.section",
-    "srsik.solvers.singularity_consistent.solve_batch",
-    "srsik.reproduce.plots.animate",
-    "srsik.reproduce.report.write_report",
-    "srsik.model.urdf._chain",
-    "srsik.reproduce.experiments.evaluate",
-}
-
-
 def test_no_function_is_longer_than_the_limit() -> None:
-    assert {name for _, name in long_functions()} <= STILL_LONG
+    assert long_functions() == []
 
 
 @pytest.mark.parametrize("heavy", ["srsik.reproduce", "matplotlib", "numba", "srsik.cli"])

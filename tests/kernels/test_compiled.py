@@ -621,7 +621,7 @@ def test_auto_falls_back_with_a_warning_when_numba_does_not_import(monkeypatch):
         [-1.18083102, -0.27901266, -2.19574982, 0.58132208, -1.77926856, 0.0, 1.50218804],
     ],
 )
-def test_self_motion_where_the_reference_once_depended_on_round_off(q):
+def test_self_motion_is_the_same_where_round_off_could_decide_it(q):
     """Cases hypothesis and the iiwa comparison found (derivation section 16, items 1-3): the
     self-motion direction is the same in both backends."""
     for arm in (srsik.SRSArm.paper(), ARMS["iiwa14"]):

@@ -374,7 +374,7 @@ def _branch(arm, q):
 
 
 # ---------------------------------------------------------------- exact, with limits on
-def test_a_configuration_the_last_clip_made_inexact_is_exact_on_both_backends():
+def test_a_vertex_off_its_bounds_by_round_off_is_exact_on_both_backends():
     """Near S4 = 0 (q4 = -pi, so joint 4's range is widened to reach it) the largest-kappa
     vertex is off its bounds by 1e-8 rad/s, and clipping it leaves a 1.1e-7 |twist| residual
     while claiming exact (derivation section 23). srsik's motion is exact to round-off, the

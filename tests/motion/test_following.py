@@ -420,8 +420,8 @@ def _zigzag(arm, start, step, count, turn, direction, sideways):
 def test_many_joints_in_one_step_and_backwards_through_joints():
     """Steps that cross up to 13 joints (0.3 mm segments at dt = 20 ms), and a reflected motion
     running back through 15 joints: each crossing is located on the step's own RK4 (regula
-    falsi on the sub-step length), so the errors are integration errors (the first version
-    split by a linear prediction and left 1e-4 m running backwards, 1.7e-3 m at 13 joints)."""
+    falsi on the sub-step length), so the errors are integration errors (a split by a linear
+    prediction leaves 1e-4 m running backwards, 1.7e-3 m at 13 joints)."""
     q0 = following_cases.start_configuration(ARM, ARM.shoulder + np.array([0.45, 0.1, 0.35]), 1)
     start = ARM.fk(q0)
     zigzag = _zigzag(

@@ -186,8 +186,8 @@ def _curve(arm):
 @pytest.mark.parametrize("case", ["circle-0", "circle-1", "circle-2", "curve"])
 def test_tangent_wrist_paths_are_followed_through_the_boundary_at_full_speed(case):
     """The path-factor rule with the path's own factor: S4 changes sign, b = 1 throughout and
-    the wrist stays on the time-parameterised path (issue 6: any tangent path, not only the
-    paper's circle)."""
+    the wrist stays on the time-parameterised path (any tangent path, not only the paper's
+    circle)."""
     if case == "curve":
         path, derivative = _curve(ARM)
         s4_sign = 1

@@ -111,7 +111,7 @@ def test_radial_ratio_times_s4_is_the_radial_speed(circle):
 
 
 def test_printed_eq25_sign_is_opposite(circle):
-    """ERRATA 9: eq. (25) as printed, +|p| (a/r_s) 2 sin(g/2) cos(g/2), has the wrong sign."""
+    """Eq. (25) as printed, +|p| (a/r_s) 2 sin(g/2) cos(g/2), has the wrong sign."""
     t = 2.0
     gamma = circle.gamma(t)
     printed = (

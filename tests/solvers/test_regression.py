@@ -1,6 +1,6 @@
 """The paper's arm: the solvers reproduce stored joint rates of an earlier, independent version.
 
-``data/paper_arm_before_issue4.npz`` holds joint rates computed by the version of srsik before
+``data/paper_arm_reference_rates.npz`` holds joint rates computed by the version of srsik before
 joint conventions, base and tool frames and limits existed, for 200 seeded random configurations
 (a quarter near S4 = 0, a fifth with S6 = 0) and twists. The default arm skips the joint mapping,
 so the current solvers must give the same rates. The positioning equations now run as one
@@ -23,7 +23,7 @@ import srsik
 # The stored rates were computed on elbow branch +1 at configurations on both branches.
 pytestmark = pytest.mark.filterwarnings("ignore::srsik.exceptions.ReversalWarning")
 
-DATA = np.load(Path(__file__).parents[1] / "data" / "paper_arm_before_issue4.npz")
+DATA = np.load(Path(__file__).parents[1] / "data" / "paper_arm_reference_rates.npz")
 
 
 def test_singularity_consistent_solver_is_unchanged():

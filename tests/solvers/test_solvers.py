@@ -1,5 +1,6 @@
 """Solver behaviour: the contract, the SC scaling and reflection, self-motion, the baselines,
-and what happens near the sets where no exact bounded solution exists (ERRATA item 5)."""
+and what happens near the sets where no exact bounded solution exists (docs/derivation.md
+section 9)."""
 
 from __future__ import annotations
 
@@ -115,7 +116,8 @@ def test_self_motion_is_pure_self_motion(arm, q):
 
 @pytest.mark.parametrize("q", random_configurations(30, seed=21))
 def test_positioning_sc_equals_scaled_pseudoinverse(arm, q):
-    """Eq. (23) on joints 1-4 is eq. (3) in {W} coordinates, scaled by b (ERRATA item 6)."""
+    """Eq. (23) on joints 1-4 is eq. (3) in {W} coordinates, scaled by b (docs/derivation.md
+    section 6)."""
     if abs(math.sin(q[3])) < 0.05:
         q = with_q4(q, 0.5)
     solver = srsik.PositioningSolver(arm)
@@ -240,7 +242,7 @@ def test_all_solvers_share_the_protocol(paper_arm):
     assert len(names) == len(solvers)
 
 
-# ------------------------------------------------- near the ERRATA-5 sets: bounded, reported
+# ------------------------------------------------- near the rank losses: bounded, reported
 def test_near_the_north_pole_the_solution_is_bounded_and_reported(paper_arm):
     solver = srsik.SingularityConsistentSolver(paper_arm)
     q = np.array([0.3, 1e-4, 0.7, 1e-4, 0.4, 0.8, 0.1])

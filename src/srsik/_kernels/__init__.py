@@ -2,8 +2,8 @@
 
 ``import srsik`` does not import numba: the kernels module is imported, and compiled or read from
 numba's on-disk cache, the first time a solver with the compiled backend solves. The numpy
-implementation stays the reference (``backend="numpy"``); ``tests/test_compiled.py`` compares
-the two.
+implementation stays the reference (``backend="numpy"``);
+``tests/kernels/test_compiled.py`` compares the two.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Bounded inverses for the places where the decomposition itself degenerates.
 
 The paper's decomposition cancels the elbow pole 1/S4 analytically. It has other, genuine
-rank losses (ERRATA item 5, ``docs/derivation.md`` section 9): the self-motion Gram D -> 0 at the
+rank losses (``docs/derivation.md`` section 9): the self-motion Gram D -> 0 at the
 north pole and the internal shoulder singularity, W J-bar_v near the folded arm, and J-bar_omega
 at S6 = 0 with S2, C5 or S4 = 0. There no exact bounded solution exists, so the reciprocal 1/x
 is replaced, below a threshold t, by the cubic

@@ -166,7 +166,7 @@ class CircularWristPath:
     gamma runs from ``gamma_start`` to ``gamma_end`` at constant speed in ``duration`` s and
     stops there. Along the path (docs/derivation.md section 11) S4 = s4_sign 2 cos(q4/2) k
     sin(gamma/2) with k = sqrt(a r / (d3 d5)) (eq. 24) and the radial speed is
-    W p_z = -(a r / r_s) gamma-dot sin(gamma) (eq. 25 with the sign of ERRATA 9), so the ratio
+    W p_z = -(a r / r_s) gamma-dot sin(gamma) (eq. 25 with its sign corrected), so the ratio
 
         W p_z / S4 = -a r gamma-dot cos(gamma/2) / (s4_sign r_s k cos(q4/2))
 

@@ -1,4 +1,4 @@
-"""Geometric flange paths for :class:`srsik.PathFollower` (issue 6).
+"""Geometric flange paths for :class:`srsik.PathFollower`.
 
 A flange path is a pose as a function of a path parameter s on [s_start, s_end] with its
 derivative, the *tangent*: a twist per unit s, [dp/ds; omega], world frame, where R' = [omega]x R

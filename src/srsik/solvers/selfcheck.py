@@ -68,7 +68,7 @@ def run_selfcheck(samples: int = 500, seed: int = 0) -> list[CheckResult]:
                 solution = solver.solve(q_case, twist)
             except UnsupportedConfigurationError:
                 continue
-            if not solution.exact:  # near an ERRATA-5 set: reported, not exact by design
+            if not solution.exact:  # near a rank loss of derivation section 9: reported, inexact
                 continue
             relative = float(np.linalg.norm(solution.residual) / np.linalg.norm(twist))
             worst[case] = max(worst[case], relative)

@@ -1,6 +1,6 @@
 """The paper's solvers: the complete SC scheme (eq. 23) and the positioning-only modes.
 
-Which rule for which experiment (ERRATA item 10, ``docs/derivation.md`` section 10):
+Which rule for which experiment (``docs/derivation.md`` section 10):
 
 * ``rule="singularity_consistent"`` applies the SC factor b = elbow_sign * b_z(q4) of eq. (17)
   to the whole motion (eq. 23). The achieved motion is b times the command: exact direction,
@@ -353,7 +353,8 @@ class SingularityConsistentSolver(_PaperSolver):
             singular region on it, -1 on the other (motion reflected once the elbow has passed
             the boundary; a reversal without a passage is reported by
             :attr:`Solution.unexpected_reversal` and a :class:`ReversalWarning`).
-        regularization: Thresholds of the bounded inverses near the ERRATA-5 sets.
+        regularization: Thresholds of the bounded inverses near the decomposition's
+            rank losses (``docs/derivation.md`` section 9).
         rule: ``"singularity_consistent"`` (default) or ``"path_factor"`` (see the module).
         limits: How to respect the arm's joint limits (default policy), or None to ignore them.
         backend: ``"auto"`` (compiled with numba when it is installed), ``"compiled"`` or
@@ -527,9 +528,36 @@ class SingularityConsistentSolver(_PaperSolver):
         """
         compiled_backend = self.backend == "compiled"
         compiled.check_threads(threads)
-        q = as_rows(q, "q", 7, finite=not compiled_backend)  # the kernel checks its rows
+        q, twists, rates, ratios = self._batch_inputs(
+            q, twists, self_motion_rates, radial_velocities_over_s4, finite=not compiled_backend
+        )
+        signs = self._row_signs(q)
+        qdot, scale = np.empty((q.shape[0], 7)), np.empty(q.shape[0])
+        rows: Iterable[int] = range(q.shape[0])
+        if compiled_backend:
+            rows = self._compiled_batch(q, twists, rates, ratios, signs, threads, qdot, scale)
+        # The reference decides every row the kernel did not solve: it raises (naming the first
+        # such row), or solves a row refused only by round-off at a tolerance.
+        for row in rows:
+            qdot[row], scale[row] = self._reference_row(
+                row, q, twists, rates, ratios, signs, check=compiled_backend
+            )
+        return self._checked_batch(q, qdot, scale, signs)
+
+    def _batch_inputs(
+        self,
+        q: ArrayLike,
+        twists: ArrayLike,
+        self_motion_rates: ArrayLike,
+        radial_velocities_over_s4: ArrayLike | None,
+        finite: bool,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`solve_batch`'s inputs checked: q (N, 7), twists (N, 6), self-motion rates and
+        radial ratios (N,) (zeros for the SC rule); ``finite``: check the entries here (the
+        kernel checks its rows itself)."""
+        q = as_rows(q, "q", 7, finite=finite)
         count = q.shape[0]
-        twists = as_rows(twists, "twists", 6, count, finite=not compiled_backend)
+        twists = as_rows(twists, "twists", 6, count, finite=finite)
         rates = as_values(self_motion_rates, "self_motion_rates", count)
         path_factor = self.rule == "path_factor"
         if path_factor == (radial_velocities_over_s4 is None):
@@ -540,50 +568,66 @@ class SingularityConsistentSolver(_PaperSolver):
             "radial_velocities_over_s4",
             count,
         )
-        signs = self._row_signs(q)
-        qdot, scale = np.empty((count, 7)), np.empty(count)
-        if compiled_backend:
-            status = np.empty(count, dtype=np.int64)
-            for sign in np.unique(signs):  # one kernel call per elbow branch
-                mine = signs == sign
-                part = slice(None) if mine.all() else np.flatnonzero(mine)  # views, or copies
-                outputs = qdot[part], scale[part], status[part]
-                inputs = q[part], twists[part], rates[part], ratios[part]
-                parameters = self._batch_parameter_sets[int(sign)]
-                threads_ = compiled.batch_threads(outputs[1].size, threads)
-                compiled.run_batch(*inputs, parameters, *outputs, threads_)
-                if not isinstance(part, slice):
-                    qdot[part], scale[part], status[part] = outputs
-            failed = np.flatnonzero(status != layout.OK)
-            if failed.size == 0:
-                return self._checked_batch(q, qdot, scale, signs)
-            # The reference decides every row the kernel did not solve: it raises (naming the
-            # first such row), or solves a row refused only by round-off at a tolerance.
-            rows: Iterable[int] = (int(row) for row in failed)
-        else:
-            rows = range(count)
-        for row in rows:
-            if compiled_backend:  # the numpy path checked every row above
-                as_vector(q[row], f"q[{row}]", (7,))
-                as_vector(twists[row], f"twists[{row}]", (6,))
-            try:
-                solution = self._solve_reference(
-                    q[row],
-                    twists[row],
-                    float(rates[row]),
-                    float(ratios[row]) if path_factor else None,
-                    model_sign=int(signs[row]),
-                )
-            except UnsupportedConfigurationError as error:
-                kind, configuration, detail = error._arguments
-                raise UnsupportedConfigurationError(
-                    kind, configuration, f"row {row}: {detail}"
-                ) from None
-            except JointLimitError as error:
-                _, *values = error._arguments
-                raise JointLimitError(f"q[{row}]", *values) from None
-            qdot[row], scale[row] = solution.qdot, solution.scale
-        return self._checked_batch(q, qdot, scale, signs)
+        return q, twists, rates, ratios
+
+    def _compiled_batch(
+        self,
+        q: np.ndarray,
+        twists: np.ndarray,
+        rates: np.ndarray,
+        ratios: np.ndarray,
+        signs: np.ndarray,
+        threads: int | None,
+        qdot: np.ndarray,
+        scale: np.ndarray,
+    ) -> Iterable[int]:
+        """Fill qdot (N, 7) and scale (N,) with the kernel, one call per elbow branch; the rows
+        it did not solve (to be decided by the reference)."""
+        status = np.empty(q.shape[0], dtype=np.int64)
+        for sign in np.unique(signs):
+            mine = signs == sign
+            part = slice(None) if mine.all() else np.flatnonzero(mine)  # views, or copies
+            outputs = qdot[part], scale[part], status[part]
+            inputs = q[part], twists[part], rates[part], ratios[part]
+            parameters = self._batch_parameter_sets[int(sign)]
+            threads_ = compiled.batch_threads(outputs[1].size, threads)
+            compiled.run_batch(*inputs, parameters, *outputs, threads_)
+            if not isinstance(part, slice):
+                qdot[part], scale[part], status[part] = outputs
+        return (int(row) for row in np.flatnonzero(status != layout.OK))
+
+    def _reference_row(
+        self,
+        row: int,
+        q: np.ndarray,
+        twists: np.ndarray,
+        rates: np.ndarray,
+        ratios: np.ndarray,
+        signs: np.ndarray,
+        check: bool,
+    ) -> tuple[np.ndarray, float]:
+        """Row ``row`` of the batch by the numpy reference: (qdot (7,), scale); errors name the
+        row. ``check``: check the row's entries first (the kernel's rows were not)."""
+        if check:
+            as_vector(q[row], f"q[{row}]", (7,))
+            as_vector(twists[row], f"twists[{row}]", (6,))
+        try:
+            solution = self._solve_reference(
+                q[row],
+                twists[row],
+                float(rates[row]),
+                float(ratios[row]) if self.rule == "path_factor" else None,
+                model_sign=int(signs[row]),
+            )
+        except UnsupportedConfigurationError as error:
+            kind, configuration, detail = error._arguments
+            raise UnsupportedConfigurationError(
+                kind, configuration, f"row {row}: {detail}"
+            ) from None
+        except JointLimitError as error:
+            _, *values = error._arguments
+            raise JointLimitError(f"q[{row}]", *values) from None
+        return solution.qdot, solution.scale
 
     def _row_signs(self, q: np.ndarray) -> np.ndarray:
         """The model sign of S4 on the branch each row follows: its own with
