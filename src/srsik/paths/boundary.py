@@ -157,38 +157,63 @@ def find_boundary_contacts(
 
         values = g(grid)
         side = np.where(values > touch, 1, np.where(values < -touch, -1, 0))
-        off = np.flatnonzero(side)
-        for a, b in zip(off[:-1], off[1:], strict=True):
-            if side[a] != side[b]:
-                contacts.append(
-                    BoundaryContact(_transversal_root(g, grid[a], grid[b]), "transversal", boundary)
-                )
-        # Tangent candidates: interior local minima, and runs of 0s, with +1 on both sides.
-        minima = np.flatnonzero((values[1:-1] <= values[:-2]) & (values[1:-1] <= values[2:]))
-        # A minimum inside a run of 0s (round-off along a flat contact) is that run's.
-        candidates = [(int(i), int(i) + 2) for i in minima if side[i + 1] != 0]
-        # A minimum in the first or last grid interval (a contact next to an end of the range).
-        last = len(values) - 1
-        candidates += [(0, 1)] if values[0] <= values[1] and side[0] != 0 else []
-        candidates += (
-            [(last - 1, last)] if values[last] <= values[last - 1] and side[last] != 0 else []
-        )
-        candidates += _zero_runs(side)
-        found: list[float] = []
-        for low, high in candidates:
-            left = side[: low + 1][side[: low + 1] != 0]
-            right = side[high:][side[high:] != 0]
-            if (left.size and left[-1] < 0) or (right.size and right[0] < 0):
-                continue  # next to a stretch outside the workspace: transversal contacts
-            s = _golden_minimum(g, grid[low], grid[high])
-            spacing = grid[1] - grid[0]
-            if abs(float(g(np.array([s]))[0])) <= touch and all(
-                abs(s - other) > 2.0 * spacing for other in found
-            ):
-                found.append(s)
-                kind = _touch_kind(g, s, spacing, s_start, s_end)
-                contacts.append(BoundaryContact(s, kind, boundary))
+        contacts += _transversal_contacts(g, grid, side, boundary)
+        contacts += _touching_contacts(g, grid, values, side, boundary, touch)
     return sorted(contacts, key=lambda contact: contact.s)
+
+
+def _transversal_contacts(
+    g: Callable[[np.ndarray], np.ndarray], grid: np.ndarray, side: np.ndarray, boundary: str
+) -> list[BoundaryContact]:
+    """The changes of ``side`` (+1/-1 of g on ``grid``, 0s skipped), each located by regula
+    falsi."""
+    off = np.flatnonzero(side)
+    return [
+        BoundaryContact(_transversal_root(g, grid[a], grid[b]), "transversal", boundary)
+        for a, b in zip(off[:-1], off[1:], strict=True)
+        if side[a] != side[b]
+    ]
+
+
+def _touch_candidates(values: np.ndarray, side: np.ndarray) -> list[tuple[int, int]]:
+    """Grid index ranges (low, high) that may hold a touching contact: interior local minima of
+    g, minima in the first or last grid interval, and runs of 0s."""
+    minima = np.flatnonzero((values[1:-1] <= values[:-2]) & (values[1:-1] <= values[2:]))
+    # A minimum inside a run of 0s (round-off along a flat contact) is that run's.
+    candidates = [(int(i), int(i) + 2) for i in minima if side[i + 1] != 0]
+    # A minimum in the first or last grid interval (a contact next to an end of the range).
+    last = len(values) - 1
+    candidates += [(0, 1)] if values[0] <= values[1] and side[0] != 0 else []
+    candidates += [(last - 1, last)] if values[last] <= values[last - 1] and side[last] != 0 else []
+    return candidates + _zero_runs(side)
+
+
+def _touching_contacts(
+    g: Callable[[np.ndarray], np.ndarray],
+    grid: np.ndarray,
+    values: np.ndarray,
+    side: np.ndarray,
+    boundary: str,
+    touch: float,
+) -> list[BoundaryContact]:
+    """The tangent and turning contacts: candidates with +1 on both sides whose minimum
+    (golden-section search) is within ``touch`` of 0, at least two grid steps apart."""
+    spacing = grid[1] - grid[0]
+    found: list[float] = []
+    contacts = []
+    for low, high in _touch_candidates(values, side):
+        left = side[: low + 1][side[: low + 1] != 0]
+        right = side[high:][side[high:] != 0]
+        if (left.size and left[-1] < 0) or (right.size and right[0] < 0):
+            continue  # next to a stretch outside the workspace: transversal contacts
+        s = _golden_minimum(g, grid[low], grid[high])
+        if abs(float(g(np.array([s]))[0])) <= touch and all(
+            abs(s - other) > 2.0 * spacing for other in found
+        ):
+            found.append(s)
+            kind = _touch_kind(g, s, spacing, grid[0], grid[-1])
+            contacts.append(BoundaryContact(s, kind, boundary))
+    return contacts
 
 
 #: g(s0 + d) / g(s0 + d / 8) is 64 on a side where g grows quadratically (a tangent contact;
