@@ -208,44 +208,57 @@ def _crossing_explanation(
         + " s."
     )
     if crossings:
-        s_values = sc["crossing_path_parameters_s"]
-        miss = max(min(abs(s - c) for c in contacts) for s in s_values) if contacts else math.inf
-        text += (
-            " At srsik's crossings the flange is at s = "
-            + ", ".join(f"{s:+.3f}" for s in s_values)
-            + f" s, i.e. at these contacts (largest difference {number(miss)} s): the motion "
-            "runs to a contact, pauses, and runs back along the path to the other (the "
-            "reflection)."
-        )
-        matches = []
-        for paper_time in paper_times:
-            nearest = min(crossings, key=lambda t: abs(t - paper_time))
-            gap = abs(nearest - paper_time)
-            matches.append(f"{paper_time:g} s vs {nearest:.3f} s (difference {gap:.3f} s)")
-        text += " Paper vs nearest srsik crossing: " + "; ".join(matches) + "."
-        if forward and crossings[0] < min(paper_times):
-            text += (
-                f" srsik's first crossing ({crossings[0]:.3f} s) is forced by q(0): the "
-                f"forward contact is only s = {min(forward):.3f} s of path away."
-            )
-        intervals = np.diff(crossings)
-        close = [x for x in intervals if any(abs(x - p) < 0.01 for p in paper_times)]
-        if close:
-            text += (
-                " Consecutive srsik crossings are " + seconds(list(intervals)) + " s apart, "
-                "close to the paper's "
-                + ", ".join(f"{p:g}" for p in paper_times if any(abs(x - p) < 0.01 for x in close))
-                + " s; whether the paper's time axis started at its first contact cannot be "
-                "told from the transcript."
-            )
-        if backward and forward:
-            chord = min(forward) - max(backward)
-            text += f" (The path between the two contacts is {chord:.3f} s long at full speed.)"
+        text += _crossings_at_contacts(sc["crossing_path_parameters_s"], contacts)
+        text += _against_the_paper(crossings, paper_times, forward, backward)
     text += (
         f" With {reflected_name} (same q(0), the command runs reversed from t = 0: b = -1 "
         f"outside the region) the crossings are {seconds(reflected['crossing_times_s'])} s. "
         "Nothing was tuned to match the paper."
     )
+    return text
+
+
+def _crossings_at_contacts(s_values: list[float], contacts: list[float]) -> str:
+    """Where on the path srsik's crossings are: at the commanded path's boundary contacts."""
+    miss = max(min(abs(s - c) for c in contacts) for s in s_values) if contacts else math.inf
+    return (
+        " At srsik's crossings the flange is at s = "
+        + ", ".join(f"{s:+.3f}" for s in s_values)
+        + f" s, i.e. at these contacts (largest difference {number(miss)} s): the motion "
+        "runs to a contact, pauses, and runs back along the path to the other (the "
+        "reflection)."
+    )
+
+
+def _against_the_paper(
+    crossings: list[float], paper_times: list[float], forward: list[float], backward: list[float]
+) -> str:
+    """srsik's crossing times against the paper's: nearest pairs, the first crossing, the
+    intervals between crossings and the chord between the two contacts."""
+    matches = []
+    for paper_time in paper_times:
+        nearest = min(crossings, key=lambda t: abs(t - paper_time))
+        gap = abs(nearest - paper_time)
+        matches.append(f"{paper_time:g} s vs {nearest:.3f} s (difference {gap:.3f} s)")
+    text = " Paper vs nearest srsik crossing: " + "; ".join(matches) + "."
+    if forward and crossings[0] < min(paper_times):
+        text += (
+            f" srsik's first crossing ({crossings[0]:.3f} s) is forced by q(0): the "
+            f"forward contact is only s = {min(forward):.3f} s of path away."
+        )
+    intervals = np.diff(crossings)
+    close = [x for x in intervals if any(abs(x - p) < 0.01 for p in paper_times)]
+    if close:
+        text += (
+            " Consecutive srsik crossings are " + seconds(list(intervals)) + " s apart, "
+            "close to the paper's "
+            + ", ".join(f"{p:g}" for p in paper_times if any(abs(x - p) < 0.01 for x in close))
+            + " s; whether the paper's time axis started at its first contact cannot be "
+            "told from the paper."
+        )
+    if backward and forward:
+        chord = min(forward) - max(backward)
+        text += f" (The path between the two contacts is {chord:.3f} s long at full speed.)"
     return text
 
 
