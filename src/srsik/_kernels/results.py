@@ -1,6 +1,13 @@
-"""Read a compiled step's flat result array (``srsik._kernels.layout``) into the public types."""
+"""Read a compiled step's flat result array (``srsik._kernels.layout``) into the public types.
+
+The solvers read a step's results only through these functions (and the status codes and sizes
+of ``layout``): which slot holds what is this module's business and the kernels'. The one
+exception is the joint rates, slots ``[0, width)``, sliced directly on the solve's short path.
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -14,6 +21,65 @@ _FILTERS = (
     (layout.SHOULDER_ACTIVE, "shoulder"),
     (layout.WRIST_ACTIVE, "wrist"),
 )
+
+
+def read_only(results: np.ndarray, start: int, length: int) -> np.ndarray:
+    """A read-only view of ``results[start : start + length]``."""
+    view = results[start : start + length]
+    view.flags.writeable = False
+    return view
+
+
+def scale(results: np.ndarray) -> float:
+    """The applied scale b of an SC or positioning step."""
+    return float(results[layout.SCALE])
+
+
+def command(results: np.ndarray, size: int) -> np.ndarray:
+    """The command the step followed (read-only, ``size`` 6 or 3)."""
+    return read_only(results, layout.COMMAND, size)
+
+
+def configuration(results: np.ndarray, width: int) -> np.ndarray:
+    """The step's copy of q (read-only, ``width`` 7 or 4)."""
+    return read_only(results, layout.Q_COPY, width)
+
+
+def measures(results: np.ndarray, arm: SRSArm, width: int) -> SingularityMeasures:
+    """The step's singularity measures (the wrist's only with all 7 joints)."""
+    return measures_from(results[layout.S4 : layout.C5 + 1], arm, full=width == 7)
+
+
+def wrist_sigma_min(results: np.ndarray) -> float:
+    """sigma_min of the wrist Jacobian with the self-motion column: the kernel's SVD value, or,
+    where its closed form solved the wrist, an SVD of the stored matrix (stored back)."""
+    value = float(results[layout.WRIST_SIGMA_MIN])
+    if math.isnan(value):
+        matrix = results[layout.WRIST_MATRIX : layout.WRIST_MATRIX + 12].reshape(3, 4)
+        value = float(np.linalg.svd(matrix, compute_uv=False)[-1])
+        results[layout.WRIST_SIGMA_MIN] = value
+    return value
+
+
+def baseline_clipped(out: np.ndarray) -> tuple[int, ...]:
+    """The joints a baseline step clipped to their rate bounds."""
+    mask = int(out[layout.CLIPPED_MASK])
+    return tuple(j for j in range(7) if mask >> j & 1)
+
+
+def baseline_regularized(out: np.ndarray, clipped: tuple[int, ...]) -> tuple[str, ...]:
+    """A baseline step's flags, in the reference's order."""
+    return (
+        (("damping",) if out[layout.DAMPED] else ())
+        + (("clipped",) if clipped else ())
+        + (("inexact",) if out[layout.INEXACT] else ())
+    )
+
+
+def baseline_measures(out: np.ndarray, arm: SRSArm, width: int) -> SingularityMeasures:
+    """A baseline step's singularity measures."""
+    values = out[layout.BASELINE_MEASURES : layout.BASELINE_MEASURES + 7]
+    return measures_from(values, arm, full=width == 7)
 
 
 def measures_from(values: np.ndarray, arm: SRSArm, *, full: bool) -> SingularityMeasures:

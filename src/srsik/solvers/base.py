@@ -8,7 +8,6 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik._kernels import layout
 from srsik._kernels import results as compiled_results
 from srsik.method.limits import LimitStatus
 from srsik.method.singularity import SingularityMeasures
@@ -256,7 +255,7 @@ class CompiledSolution(Solution):
     @property
     def qdot(self) -> np.ndarray:
         qdot: np.ndarray | None = self._qdot
-        if qdot is None:  # first access: a read-only view (layout.QDOT = 0), inlined for speed
+        if qdot is None:  # first access: a read-only view of slots [0, width), inlined for speed
             qdot = self._results[: self._width]
             qdot.setflags(write=False)
             self._qdot = qdot
@@ -264,14 +263,14 @@ class CompiledSolution(Solution):
 
     @property
     def scale(self) -> float:
-        return float(self._results[layout.SCALE])
+        return compiled_results.scale(self._results)
 
     @property
     def command(self) -> np.ndarray:
         try:
             return self._command
         except AttributeError:
-            command = _read_only(self._results, layout.COMMAND, self._command_size)
+            command = compiled_results.command(self._results, self._command_size)
             return self._cached("_command", command)  # type: ignore[return-value]
 
     @property
@@ -279,10 +278,7 @@ class CompiledSolution(Solution):
         try:
             return self._measures
         except AttributeError:
-            values = self._results[layout.S4 : layout.C5 + 1]
-            measures = compiled_results.measures_from(
-                values, self._solver.arm, full=self._width == 7
-            )
+            measures = compiled_results.measures(self._results, self._solver.arm, self._width)
             return self._cached("_measures", measures)  # type: ignore[return-value]
 
     @property
@@ -298,7 +294,7 @@ class CompiledSolution(Solution):
         try:
             return self._q
         except AttributeError:
-            q = _read_only(self._results, layout.Q_COPY, self._width)
+            q = compiled_results.configuration(self._results, self._width)
             return self._cached("_q", q)  # type: ignore[return-value]
 
     @property
@@ -309,13 +305,7 @@ class CompiledSolution(Solution):
     def wrist_sigma_min(self) -> float | None:
         if self._command_size != 6:
             return None  # positioning only: no wrist
-        value = float(self._results[layout.WRIST_SIGMA_MIN])
-        if math.isnan(value):  # the closed form solved the wrist: an SVD, on demand
-            start = layout.WRIST_MATRIX
-            matrix = self._results[start : start + 12].reshape(3, 4)
-            value = float(np.linalg.svd(matrix, compute_uv=False)[-1])
-            self._results[layout.WRIST_SIGMA_MIN] = value
-        return value
+        return compiled_results.wrist_sigma_min(self._results)
 
     @property
     def limits(self) -> LimitStatus:
@@ -342,12 +332,6 @@ class _NamedSolver(Protocol):
 
     @property
     def name(self) -> str: ...
-
-
-def _read_only(results: np.ndarray, start: int, length: int) -> np.ndarray:
-    view = results[start : start + length]
-    view.flags.writeable = False
-    return view
 
 
 @runtime_checkable

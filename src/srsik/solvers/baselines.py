@@ -76,24 +76,16 @@ class _JacobianSolver:
         step = compiled.load().baseline_step
         if step(q, twist, self._parameters, kind, damping, threshold, out) != layout.OK:
             return None
-        mask = int(out[layout.CLIPPED_MASK])
-        clipped = tuple(j for j in range(7) if mask >> j & 1)
-        flags = (
-            (("damping",) if out[layout.DAMPED] else ())
-            + (("clipped",) if clipped else ())
-            + (("inexact",) if out[layout.INEXACT] else ())
-        )
-        qdot = out[: q.shape[0]].copy()
-        values = out[layout.BASELINE_MEASURES : layout.BASELINE_MEASURES + 7]
+        clipped = compiled_results.baseline_clipped(out)
         return Solution(
-            qdot=qdot,
+            qdot=out[: q.shape[0]].copy(),
             scale=1.0,
             command=twist,
-            measures=compiled_results.measures_from(values, self.arm, full=q.shape[0] == 7),
+            measures=compiled_results.baseline_measures(out, self.arm, q.shape[0]),
             method=self.name,
             arm=self.arm,
             q=q,
-            regularized=flags,
+            regularized=compiled_results.baseline_regularized(out, clipped),
             limits=LimitStatus(limiting_joints=clipped),
         )
 
