@@ -420,7 +420,6 @@ class PathFollower:
         return radial / s4
 
     # ------------------------------------------------------------------ integration
-    # ------------------------------------------------------------------ integration
     def _derivative(self, x: np.ndarray, mode: FollowMode) -> np.ndarray:
         """d[q, s]/dt (8,) at the state x = [q, s]."""
         qdot, s_rate, _ = self.rates(x[:7], float(x[7]), mode)
