@@ -8,6 +8,7 @@ functions and under ``TYPE_CHECKING``), not from what happens to be imported at 
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
 from collections import defaultdict
@@ -234,6 +235,98 @@ def test_all_is_curated_and_sorted() -> None:
     assert len(set(srsik.__all__)) == len(srsik.__all__)
     for name in srsik.__all__:
         assert hasattr(srsik, name), name
+
+
+DOCS = SOURCE.parents[1] / "docs" / "architecture.md"
+README = SOURCE.parents[1] / "README.md"
+
+
+def _section(text: str, heading: str) -> str:
+    """The text of the Markdown section ``## heading`` (up to the next ``## `` heading)."""
+    start = text.index(f"\n## {heading}\n")
+    end = text.find("\n## ", start + 1)
+    return text[start : end if end >= 0 else len(text)]
+
+
+def module_table(text: str) -> list[str]:
+    """The module paths (``srsik/...py``) of the table in section "Modules", in order."""
+    return re.findall(r"^\| `(srsik/[^`]+\.py)` \|", _section(text, "Modules"), flags=re.M)
+
+
+def layer_picture(text: str) -> list[str]:
+    """The layer names of the picture in section "Layers", bottom up."""
+    block = re.search(r"```\n(.*?)```", _section(text, "Layers"), flags=re.S)
+    assert block is not None, "no picture in section Layers"
+    names = [line.split()[0] for line in block.group(1).splitlines() if line.strip()]
+    return [name for name in reversed(names) if not name.startswith("-")]
+
+
+def readme_layout(text: str) -> list[str]:
+    """The entries listed under ``src/srsik/`` in README's Layout block (``model/``, ``cli.py``)."""
+    block = re.search(r"```\n(.*?)```", _section(text, "Layout"), flags=re.S)
+    assert block is not None, "no block in README section Layout"
+    lines = block.group(1).splitlines()
+    start = lines.index("src/srsik/") + 1
+    entries = []
+    for line in lines[start:]:
+        if not line.startswith("  "):
+            break
+        entries.append(line.split()[0])
+    return entries
+
+
+def table_problems(text: str) -> list[str]:
+    """What the module table of ``text`` gets wrong about the package: modules it misses, lists
+    twice, or lists although they do not exist."""
+    table = module_table(text)
+    files = {path.relative_to(SOURCE.parent).as_posix() for path in modules().values()}
+    twice = sorted({path for path in table if table.count(path) > 1})
+    return (
+        [f"missing: {path}" for path in sorted(files - set(table))]
+        + [f"twice: {path}" for path in twice]
+        + [f"no such module: {path}" for path in sorted(set(table) - files)]
+    )
+
+
+def layout_problems(text: str) -> list[str]:
+    """What README's Layout block in ``text`` gets wrong: folders of src/srsik it does not name,
+    entries that are not in src/srsik."""
+    entries = readme_layout(text)
+    folders = {f"{path.parent.name}/" for path in SOURCE.glob("*/__init__.py")}
+    return [f"missing: {folder}" for folder in sorted(folders - set(entries))] + [
+        f"no such entry: {entry}" for entry in entries if not (SOURCE / entry.rstrip("/")).exists()
+    ]
+
+
+def test_the_module_table_of_the_architecture_page_is_the_package() -> None:
+    assert table_problems(DOCS.read_text()) == []
+
+
+def test_the_layer_picture_of_the_architecture_page_is_the_layer_order() -> None:
+    assert layer_picture(DOCS.read_text()) == [name for name, _ in LAYERS]
+
+
+def test_the_readme_layout_names_every_folder_and_only_what_exists() -> None:
+    assert layout_problems(README.read_text()) == []
+
+
+def test_the_docs_checks_catch_a_stale_layout() -> None:
+    # A README block of a flat layout, and a module table with a moved module and one left out.
+    stale = "\n## Layout\n\n```\nsrc/srsik/\n  arm.py    the arm\n  solvers/  x\ndocs/ y\n```\n"
+    problems = layout_problems(stale)
+    assert "no such entry: arm.py" in problems and "missing: model/" in problems
+    assert "missing: solvers/" not in problems
+    first, second, *rest = module_table(DOCS.read_text())
+    listed = [second, *rest, "srsik/arm.py", second]
+    rows = "".join(f"| `{path}` | x |\n" for path in listed)
+    table = "\n## Modules\n\n| module | concept |\n|---|---|\n" + rows
+    assert table_problems(table) == [
+        f"missing: {first}",
+        f"twice: {second}",
+        "no such module: srsik/arm.py",
+    ]
+    picture = "\n## Layers\n\n```\n  top     x\n  -----\n  bottom  y\n```\n"
+    assert layer_picture(picture) == ["bottom", "top"]
 
 
 if __name__ == "__main__":
