@@ -1,7 +1,7 @@
 """The compiled (numba) step against the numpy reference implementation.
 
 Both backends evaluate the same equations; the kernel in another order and with closed forms
-where the reference calls an SVD (see ``srsik/compiled/kernels.py``). They must agree to round-off:
+where the reference calls an SVD (see ``srsik/_kernels/kernels.py``). They must agree to round-off:
 joint rates to 1e-12 relative (1e-10 where a bounded inverse acts, whose 1/threshold amplifies
 round-off, plus eps / sigma_min of J-bar_omega, by which round-off turns its null vector), and
 everything a Solution reports. Where the joint limits bind at a vertex of two bounds, the
