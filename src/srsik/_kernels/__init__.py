@@ -3,7 +3,8 @@
 ``import srsik`` does not import numba: the kernels module is imported, and compiled or read from
 numba's on-disk cache, the first time a solver with the compiled backend solves. The numpy
 implementation stays the reference (``backend="numpy"``);
-``tests/kernels/test_compiled.py`` compares the two.
+``tests/kernels/test_stages.py`` compares each stage with its twin, ``tests/kernels/
+test_compiled.py`` the whole steps.
 """
 
 from __future__ import annotations

@@ -12,10 +12,11 @@ the decomposition's :func:`wrist_velocities`, :func:`planar_jacobian`,
 :func:`sc_factors` (``srsik.method.scaling``), :func:`filtered_reciprocal` and
 :func:`filtered_pinv` (``srsik.method.linalg``), and the joint-limit stages
 (``srsik.method.limits``). A change to the method is one edit in each file of a pair;
-``tests/kernels/test_compiled.py`` compares every stage with its twin and the whole steps with
-the reference solvers (to 1e-12 in general; docs/derivation.md section 16 has where round-off
-allows more). The stages work on scalars (a stage's vector is a tuple; the arm's state a
-:class:`KernelState`) and numba inlines them into the steps. The SC step allocates no heap
+``tests/kernels/test_stages.py`` compares every stage with its twin and
+``tests/kernels/test_compiled.py`` the whole steps with the reference solvers (to 1e-12 in
+general; docs/derivation.md section 16 has where round-off allows more). The stages work on
+scalars (a stage's vector is a tuple; the arm's state a :class:`KernelState`) and numba inlines
+them into the steps. The SC step allocates no heap
 memory except where a joint limit binds (the limits' candidate search allocates two small
 arrays) and near the sets where the decomposition has no exact answer (derivation section 9),
 where a bounded inverse may act: there it calls the same SVD-based filter as the reference.
