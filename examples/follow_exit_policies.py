@@ -70,27 +70,10 @@ def exit_line(
 def save_figure(
     runs: dict[str, srsik.FollowRun], arm: srsik.SRSArm, path: str | Path, title: str
 ) -> Path:
-    """s, the applied scale b, S4 and the shoulder-wrist distance over time, with matplotlib."""
-    from matplotlib.figure import Figure
+    """The runs' s, b, S4, pose errors, joint rates and shoulder-wrist distance over time."""
+    from srsik.viewer import following_figure
 
-    figure = Figure(figsize=(10, 7), layout="constrained")
-    axes = figure.subplots(2, 2, sharex=True).ravel()
-    for name, run in runs.items():
-        distance = np.linalg.norm(arm.wrist_center_batch(run.q) - arm.shoulder, axis=1)
-        for ax, values in zip(axes, (run.s, run.scale, run.elbow_index, distance), strict=True):
-            ax.plot(run.time, values, label=name)
-    for reach in (arm.outer_reach, arm.inner_reach):
-        axes[3].axhline(reach, color="k", linestyle="--", linewidth=0.6)
-    for ax, label in zip(
-        axes, ("path parameter s (m)", "scale b", "elbow index S4", "|w - p_S| (m)"), strict=True
-    ):
-        ax.set_ylabel(label)
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8)
-    for ax in axes[2:]:
-        ax.set_xlabel("time (s)")
-    figure.suptitle(title)
-    figure.savefig(path, dpi=110)
+    following_figure(runs, arm, title=title).savefig(path, dpi=110)
     return Path(path)
 
 

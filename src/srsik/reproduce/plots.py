@@ -9,8 +9,8 @@
   workspace boundary;
 * :func:`wrist_paths_figure`: top view of every method's wrist path for the circle of Fig. 4;
 * :func:`animate`: an animated GIF of every run of an experiment together;
-* :func:`following_figure`: runs of :class:`srsik.PathFollower` on one path (s, b, S4, path
-  errors, joint rates, distance to the boundaries).
+* :func:`following_figure` (from :mod:`srsik.viewer.figures`): runs of
+  :class:`srsik.PathFollower` on one path.
 
 All functions build a :class:`matplotlib.figure.Figure` directly (no pyplot state) and write it
 with :func:`save_figure`.
@@ -18,7 +18,7 @@ with :func:`save_figure`.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -36,15 +36,22 @@ from srsik.exceptions import InvalidParameterError
 from srsik.method.scaling import region_threshold
 from srsik.model.arm import SRSArm
 from srsik.motion import metrics
-from srsik.motion.following import FollowRun
 from srsik.motion.simulation import Trajectory
-from srsik.paths.boundary import BoundaryContact
 from srsik.paths.commands import CircularWristPath, Command, ConstantTwist
+from srsik.viewer.figures import COLORS, LINESTYLES, following_figure
+
+__all__ = [
+    "animate",
+    "comparison_figure",
+    "following_figure",
+    "save_figure",
+    "snapshots_figure",
+    "time_series_figure",
+    "wrist_paths_figure",
+]
 
 #: Directional errors are plotted on a log axis; exact zeros are shown at this floor.
 ERROR_FLOOR = 1e-17
-COLORS = ("tab:blue", "tab:red", "tab:orange", "tab:green", "tab:purple", "tab:brown")
-LINESTYLES = ("-", "--", "-", "-.", ":", "--")
 
 
 def save_figure(figure: Figure, path: str | Path, dpi: int = 110) -> Path:
@@ -485,56 +492,3 @@ def _blitted_frames(
         canvas.restore_region(legend_box)
         images.append(_canvas_image(canvas))
     return images
-
-
-def following_figure(
-    runs: dict[str, FollowRun],
-    arm: SRSArm,
-    contacts: Mapping[str, Sequence[BoundaryContact]],
-    *,
-    title: str,
-) -> Figure:
-    """Runs of :class:`srsik.PathFollower` (on one path or several): the path parameter s
-    (each run's boundary contacts, ``contacts[name]``, dashed in its colour), the applied scale
-    b (shaded: where the path's own factor acted), S4, the pose errors, the largest joint rate
-    and the shoulder-wrist distance against both boundaries."""
-    figure = Figure(figsize=(12, 9), layout="constrained")
-    axes = figure.subplots(3, 2, sharex=True).ravel()
-    for (name, run), color, style in zip(runs.items(), COLORS, LINESTYLES, strict=False):
-        t = run.time
-        label = name + (f" (held at {run.held_at:.2f} s)" if run.held_at is not None else "")
-        axes[0].plot(t, run.s, color=color, linestyle=style, label=label)
-        axes[1].plot(t, run.scale, color=color, linestyle=style)
-        if np.any(run.path_factor):
-            axes[1].fill_between(
-                t, -1.05, 1.05, where=run.path_factor, color=color, alpha=0.08, linewidth=0
-            )
-        axes[2].plot(t, run.elbow_index, color=color, linestyle=style)
-        axes[3].semilogy(t, np.maximum(run.position_error, 1e-16), color=color, linestyle=style)
-        axes[3].semilogy(
-            t, np.maximum(run.orientation_error, 1e-16), color=color, linestyle=":", alpha=0.7
-        )
-        axes[4].semilogy(
-            t, np.maximum(np.abs(run.qdot).max(axis=1), 1e-6), color=color, linestyle=style
-        )
-        distance = np.linalg.norm(arm.wrist_center_batch(run.q) - arm.shoulder, axis=1)
-        axes[5].plot(t, distance, color=color, linestyle=style)
-        for contact in contacts.get(name, ()):
-            axes[0].axhline(contact.s, color=color, linestyle="--", linewidth=0.6)
-    for reach in (arm.outer_reach, arm.inner_reach):
-        axes[5].axhline(reach, color="k", linestyle="--", linewidth=0.6)
-    axes[0].set_ylabel("path parameter s (m)")
-    axes[0].legend(fontsize=8)
-    axes[1].set_ylabel("applied scale b (shaded: path factor)")
-    axes[1].set_ylim(-1.1, 1.1)
-    axes[2].set_ylabel("elbow index S4")
-    axes[2].axhline(0.0, color="k", linewidth=0.5)
-    axes[3].set_ylabel("path error: m (solid), rad (dotted)")
-    axes[4].set_ylabel("largest joint rate |qdot| (rad/s)")
-    axes[5].set_ylabel("shoulder-wrist distance (m); boundaries dashed")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    axes[4].set_xlabel("time (s)")
-    axes[5].set_xlabel("time (s)")
-    figure.suptitle(title)
-    return figure
