@@ -296,3 +296,28 @@ class NotSRSError(SrsikError, ValueError):
             f"(tolerance {tolerance:.3g}); pass a larger tolerance ({keyword}=) to accept it "
             "as an idealised S-R-S arm"
         )
+
+
+class UnreachableError(SrsikError, ValueError):
+    """The position-level IK has no answer for this pose, arm angle and branch.
+
+    Attributes:
+        argument: The argument that makes it so (``"pose"``, ``"arm_angle"``, ``"branch"``).
+        reason: Short name of the cause: ``"out_of_reach"`` (the wrist centre beyond
+            d_se + d_ew from the shoulder), ``"inside_inner_boundary"`` (closer than
+            |d_se - d_ew|), ``"wrist_at_shoulder"``, ``"reference_plane_undefined"`` (the wrist
+            centre on the joint-1 axis line through the shoulder), ``"elbow_straight"`` (the
+            elbow on the shoulder-wrist line: the arm angle and the elbow branch undefined),
+            ``"shoulder_singular"`` or ``"wrist_singular"`` (joint 2 or joint 6 at sin = 0 for
+            this arm angle: the branch sign undefined).
+        values: The figures behind it, as (name, value) pairs (metres, radians).
+    """
+
+    def __init__(
+        self, argument: str, reason: str, detail: str, values: tuple[tuple[str, float], ...] = ()
+    ) -> None:
+        self._arguments = (argument, reason, detail, values)
+        self.argument = argument
+        self.reason = reason
+        self.values = values
+        super().__init__(f"{argument}: unreachable ({reason}): {detail}")

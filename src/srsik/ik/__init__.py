@@ -1,0 +1,12 @@
+"""Position-level IK of S-R-S arms: the arm angle, the eight branches, the closed form and the
+exact feasible arm-angle intervals (``docs/notes/ik.md``).
+
+Joint angles are in the robot's convention and poses in the world frame, as everywhere in
+srsik; a pose is what :meth:`srsik.SRSArm.fk` returns (the TCP with a tool).
+"""
+
+from srsik.ik.arm_angle import arm_angle, branch
+from srsik.ik.closed_form import BRANCHES, ik, ik_all
+from srsik.ik.intervals import feasible_arm_angles
+
+__all__ = ["BRANCHES", "arm_angle", "branch", "feasible_arm_angles", "ik", "ik_all"]

@@ -1,0 +1,239 @@
+"""Closed-form position-level IK of an S-R-S arm for a pose, an arm angle and a branch.
+
+Derivation (``docs/notes/ik.md`` section 2). The wrist centre W = p - d_wf z_7 fixes
+r = |W - S| and, by the law of cosines, C4 = (r^2 - d_se^2 - d_ew^2) / (2 d_se d_ew); the elbow
+sign picks the sign of q4. For psi = 0 the elbow lies in the reference plane towards +z, so the
+upper-arm frame {3} is, in the arm-angle frame (u, v, w) of :mod:`srsik.ik.arm_angle`,
+
+    R_3^0 = [s4 (sin a u - cos a v), -s4 w, cos a u + sin a v],
+
+with a the angle at the shoulder (cos a = (d_se + d_ew C4)/r, sin a = d_ew |S4|/r) and s4 the
+sign of S4. Turning the elbow by psi about u turns the whole triangle:
+R_03(psi) = Rot(u, psi) R_3^0 = A sin psi + B cos psi + C with A = [u]x R_3^0,
+B = (I - u u^T) R_3^0, C = u u^T R_3^0 (Shimizu et al. 2008, eq. 29). The wrist follows from
+R_47 = Ry(q4)^T R_03^T R_07 = A_w sin psi + B_w cos psi + C_w. Joints 1-3 and 5-7 are the ZYZ
+Euler angles of R_03 and R_47 with the sign of sin q2 (shoulder) and sin q6 (wrist) chosen:
+
+    q1 = atan2(s R_12, s R_02), q2 = s arccos R_22, q3 = atan2(s R_21, -s R_20).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+from itertools import product
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from srsik._validation import as_scalar
+from srsik.exceptions import InvalidInputError, UnreachableError
+from srsik.ik.arm_angle import DEGENERACY, SIGN_JOINTS, model_pose, shoulder_wrist_frame
+from srsik.model.arm import SRSArm, check_arm
+
+Branch = tuple[int, int, int]
+
+#: The eight branches (shoulder, elbow, wrist) in the order :func:`ik_all` returns them.
+BRANCHES: tuple[Branch, ...] = tuple(product((1, -1), repeat=3))  # type: ignore[assignment]
+
+_TWO_PI = 2.0 * math.pi
+
+
+def check_branch(value: object) -> Branch:
+    """``value`` as a (shoulder, elbow, wrist) triple of +-1 ints, or InvalidInputError."""
+    items = tuple(value) if isinstance(value, (tuple, list, np.ndarray)) else ()
+    signs = [
+        int(s)
+        for s in items
+        if isinstance(s, numbers.Integral) and not isinstance(s, bool) and s in (1, -1)
+    ]
+    if len(items) != 3 or len(signs) != 3:
+        raise InvalidInputError(
+            "branch", f"must be a (shoulder, elbow, wrist) triple of +1/-1, got {value!r}"
+        )
+    return (signs[0], signs[1], signs[2])
+
+
+@dataclass(frozen=True)
+class SelfMotion:
+    """One branch's joint angles as functions of the arm angle psi, for one pose.
+
+    Attributes:
+        shoulder: (3, 3, 3): A, B, C with R_03(psi) = A sin psi + B cos psi + C (model).
+        wrist: (3, 3, 3): the same for R_47(psi).
+        q4: The model elbow angle, rad (independent of psi).
+        sines: The model signs of sin q2 and sin q6 (+-1.0).
+        arm: The arm (its joint convention and limits).
+    """
+
+    shoulder: np.ndarray
+    wrist: np.ndarray
+    q4: float
+    sines: tuple[float, float]
+    arm: SRSArm
+
+    def rotations(self, psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """R_03 and R_47 at the arm angles ``psi`` (n,): (n, 3, 3) each."""
+        sin, cos = np.sin(psi)[:, None, None], np.cos(psi)[:, None, None]
+        shoulder = sin * self.shoulder[0] + cos * self.shoulder[1] + self.shoulder[2]
+        wrist = sin * self.wrist[0] + cos * self.wrist[1] + self.wrist[2]
+        return shoulder, wrist
+
+    def model_joints(self, psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Model joint angles (n, 7), rad, at the arm angles ``psi`` (n,), and the (n, 2)
+        values |sin q2|, |sin q6| (zero where the branch is undefined)."""
+        shoulder, wrist = self.rotations(psi)
+        joints = np.empty((len(psi), 7))
+        spans = np.empty((len(psi), 2))
+        for start, rotation, sign, column in ((0, shoulder, self.sines[0], 0),) + (
+            (4, wrist, self.sines[1], 1),
+        ):
+            span = np.hypot(rotation[:, 0, 2], rotation[:, 1, 2])
+            joints[:, start] = np.arctan2(sign * rotation[:, 1, 2], sign * rotation[:, 0, 2])
+            joints[:, start + 1] = np.arctan2(sign * span, rotation[:, 2, 2])
+            joints[:, start + 2] = np.arctan2(sign * rotation[:, 2, 1], -sign * rotation[:, 2, 0])
+            spans[:, column] = span
+        joints[:, 3] = self.q4
+        return joints, spans
+
+    def robot_joints(self, psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The robot's joint angles (n, 7), rad, wrapped by :func:`wrap_into_limits`, and the
+        spans of :meth:`model_joints`."""
+        joints, spans = self.model_joints(psi)
+        signs, offsets = np.array(self.arm.joint_signs), np.array(self.arm.joint_offsets)
+        return wrap_into_limits(self.arm, signs * (joints - offsets)), spans
+
+
+def wrap_into_limits(arm: SRSArm, theta: np.ndarray) -> np.ndarray:
+    """Robot joint angles (..., 7), rad, each moved by a multiple of 2 pi: its principal value
+    in (-pi, pi] when that is inside the joint's limits, else the lowest shift inside them,
+    else (no shift fits) the principal value."""
+    principal = math.pi - np.mod(math.pi - theta, _TWO_PI)
+    if arm.position_limits is None:
+        return principal
+    lower, upper = np.asarray(arm.lower_limits), np.asarray(arm.upper_limits)
+    with np.errstate(invalid="ignore"):  # inf - inf for an unlimited joint
+        shifted = principal + _TWO_PI * np.ceil((lower - principal) / _TWO_PI)
+    inside = (principal >= lower) & (principal <= upper)
+    fits = np.isfinite(shifted) & (shifted <= upper)
+    return np.where(inside, principal, np.where(fits, shifted, principal))
+
+
+def inside_limits(arm: SRSArm, theta: np.ndarray) -> np.ndarray:
+    """Per row of robot joint angles (n, 7), whether every joint has a 2 pi shift inside its
+    limits (all True without limits)."""
+    if arm.position_limits is None:
+        return np.ones(len(theta), dtype=bool)
+    wrapped = wrap_into_limits(arm, theta)
+    lower, upper = np.asarray(arm.lower_limits), np.asarray(arm.upper_limits)
+    return np.all((wrapped >= lower) & (wrapped <= upper), axis=1)
+
+
+def _elbow_triangle(arm: SRSArm, r: float) -> tuple[float, float, float, float]:
+    """(C4, |S4|, cos a, sin a) for the shoulder-wrist distance r, or UnreachableError."""
+    d3, d5 = arm.d_se, arm.d_ew
+    outer, inner = d3 + d5, abs(d3 - d5)
+    values = (("r", r), ("inner_reach", inner), ("outer_reach", outer))
+    if r > outer:
+        detail = f"the wrist centre is {r:.9g} m from the shoulder, beyond {outer:.9g} m"
+        raise UnreachableError("pose", "out_of_reach", detail, values)
+    if r < inner:
+        detail = f"the wrist centre is {r:.9g} m from the shoulder, inside {inner:.9g} m"
+        raise UnreachableError("pose", "inside_inner_boundary", detail, values)
+    # 1 - C4 and 1 + C4 as products of differences: accurate near the boundaries.
+    below = (outer - r) * (outer + r) / (2.0 * d3 * d5)
+    above = (r - inner) * (r + inner) / (2.0 * d3 * d5)
+    s4 = math.sqrt(below * above)
+    if s4 * d5 <= DEGENERACY * d3:
+        raise UnreachableError(
+            "pose",
+            "elbow_straight",
+            "the wrist centre is on the reach boundary: the elbow is straight or folded, the "
+            "arm angle and the elbow branch are undefined",
+            values,
+        )
+    c4 = 1.0 - below
+    return c4, s4, (d3 + d5 * c4) / r, d5 * s4 / r
+
+
+def self_motion(arm: SRSArm, pose: ArrayLike, branch: Branch) -> SelfMotion:
+    """The :class:`SelfMotion` of a pose (as :meth:`SRSArm.fk` returns it) on ``branch``.
+
+    Raises:
+        UnreachableError: the pose is out of reach, inside the inner boundary, on it (elbow
+            straight), or its wrist centre on the joint-1 axis line (no arm angle).
+    """
+    rotation, position = model_pose(arm, pose)
+    wrist = position - arm.d_wf * rotation[:, 2]
+    frame, r = shoulder_wrist_frame(arm, wrist)
+    c4, s4, cos_a, sin_a = _elbow_triangle(arm, r)
+    signs = [branch[i] * arm.joint_signs[j] for i, j in enumerate(SIGN_JOINTS)]
+    u, v, w = frame[:, 0], frame[:, 1], frame[:, 2]
+    upper = np.column_stack(
+        [signs[1] * (sin_a * u - cos_a * v), -signs[1] * w, cos_a * u + sin_a * v]
+    )
+    skew = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+    along = np.outer(u, u)
+    shoulder = np.stack([skew @ upper, (np.eye(3) - along) @ upper, along @ upper])
+    q4 = signs[1] * math.atan2(s4, c4)
+    c, s = math.cos(q4), math.sin(q4)
+    elbow_t = np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])  # Ry(q4)^T
+    wrist_terms = np.stack([elbow_t @ term.T @ rotation for term in shoulder])
+    return SelfMotion(shoulder, wrist_terms, q4, (float(signs[0]), float(signs[2])), arm)
+
+
+def _check_spans(spans: np.ndarray, psi: float) -> None:
+    for column, (reason, joint) in enumerate((("shoulder_singular", 2), ("wrist_singular", 6))):
+        if spans[0, column] <= DEGENERACY:
+            raise UnreachableError(
+                "branch",
+                reason,
+                f"joint {joint} is at sin = 0 for this arm angle: the branch is undefined",
+                (("arm_angle", psi), (f"sin_q{joint}", float(spans[0, column]))),
+            )
+
+
+def ik(arm: SRSArm, pose: ArrayLike, arm_angle: float, branch: Branch) -> np.ndarray:
+    """The robot's joint angles (7,), rad, that put the TCP at ``pose`` with the arm angle
+    ``arm_angle`` (rad, :func:`srsik.ik.arm_angle`) on ``branch`` ((shoulder, elbow, wrist)
+    signs, :func:`srsik.ik.branch`).
+
+    Args:
+        pose: world pose (4, 4) of the TCP as :meth:`SRSArm.fk` returns it (the flange
+            without a tool), metres.
+
+    Each joint is wrapped into its limits where a 2 pi shift allows (:func:`wrap_into_limits`);
+    the answer may still be outside them (:func:`feasible_arm_angles` gives where it is not).
+
+    Raises:
+        InvalidInputError: a bad ``pose``, ``arm_angle`` or ``branch``.
+        UnreachableError: the pose out of reach or inside the inner boundary, the elbow
+            straight, the wrist centre on the joint-1 axis line, or joint 2 or 6 at sin = 0
+            for this arm angle (reason in ``.reason``).
+    """
+    check_arm(arm)
+    psi = as_scalar(arm_angle, "arm_angle")
+    motion = self_motion(arm, pose, check_branch(branch))
+    joints, spans = motion.robot_joints(np.array([psi]))
+    _check_spans(spans, psi)
+    return joints[0]
+
+
+def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: float) -> list[tuple[Branch, np.ndarray]]:
+    """Every branch's :func:`ik` for ``pose`` and ``arm_angle``: (branch, q) pairs in the
+    order of :data:`BRANCHES`; eight unless joint 2 or 6 is at sin = 0 for this arm angle
+    (then the branches it makes undefined are left out).
+
+    Raises:
+        InvalidInputError, UnreachableError: as :func:`ik` for the pose (not for a branch).
+    """
+    check_arm(arm)
+    psi = as_scalar(arm_angle, "arm_angle")
+    solutions = []
+    for signs in BRANCHES:
+        motion = self_motion(arm, pose, signs)
+        joints, spans = motion.robot_joints(np.array([psi]))
+        if np.all(spans > DEGENERACY):
+            solutions.append((signs, joints[0]))
+    return solutions
