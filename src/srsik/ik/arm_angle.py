@@ -30,8 +30,9 @@ from srsik.exceptions import InvalidInputError, UnreachableError
 from srsik.model.arm import SRSArm, check_arm, triangle_legs
 from srsik.model.rotations import shoulder_rotation
 
-#: Below this, |z - (z.u) u| (dimensionless) and the elbow's distance from the shoulder-wrist
-#: line (relative to d_se) count as zero: the reference plane or the arm angle is undefined.
+#: Below this, |z - (z.u) u| (dimensionless), the elbow's distance from the shoulder-wrist
+#: line (relative to d_se) and |W - S| (relative to d_se + d_ew) count as zero: the reference
+#: plane or the arm angle is undefined.
 DEGENERACY = 1e-12
 
 #: Which model joint's sign defines each configuration sign: joint 2 (shoulder), joint 4
@@ -61,11 +62,12 @@ def shoulder_wrist_frame(
     wrist centre ``wrist`` (3,), model base frame.
 
     Raises:
-        UnreachableError: W = S, or W on the joint-1 axis line (no reference plane).
+        UnreachableError: W = S (|W - S| <= DEGENERACY (d_se + d_ew)), or W on the joint-1
+            axis line (no reference plane).
     """
     relative = wrist - np.array([0.0, 0.0, arm.d_bs])
     r = float(np.linalg.norm(relative))
-    if r == 0.0:
+    if r <= DEGENERACY * arm.outer_reach:
         raise UnreachableError(
             argument, "wrist_at_shoulder", "the wrist centre is at the shoulder", (("r", r),)
         )

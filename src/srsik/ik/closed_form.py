@@ -35,7 +35,7 @@ from srsik.model.arm import SRSArm, check_arm
 Branch = tuple[int, int, int]
 
 #: The eight branches (shoulder, elbow, wrist) in the order :func:`ik_all` returns them.
-BRANCHES: tuple[Branch, ...] = tuple(product((1, -1), repeat=3))  # type: ignore[assignment]
+BRANCHES: tuple[Branch, ...] = tuple((s, e, w) for s, e, w in product((1, -1), repeat=3))
 
 _TWO_PI = 2.0 * math.pi
 
