@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import product
 
 import numpy as np
@@ -157,30 +157,54 @@ def _elbow_triangle(arm: SRSArm, r: float) -> tuple[float, float, float, float]:
     return c4, s4, (d3 + d5 * c4) / r, d5 * s4 / r
 
 
-def self_motion(arm: SRSArm, pose: ArrayLike, branch: Branch) -> SelfMotion:
-    """The :class:`SelfMotion` of a pose (as :meth:`SRSArm.fk` returns it) on ``branch``.
+@dataclass(frozen=True)
+class PoseGeometry:
+    """What a pose fixes for every branch: the model flange rotation R_07 (3, 3), the arm-angle
+    frame [u v w] (3, 3) and the elbow triangle (C4, |S4|, cos a, sin a)."""
+
+    rotation: np.ndarray
+    frame: np.ndarray
+    triangle: tuple[float, float, float, float]
+
+
+def pose_geometry(arm: SRSArm, pose: ArrayLike) -> PoseGeometry:
+    """The :class:`PoseGeometry` of a pose as :meth:`SRSArm.fk` returns it (4, 4).
 
     Raises:
         UnreachableError: the pose is out of reach, inside the inner boundary, on it (elbow
             straight), or its wrist centre on the joint-1 axis line (no arm angle).
     """
     rotation, position = model_pose(arm, pose)
-    wrist = position - arm.d_wf * rotation[:, 2]
-    frame, r = shoulder_wrist_frame(arm, wrist)
-    c4, s4, cos_a, sin_a = _elbow_triangle(arm, r)
+    frame, r = shoulder_wrist_frame(arm, position - arm.d_wf * rotation[:, 2])
+    return PoseGeometry(rotation, frame, _elbow_triangle(arm, r))
+
+
+def branch_motion(arm: SRSArm, geometry: PoseGeometry, branch: Branch) -> SelfMotion:
+    """The :class:`SelfMotion` of a pose's geometry on ``branch`` (a checked triple)."""
+    c4, s4, cos_a, sin_a = geometry.triangle
     signs = [branch[i] * arm.joint_signs[j] for i, j in enumerate(SIGN_JOINTS)]
+    frame = geometry.frame
     u, v, w = frame[:, 0], frame[:, 1], frame[:, 2]
     upper = np.column_stack(
         [signs[1] * (sin_a * u - cos_a * v), -signs[1] * w, cos_a * u + sin_a * v]
     )
     skew = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
     along = np.outer(u, u)
-    shoulder = np.stack([skew @ upper, (np.eye(3) - along) @ upper, along @ upper])
+    shoulder = np.stack([skew @ upper, upper - along @ upper, along @ upper])
     q4 = signs[1] * math.atan2(s4, c4)
     c, s = math.cos(q4), math.sin(q4)
     elbow_t = np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])  # Ry(q4)^T
-    wrist_terms = np.stack([elbow_t @ term.T @ rotation for term in shoulder])
-    return SelfMotion(shoulder, wrist_terms, q4, (float(signs[0]), float(signs[2])), arm)
+    wrist = np.stack([elbow_t @ term.T @ geometry.rotation for term in shoulder])
+    return SelfMotion(shoulder, wrist, q4, (float(signs[0]), float(signs[2])), arm)
+
+
+def self_motion(arm: SRSArm, pose: ArrayLike, branch: Branch) -> SelfMotion:
+    """The :class:`SelfMotion` of a pose (as :meth:`SRSArm.fk` returns it) on ``branch``.
+
+    Raises:
+        UnreachableError: as :func:`pose_geometry`.
+    """
+    return branch_motion(arm, pose_geometry(arm, pose), branch)
 
 
 def _check_spans(spans: np.ndarray, psi: float) -> None:
@@ -230,9 +254,15 @@ def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: float) -> list[tuple[Branch,
     """
     check_arm(arm)
     psi = as_scalar(arm_angle, "arm_angle")
+    geometry = pose_geometry(arm, pose)
     solutions = []
+    motions: dict[int, SelfMotion] = {}
     for signs in BRANCHES:
-        motion = self_motion(arm, pose, signs)
+        # R_03 and R_47 depend on the elbow sign only; the other two pick the decomposition.
+        if signs[1] not in motions:
+            motions[signs[1]] = branch_motion(arm, geometry, signs)
+        sines = (float(signs[0] * arm.joint_signs[1]), float(signs[2] * arm.joint_signs[5]))
+        motion = replace(motions[signs[1]], sines=sines)
         joints, spans = motion.robot_joints(np.array([psi]))
         if np.all(spans > DEGENERACY):
             solutions.append((signs, joints[0]))
