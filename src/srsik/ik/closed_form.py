@@ -10,7 +10,7 @@ upper-arm frame {3} is, in the arm-angle frame (u, v, w) of :mod:`srsik.ik.arm_a
 with a the angle at the shoulder (cos a = (d_se + d_ew C4)/r, sin a = d_ew |S4|/r) and s4 the
 sign of S4. Turning the elbow by psi about u turns the whole triangle:
 R_03(psi) = Rot(u, psi) R_3^0 = A sin psi + B cos psi + C with A = [u]x R_3^0,
-B = (I - u u^T) R_3^0, C = u u^T R_3^0 (Shimizu et al. 2008, eq. 29). The wrist follows from
+B = (I - u u^T) R_3^0, C = u u^T R_3^0 (the form of Shimizu et al. 2008). The wrist follows from
 R_47 = Ry(q4)^T R_03^T R_07 = A_w sin psi + B_w cos psi + C_w. Joints 1-3 and 5-7 are the ZYZ
 Euler angles of R_03 and R_47 with the sign of sin q2 (shoulder) and sin q6 (wrist) chosen:
 

@@ -3,7 +3,7 @@
 Construction (``docs/notes/ik.md`` section 3). On a branch every joint angle is a function of
 psi of one of two types (:mod:`srsik.ik.closed_form`): q = atan2(N(psi), D(psi)) (joints 1, 3, 5,
 7) or q = +-arccos(X(psi)) (joints 2, 6), with N, D, X each of the form
-a sin psi + b cos psi + c (Shimizu et al. 2008, eqs. 30-49; Faria et al., Mechanism and Machine
+a sin psi + b cos psi + c (Shimizu et al., IEEE T-RO 2008; Faria et al., Mechanism and Machine
 Theory 121, 2018, section 5). Joint 4 does not depend on psi. The joint reaches a limit value m
 (a limit in the model's terms, modulo 2 pi) only where
 
