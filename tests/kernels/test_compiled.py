@@ -144,9 +144,12 @@ def _assert_same_limited_rates(fast, reference, jacobian, policy, tolerance):
     _, singular_values, right = np.linalg.svd(jacobian)
     if singular_values[-1] > 1e-9:  # one null direction, independent of both backends
         null = right[-1]
-        conditioning = min(abs(null[j]) for j in expected.limiting_joints)
-        mu_difference = limits.self_motion_rate - expected.self_motion_rate
-        assert abs(mu_difference) <= 10 * tolerance * size / conditioning
+        # A binding joint the self-motion does not move (joint 4 of an S-R-S arm: its null
+        # component is zero) does not fix mu; the others do.
+        fixing = [abs(null[j]) for j in expected.limiting_joints if abs(null[j]) > 1e-9]
+        if fixing:
+            mu_difference = limits.self_motion_rate - expected.self_motion_rate
+            assert abs(mu_difference) <= 10 * tolerance * size / min(fixing)
     # Unit null vector: a mu difference moves no joint by more than itself.
     difference = np.abs(fast.qdot - reference.qdot).max()
     assert difference <= abs(limits.self_motion_rate - expected.self_motion_rate) + tolerance * size
@@ -618,7 +621,7 @@ def test_auto_falls_back_with_a_warning_when_numba_does_not_import(monkeypatch):
         [-1.18083102, -0.27901266, -2.19574982, 0.58132208, -1.77926856, 0.0, 1.50218804],
     ],
 )
-def test_self_motion_where_the_reference_once_depended_on_round_off(q):
+def test_self_motion_is_the_same_where_round_off_could_decide_it(q):
     """Cases hypothesis and the iiwa comparison found (derivation section 16, items 1-3): the
     self-motion direction is the same in both backends."""
     for arm in (srsik.SRSArm.paper(), ARMS["iiwa14"]):

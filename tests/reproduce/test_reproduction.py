@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from srsik import LimitStatus, SingularityConsistentSolver
-from srsik.method.decomposition import _complete_rates
+from srsik.method.decomposition import complete_solution
 from srsik.motion import metrics
 from srsik.motion.simulation import simulate
 from srsik.reproduce.experiments import (
@@ -140,7 +140,8 @@ def test_b_path_factor_follows_the_circle_tangentially_at_full_speed(b_runs):
 
 
 def test_b_sc_rule_cuts_the_circle(b_runs):
-    """ERRATA 10: with b_z active the wrist falls behind and cuts the circle by centimetres."""
+    """With b_z active the wrist falls behind and cuts the circle by centimetres
+    (docs/derivation.md, section 10)."""
     experiment, runs = b_runs
     run = runs["srsik SC (positioning, n=2)"]
     deviation = metrics.wrist_path_deviation(run, experiment.command)
@@ -164,19 +165,27 @@ def test_evaluate_reports_plain_json_numbers(b_runs):
 
 
 class _Eq20Solver(SingularityConsistentSolver):
-    """Eq. (23) with eq. (20)'s radial reference sgn(S4) p_z^des on top of b_z (ERRATA 10)."""
+    """Eq. (23) with eq. (20)'s radial reference sgn(S4) p_z^des on top of b_z
+    (docs/derivation.md, section 10)."""
 
     def solve(self, q, twist, **options):
         state = self._state(q, (7,))
         twist = np.asarray(twist, dtype=float)
         b, b_over_s4 = self._scale(state.sin[3], state.cos[3])
         sign = math.copysign(1.0, state.sin[3]) if state.sin[3] else 1.0
-        rates = _complete_rates(state, twist, b, sign * b_over_s4, 0.0, self.regularization)
+        rates = complete_solution(
+            state,
+            twist,
+            scale=b,
+            scale_over_s4=sign * b_over_s4,
+            regularization=self.regularization,
+        )
         return self._solution(state, rates.qdot, b, twist, rates.regularized, LimitStatus())
 
 
 def test_eq20_sign_rule_sticks_at_the_boundary():
-    """ERRATA 10: with eq. (20) the arm never passes S4 = 0; with Euler q4 chatters."""
+    """With eq. (20) the arm never passes S4 = 0; with Euler q4 chatters (docs/derivation.md,
+    section 10)."""
     experiment = experiment_a()
     solver = _Eq20Solver(experiment.arm)
     runs = {

@@ -26,6 +26,7 @@ import math
 import numbers
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -37,6 +38,7 @@ from srsik._validation import (
     check_real,
 )
 from srsik.exceptions import InvalidParameterError, ShapeError
+from srsik.method.roots import bracket_root
 from srsik.model.arm import SRSArm, check_arm
 from srsik.paths.commands import CommandSample
 
@@ -125,10 +127,10 @@ def find_boundary_contacts(
     g is sampled at ``samples`` points and read as +1 (> ``touch``), -1 (< -touch) or 0 (on the
     boundary to within round-off: g is a difference of squares of ~1 m, so a tangent path
     grazes it with values of either sign around 1e-16). A change between +1 and -1 is a
-    transversal contact (bisected to the last bit); a local minimum of g, or a run of 0s,
-    between +1s whose minimum (golden-section search) is within ``touch`` of 0 is a tangent
-    contact if g grows quadratically on both sides of it (g at one grid step against g at an
-    eighth of it: 64 for a double zero, 8 for a simple one), a turning one otherwise.
+    transversal contact (located to the last bits by regula falsi); a local minimum of g, or a
+    run of 0s, between +1s whose minimum (golden-section search) is within ``touch`` of 0 is a
+    tangent contact if g grows quadratically on both sides of it (g at one grid step against g
+    at an eighth of it: 64 for a double zero, 8 for a simple one), a turning one otherwise.
     Contacts closer than the sampling step can be missed; raise ``samples`` for fine paths.
 
     Raises:
@@ -159,7 +161,7 @@ def find_boundary_contacts(
         for a, b in zip(off[:-1], off[1:], strict=True):
             if side[a] != side[b]:
                 contacts.append(
-                    BoundaryContact(_bisect(g, grid[a], grid[b]), "transversal", boundary)
+                    BoundaryContact(_transversal_root(g, grid[a], grid[b]), "transversal", boundary)
                 )
         # Tangent candidates: interior local minima, and runs of 0s, with +1 on both sides.
         minima = np.flatnonzero((values[1:-1] <= values[:-2]) & (values[1:-1] <= values[2:]))
@@ -242,17 +244,14 @@ def _zero_runs(side: np.ndarray) -> list[tuple[int, int]]:
     return runs
 
 
-def _bisect(g: Callable[[np.ndarray], np.ndarray], low: float, high: float) -> float:
-    g_low = float(g(np.array([low]))[0])
-    for _ in range(200):
-        middle = 0.5 * (low + high)
-        if middle in (low, high):
-            break
-        if (float(g(np.array([middle]))[0]) < 0.0) == (g_low < 0.0):
-            low = middle
-        else:
-            high = middle
-    return 0.5 * (low + high)
+def _transversal_root(g: Callable[[np.ndarray], np.ndarray], low: float, high: float) -> float:
+    """The zero of g between grid points of opposite signs, to a few units of the last bit."""
+
+    def value(s: float) -> float:
+        return float(g(np.array([s]))[0])
+
+    width = 4.0 * np.finfo(float).eps * max(1.0, abs(low), abs(high))
+    return bracket_root(value, low, high, value(low), value(high), width=width)
 
 
 def _golden_minimum(g: Callable[[np.ndarray], np.ndarray], low: float, high: float) -> float:
@@ -330,15 +329,11 @@ class TangentFactor:
     def _band(self) -> tuple[float, np.ndarray]:
         """(d, the four interpolation nodes): the smallest d with g >= 1e-6 (else 1e-8, 1e-10:
         a contact with another one close by) at s0 +- d and s0 +- 2 d, found by doubling from
-        1e-9 and bisecting, so any order of contact (g ~ c (s - s0)^2, or flatter). Within
-        ``s_range`` only: a contact with room on one side only (an end of the range, or
-        another contact) gets four nodes there (s0 + d, 2 d, 3 d, 4 d), and the path is never
-        read outside the range."""
-
-        def g(s: float) -> float:
-            point = self.path(np.array([s]))
-            return float(boundary_function(self.arm, point, self.contact.boundary)[0])
-
+        1e-9 and bisecting on g >= level, so any order of contact (g ~ c (s - s0)^2, or
+        flatter). Within ``s_range`` only: a contact with room on one side only (an end of the
+        range, or another contact) gets four nodes there (s0 + d, 2 d, 3 d, 4 d), and the path
+        is never read outside the range."""
+        g = self._boundary_value
         s0 = self.contact.s
         low_end, high_end = self.s_range
         rooms = {-1.0: min(0.5, s0 - low_end), 1.0: min(0.5, high_end - s0)}
@@ -348,12 +343,10 @@ class TangentFactor:
                 low, high = 0.0, min(1e-9, room)
                 while high < room and g(s0 + side * high) < level:
                     low, high = high, min(2.0 * high, room)
-                if g(s0 + side * high) < level:
+                excess = g(s0 + side * high) - level
+                if excess < 0.0:
                     continue  # not within the room on this side
-                for _ in range(40):
-                    middle = 0.5 * (low + high)
-                    low, high = (middle, high) if g(s0 + side * middle) < level else (low, middle)
-                distances[side] = high
+                distances[side] = high if excess == 0.0 else self._band_edge(side, level, low, high)
             if len(distances) == 2:
                 band = max(distances.values())
                 nodes = s0 + band * np.array([-2.0, -1.0, 1.0, 2.0])
@@ -373,6 +366,21 @@ class TangentFactor:
             "flat cannot use its factor; PathFollower(..., path_factor=False) follows it with "
             "the SC scale)",
         )
+
+    def _boundary_value(self, s: float) -> float:
+        """g at the path's point s."""
+        point = self.path(np.array([s]))
+        return float(boundary_function(self.arm, point, self.contact.boundary)[0])
+
+    def _band_edge(self, side: float, level: float, low: float, high: float) -> float:
+        """The distance d in (low, high] from the contact, on ``side``, past which g reaches
+        ``level`` (40 halvings of the bracket: to 1e-12 of d), given g < level at low and
+        g > level at high."""
+
+        def reached(distance: float) -> float:
+            return -1.0 if self._boundary_value(self.contact.s + side * distance) < level else 1.0
+
+        return bracket_root(reached, low, high, -1.0, 1.0, width=0.0, iterations=40, illinois=False)
 
     def _velocity(self, s: np.ndarray) -> np.ndarray:
         if self._derivative is not None:
@@ -498,6 +506,86 @@ def _lagrange(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarra
     return total
 
 
+@dataclass(frozen=True)
+class TangentWindow:
+    """Where the arm passes a tangent contact on the path's own factor: s_low < s < s_high
+    around it (the path's |S4| is below the SC region's threshold there, and no other contact).
+
+    The one way through a tangent contact: :class:`TangentWristPath` (a command for
+    :func:`srsik.simulate`) is one window over its whole range, and :class:`srsik.PathFollower`
+    switches to the path-factor rule inside each window of its path. Both take the radial
+    wrist speed over S4 from :meth:`radial_velocity_over_s4` and the branch after the contact
+    from :meth:`sign_after`.
+    """
+
+    contact: BoundaryContact
+    s_low: float
+    s_high: float
+    factor: TangentFactor  # built with s4_sign = +1; the ratio is linear in the sign
+
+    def contains(self, s: float) -> bool:
+        """s strictly inside the window."""
+        return self.s_low < s < self.s_high
+
+    def sign_after(self, s: float, s4: float, branch: int) -> int:
+        """sigma, the sign of S4 after the contact, for an arm at path parameter s with elbow
+        index s4 (model S4) that follows ``branch`` (the model sign of S4) forwards: S4 keeps
+        its sign on the side of the contact it is on, and at the contact itself the branch
+        after it is the other one."""
+        side = s - self.contact.s
+        if side != 0.0 and s4 != 0.0:
+            return (1 if side > 0.0 else -1) * (1 if s4 > 0.0 else -1)
+        return -branch
+
+    def radial_velocity_over_s4(
+        self, sigma: int, s: float, point: np.ndarray, velocity: np.ndarray, s_rate: float
+    ) -> float:
+        """r-dot / S4 at s on the branch of sign ``sigma`` after the contact, from the wrist
+        path's point (3,) and dp/ds (3,) there at path speed ``s_rate``, m/s (the path-factor
+        rule's ``radial_velocity_over_s4``; :meth:`TangentFactor.radial_velocity_over_s4_at`)."""
+        return sigma * self.factor.radial_velocity_over_s4_at(s, point, velocity, s_rate)
+
+
+def tangent_windows(
+    arm: SRSArm,
+    path: WristPath,
+    contacts: list[BoundaryContact],
+    threshold: float,
+    s_range: tuple[float, float],
+    *,
+    derivative: WristPath | None = None,
+    samples: int = 4001,
+) -> tuple[TangentWindow, ...]:
+    """The window of each tangent contact among ``contacts`` (in path order) of ``path`` on
+    ``s_range``: the grid interval around it where the path's |S4| = sqrt(g_out g_in) / 2 is
+    below ``threshold``, one grid step wider on each side, cut halfway to the neighbouring
+    contacts; a window that reaches an end of the range extends past it (open intervals)."""
+    grid = np.linspace(s_range[0], s_range[1], samples)
+    points = path_points(path, grid)
+    g_out = np.maximum(boundary_function(arm, points, "outer"), 0.0)
+    g_in = np.maximum(boundary_function(arm, points, "inner"), 0.0)
+    inside = np.sqrt(g_out * g_in) / 2.0 < threshold
+    windows = []
+    for k, contact in enumerate(contacts):
+        if contact.kind != "tangent":
+            continue
+        center = int(np.clip(np.searchsorted(grid, contact.s), 0, samples - 1))
+        low, high = center, center
+        while low > 0 and inside[low - 1]:
+            low -= 1
+        while high < samples - 1 and inside[high + 1]:
+            high += 1
+        s_low = grid[low - 1] if low > 0 else -math.inf
+        s_high = grid[high + 1] if high < samples - 1 else math.inf
+        if k > 0:
+            s_low = max(s_low, 0.5 * (contacts[k - 1].s + contact.s))
+        if k + 1 < len(contacts):
+            s_high = min(s_high, 0.5 * (contacts[k + 1].s + contact.s))
+        factor = TangentFactor(arm, path, contact, 1, derivative=derivative, s_range=s_range)
+        windows.append(TangentWindow(contact, float(s_low), float(s_high), factor))
+    return tuple(windows)
+
+
 class TangentWristPath:
     """A wrist path through one tangent contact, as a command for the path-factor rule.
 
@@ -547,8 +635,17 @@ class TangentWristPath:
         self.s_start, self.s_end = float(s_start), float(s_end)
         self.duration = check_real(duration, "duration", minimum=0.0)
         self.s_rate = (self.s_end - self.s_start) / self.duration
-        self.contact = contacts[0]
-        self.factor = TangentFactor(arm, path, self.contact, s4_sign, derivative=derivative)
+        self.contact, self.s4_sign = contacts[0], int(s4_sign)
+        # The whole range is one tangent window (the follower's mechanism, module docstring).
+        factor = TangentFactor(arm, path, self.contact, 1, derivative=derivative)
+        self.window = TangentWindow(self.contact, -math.inf, math.inf, factor)
+
+    @cached_property
+    def factor(self) -> TangentFactor:
+        """The path's factor with sigma = s4_sign (for plots of S4 and the ratio along it)."""
+        return TangentFactor(
+            self.arm, self.path, self.contact, self.s4_sign, derivative=self.derivative
+        )
 
     def s(self, t: float) -> float:
         """Path parameter at time t (s), held at the ends outside [0, duration]."""
@@ -559,14 +656,14 @@ class TangentWristPath:
         """Robot joints 1-4 (4,) with the wrist at path(s_start), on the branch before the
         contact (S4 of sign -s4_sign), q3 = 0."""
         point = self.path(np.array([self.s_start]))[0]
-        branch = -self.factor.s4_sign * self.arm.joint_signs[3]  # S4's sign -> the branch
+        branch = -self.s4_sign * self.arm.joint_signs[3]  # S4's sign -> the branch
         return self.arm.wrist_position_ik(point, elbow_sign=branch)
 
     def __call__(self, t: float, q: np.ndarray) -> CommandSample:
         """The wrist velocity and its radial factor at time t (zero outside [0, duration])."""
         if not 0.0 <= t <= self.duration:
             return CommandSample(np.zeros(3), 0.0)
-        s = np.array([self.s(t)])
-        velocity = self.derivative(s)[0] * self.s_rate
-        ratio = float(self.factor.radial_velocity_over_s4(s, self.s_rate)[0])
-        return CommandSample(velocity, ratio)
+        s = self.s(t)
+        point, tangent = self.path(np.array([s]))[0], self.derivative(np.array([s]))[0]
+        ratio = self.window.radial_velocity_over_s4(self.s4_sign, s, point, tangent, self.s_rate)
+        return CommandSample(tangent * self.s_rate, ratio)

@@ -18,8 +18,9 @@ with :func:`save_figure`.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 import matplotlib.image
@@ -31,6 +32,7 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from PIL import Image
 
+from srsik.exceptions import InvalidParameterError
 from srsik.method.scaling import region_threshold
 from srsik.model.arm import SRSArm
 from srsik.motion import metrics
@@ -176,7 +178,9 @@ def _path_deviation(trajectory: Trajectory, command: Command) -> tuple[np.ndarra
     if isinstance(command, CircularWristPath):
         deviation = metrics.wrist_path_deviation(trajectory, command)
         return deviation, "wrist distance from the circle (m)"
-    raise ValueError("no path deviation for this command")
+    raise InvalidParameterError(
+        "command", type(command).__name__, "has no path deviation (a line needs flange poses)"
+    )
 
 
 def _run_label(name: str, trajectory: Trajectory) -> str:
@@ -397,22 +401,7 @@ def animate(
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
-    artists = []
-    for (name, trajectory), color, style in zip(
-        trajectories.items(), COLORS, LINESTYLES, strict=False
-    ):
-        (links,) = ax.plot(
-            [],
-            [],
-            [],
-            color=color,
-            marker="o",
-            linewidth=2.0,
-            linestyle=style,
-            label=_run_label(name, trajectory),
-        )
-        (trace,) = ax.plot([], [], [], color=color, linewidth=0.8)
-        artists.append((trajectory, _tip(trajectory), links, trace))
+    artists = _run_artists(ax, trajectories)
     legend = ax.legend(fontsize=7, loc="upper left")
     label = ax.set_title(title, fontsize=9)
     first = next(iter(trajectories.values()))
@@ -431,6 +420,44 @@ def animate(
         )
 
     lines = [artist for *_, links, trace in artists for artist in (links, trace)]
+    images = _blitted_frames(canvas, ax, label, legend, lines, update, frames)
+    path = Path(path)
+    _write_gif(images, path, fps)
+    return path
+
+
+def _run_artists(ax: Any, trajectories: dict[str, Trajectory]) -> list[tuple[Any, ...]]:
+    """Per run (trajectory, tip trace (N, 3), arm line, trace line), in its colour and style."""
+    artists = []
+    for (name, trajectory), color, style in zip(
+        trajectories.items(), COLORS, LINESTYLES, strict=False
+    ):
+        (links,) = ax.plot(
+            [],
+            [],
+            [],
+            color=color,
+            marker="o",
+            linewidth=2.0,
+            linestyle=style,
+            label=_run_label(name, trajectory),
+        )
+        (trace,) = ax.plot([], [], [], color=color, linewidth=0.8)
+        artists.append((trajectory, _tip(trajectory), links, trace))
+    return artists
+
+
+def _blitted_frames(
+    canvas: FigureCanvasAgg,
+    ax: Any,
+    label: Any,
+    legend: Any,
+    lines: list[Any],
+    update: Callable[[int], None],
+    frames: int,
+) -> list[Image.Image]:
+    """The frames: the static part drawn once, then per frame the lines and the title."""
+    figure = canvas.figure
     update(0)
     # Lay the figure out with the title's two lines in place. Twice: the 3D axes' extent (and
     # so the layout) depends on a previous draw, and the second layout is the settled one.
@@ -457,9 +484,7 @@ def animate(
         ax.draw_artist(label)
         canvas.restore_region(legend_box)
         images.append(_canvas_image(canvas))
-    path = Path(path)
-    _write_gif(images, path, fps)
-    return path
+    return images
 
 
 def following_figure(
