@@ -6,7 +6,17 @@ srsik; a pose is what :meth:`srsik.SRSArm.fk` returns (the TCP with a tool).
 """
 
 from srsik.ik.arm_angle import arm_angle, branch
+from srsik.ik.batch import IKBatch, ik_batch
 from srsik.ik.closed_form import BRANCHES, ik, ik_all
 from srsik.ik.intervals import feasible_arm_angles
 
-__all__ = ["BRANCHES", "arm_angle", "branch", "feasible_arm_angles", "ik", "ik_all"]
+__all__ = [
+    "BRANCHES",
+    "IKBatch",
+    "arm_angle",
+    "branch",
+    "feasible_arm_angles",
+    "ik",
+    "ik_all",
+    "ik_batch",
+]
