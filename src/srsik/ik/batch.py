@@ -18,6 +18,7 @@ from srsik._validation import POSE_TOLERANCE, as_array, as_values, check_finite_
 from srsik.exceptions import InvalidInputError, ShapeError
 from srsik.ik.arm_angle import DEGENERACY, SIGN_JOINTS
 from srsik.ik.closed_form import Branch, check_branch, wrap_into_limits
+from srsik.ik.compiled import BRANCH_NUMBERS, parameters, run_ik_rows, use_compiled
 from srsik.model.arm import SRSArm, check_arm
 
 #: The status names of :class:`IKBatch`, indexed by its ``status`` codes.
@@ -135,18 +136,59 @@ def _triangle(arm: SRSArm, r: np.ndarray, status: np.ndarray) -> tuple[np.ndarra
     return c4, s4, (d3 + d5 * c4) / safe_r, d5 * s4 / safe_r
 
 
-def ik_batch(arm: SRSArm, poses: ArrayLike, arm_angles: ArrayLike, branch: Branch) -> IKBatch:
+def ik_batch(
+    arm: SRSArm,
+    poses: ArrayLike,
+    arm_angles: ArrayLike,
+    branch: Branch,
+    *,
+    backend: str = "auto",
+    threads: int | None = None,
+) -> IKBatch:
     """:func:`srsik.ik.ik` for poses (N, 4, 4) (world TCP poses, as :meth:`SRSArm.fk_batch`
     returns them) at the arm angles ``arm_angles`` ((N,) or one for all, rad) on ``branch``.
+
+    Args:
+        backend: ``"auto"`` (compiled when numba is installed), ``"compiled"`` (numba's
+            kernels, ``srsik._kernels.ik_kernels``, rows in parallel) or ``"numpy"`` (the
+            vectorised reference); the same angles to round-off.
+        threads: compiled backend: the threads, 1 to ``NUMBA_NUM_THREADS``; None chooses
+            (:func:`srsik._kernels.batch_threads`: small batches on the calling thread).
 
     Raises:
         InvalidInputError: a bad ``poses`` (naming its first bad row), ``arm_angles`` or
             ``branch`` (an unreachable row is not an error: see :attr:`IKBatch.status`).
+        InvalidParameterError: an unknown ``backend`` or ``threads``, or ``"compiled"``
+            without numba.
     """
     check_arm(arm)
-    poses = as_poses(poses, "poses")
-    psi = as_values(arm_angles, "arm_angles", len(poses))
-    signs = [b * arm.joint_signs[j] for b, j in zip(check_branch(branch), SIGN_JOINTS, strict=True)]
+    if not use_compiled(backend):
+        checked = as_poses(poses, "poses")
+        psi = as_values(arm_angles, "arm_angles", len(checked))
+        return reference_batch(arm, checked, psi, check_branch(branch))
+    array = np.ascontiguousarray(as_array(poses, "poses", "(N, 4, 4)"), dtype=np.float64)
+    if array.ndim != 3 or array.shape[1:] != (4, 4):
+        raise ShapeError("poses", "(N, 4, 4)", array.shape)
+    psi = as_values(arm_angles, "arm_angles", len(array))
+    signs = check_branch(branch)
+    q, status = run_ik_rows(array, psi, BRANCH_NUMBERS[signs], parameters(arm), threads)
+    refused = status == _INVALID_INPUT
+    if refused.any():  # the reference check raises, or (a pose at its edge) answers
+        as_poses(array, "poses")
+        rows = np.flatnonzero(refused)
+        again = reference_batch(arm, array[rows], psi[rows], signs)
+        q[rows], status[rows] = again.q, again.status
+    return IKBatch(q, status)
+
+
+#: The kernels' code for a row they do not take (``srsik._kernels.ik_kernels.INVALID_INPUT``).
+_INVALID_INPUT = len(STATUS)
+
+
+def reference_batch(arm: SRSArm, poses: np.ndarray, psi: np.ndarray, branch: Branch) -> IKBatch:
+    """The NumPy :func:`ik_batch` of checked poses (N, 4, 4) at checked arm angles (N,) on a
+    checked branch."""
+    signs = [b * arm.joint_signs[j] for b, j in zip(branch, SIGN_JOINTS, strict=True)]
     status = np.zeros(len(poses), dtype=np.int8)
     rotation, position = _model_poses(arm, poses)
     with np.errstate(invalid="ignore", divide="ignore"):

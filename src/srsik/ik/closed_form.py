@@ -30,6 +30,14 @@ from numpy.typing import ArrayLike
 from srsik._validation import as_scalar
 from srsik.exceptions import InvalidInputError, UnreachableError
 from srsik.ik.arm_angle import DEGENERACY, SIGN_JOINTS, model_pose, shoulder_wrist_frame
+from srsik.ik.compiled import (
+    branch_number,
+    fast_pose,
+    finite_angle,
+    kernels,
+    parameters,
+    use_compiled,
+)
 from srsik.model.arm import SRSArm, check_arm
 
 Branch = tuple[int, int, int]
@@ -218,7 +226,9 @@ def _check_spans(spans: np.ndarray, psi: float) -> None:
             )
 
 
-def ik(arm: SRSArm, pose: ArrayLike, arm_angle: float, branch: Branch) -> np.ndarray:
+def ik(
+    arm: SRSArm, pose: ArrayLike, arm_angle: float, branch: Branch, *, backend: str = "auto"
+) -> np.ndarray:
     """The robot's joint angles (7,), rad, that put the TCP at ``pose`` with the arm angle
     ``arm_angle`` (rad, :func:`srsik.ik.arm_angle`) on ``branch`` ((shoulder, elbow, wrist)
     signs, :func:`srsik.ik.branch`).
@@ -230,12 +240,22 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: float, branch: Branch) -> np.nda
     Each joint is wrapped into its limits where a 2 pi shift allows (:func:`wrap_into_limits`);
     the answer may still be outside them (:func:`feasible_arm_angles` gives where it is not).
 
+    ``backend``: ``"auto"`` (compiled when numba is installed), ``"compiled"`` or ``"numpy"``
+    (the reference); both give the same angles to round-off.
+
     Raises:
         InvalidInputError: a bad ``pose``, ``arm_angle`` or ``branch``.
+        InvalidParameterError: an unknown ``backend``, or ``"compiled"`` without numba.
         UnreachableError: the pose out of reach or inside the inner boundary, the elbow
             straight, the wrist centre on the joint-1 axis line, or joint 2 or 6 at sin = 0
             for this arm angle (reason in ``.reason``).
     """
+    if use_compiled(backend) and isinstance(arm, SRSArm) and fast_pose(pose):
+        number = branch_number(branch)
+        if number is not None and finite_angle(arm_angle):
+            q = np.empty(7)
+            if kernels().ik_one(pose, arm_angle, number, parameters(arm), q) == 0:
+                return q
     check_arm(arm)
     psi = as_scalar(arm_angle, "arm_angle")
     motion = self_motion(arm, pose, check_branch(branch))
@@ -244,14 +264,26 @@ def ik(arm: SRSArm, pose: ArrayLike, arm_angle: float, branch: Branch) -> np.nda
     return joints[0]
 
 
-def ik_all(arm: SRSArm, pose: ArrayLike, arm_angle: float) -> list[tuple[Branch, np.ndarray]]:
+def ik_all(
+    arm: SRSArm, pose: ArrayLike, arm_angle: float, *, backend: str = "auto"
+) -> list[tuple[Branch, np.ndarray]]:
     """Every branch's :func:`ik` for ``pose`` and ``arm_angle``: (branch, q) pairs in the
     order of :data:`BRANCHES`; eight unless joint 2 or 6 is at sin = 0 for this arm angle
-    (then the branches it makes undefined are left out).
+    (then the branches it makes undefined are left out). ``backend``: as :func:`ik`.
 
     Raises:
-        InvalidInputError, UnreachableError: as :func:`ik` for the pose (not for a branch).
+        InvalidInputError, InvalidParameterError, UnreachableError: as :func:`ik` for the pose
+            (not for a branch).
     """
+    if (
+        use_compiled(backend)
+        and isinstance(arm, SRSArm)
+        and fast_pose(pose)
+        and finite_angle(arm_angle)
+    ):
+        joints, defined = np.empty((8, 7)), np.empty(8, dtype=np.bool_)
+        if kernels().ik_all_one(pose, arm_angle, parameters(arm), joints, defined) == 0:
+            return [(BRANCHES[k], joints[k]) for k, ok in enumerate(defined.tolist()) if ok]
     check_arm(arm)
     psi = as_scalar(arm_angle, "arm_angle")
     geometry = pose_geometry(arm, pose)

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from srsik.ik.closed_form import Branch, SelfMotion, check_branch, inside_limits, self_motion
+from srsik.ik.compiled import branch_number, fast_pose, kernels, parameters, use_compiled
 from srsik.model.arm import SRSArm, check_arm
 
 #: A branch counts as undefined at a stationary point of X = cos q2 (or cos q6) where
@@ -108,7 +109,9 @@ def _merge(
     return intervals
 
 
-def feasible_arm_angles(arm: SRSArm, pose: ArrayLike, branch: Branch) -> list[tuple[float, float]]:
+def feasible_arm_angles(
+    arm: SRSArm, pose: ArrayLike, branch: Branch, *, backend: str = "auto"
+) -> list[tuple[float, float]]:
     """The arm angles (rad) at which :func:`srsik.ik.ik` of ``pose`` on ``branch`` has every
     joint inside ``arm.position_limits`` (up to a 2 pi shift), as sorted disjoint intervals
     (low, high) within [-pi, pi].
@@ -122,11 +125,22 @@ def feasible_arm_angles(arm: SRSArm, pose: ArrayLike, branch: Branch) -> list[tu
     Args:
         pose: world pose (4, 4) of the TCP as :meth:`SRSArm.fk` returns it.
         branch: (shoulder, elbow, wrist) signs, :func:`srsik.ik.branch`.
+        backend: ``"auto"`` (compiled when numba is installed), ``"compiled"`` or ``"numpy"``
+            (the reference).
 
     Raises:
         InvalidInputError: a bad ``pose`` or ``branch``.
+        InvalidParameterError: an unknown ``backend``, or ``"compiled"`` without numba.
         UnreachableError: the pose has no arm angle on this branch (as :func:`srsik.ik.ik`).
     """
+    if use_compiled(backend) and isinstance(arm, SRSArm) and fast_pose(pose):
+        number = branch_number(branch)
+        if number is not None:
+            module = kernels()
+            out = np.empty((module.MAX_EDGES, 2))
+            count = module.feasible_one(pose, number, parameters(arm), out)
+            if count >= 0:
+                return [(low, high) for low, high in out[:count].tolist()]
     check_arm(arm)
     motion = self_motion(arm, pose, check_branch(branch))
     joints, _ = motion.robot_joints(np.array([0.0]))
