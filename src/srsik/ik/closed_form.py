@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from itertools import product
 
 import numpy as np
@@ -259,9 +259,16 @@ def ik(
     check_arm(arm)
     psi = as_scalar(arm_angle, "arm_angle")
     motion = self_motion(arm, pose, check_branch(branch))
-    joints, spans = motion.robot_joints(np.array([psi]))
-    _check_spans(spans, psi)
-    return joints[0]
+    sin, cos = math.sin(psi), math.cos(psi)
+    first = _euler_zyz(
+        sin * motion.shoulder[0] + cos * motion.shoulder[1] + motion.shoulder[2], motion.sines[0]
+    )
+    last = _euler_zyz(
+        sin * motion.wrist[0] + cos * motion.wrist[1] + motion.wrist[2], motion.sines[1]
+    )
+    _check_spans(np.array([[first[3], last[3]]]), psi)
+    model = np.array([*first[:3], motion.q4, *last[:3]])
+    return wrap_into_limits(arm, np.array(arm.joint_signs) * (model - np.array(arm.joint_offsets)))
 
 
 def ik_all(
@@ -286,16 +293,42 @@ def ik_all(
             return [(BRANCHES[k], joints[k]) for k, ok in enumerate(defined.tolist()) if ok]
     check_arm(arm)
     psi = as_scalar(arm_angle, "arm_angle")
-    geometry = pose_geometry(arm, pose)
-    solutions = []
-    motions: dict[int, SelfMotion] = {}
-    for signs in BRANCHES:
+    return _all_branches(arm, pose_geometry(arm, pose), psi)
+
+
+def _all_branches(
+    arm: SRSArm, geometry: PoseGeometry, psi: float
+) -> list[tuple[Branch, np.ndarray]]:
+    """The reference :func:`ik_all` of a pose's geometry at the arm angle ``psi``."""
+    sin, cos = math.sin(psi), math.cos(psi)
+    rotations = {}
+    for elbow in (1, -1):
         # R_03 and R_47 depend on the elbow sign only; the other two pick the decomposition.
-        if signs[1] not in motions:
-            motions[signs[1]] = branch_motion(arm, geometry, signs)
-        sines = (float(signs[0] * arm.joint_signs[1]), float(signs[2] * arm.joint_signs[5]))
-        motion = replace(motions[signs[1]], sines=sines)
-        joints, spans = motion.robot_joints(np.array([psi]))
-        if np.all(spans > DEGENERACY):
-            solutions.append((signs, joints[0]))
-    return solutions
+        motion = branch_motion(arm, geometry, (1, elbow, 1))
+        shoulder = sin * motion.shoulder[0] + cos * motion.shoulder[1] + motion.shoulder[2]
+        wrist = sin * motion.wrist[0] + cos * motion.wrist[1] + motion.wrist[2]
+        rotations[elbow] = (shoulder, wrist, motion.q4)
+    rows: list[list[float]] = []
+    valid: list[bool] = []
+    for signs in BRANCHES:
+        shoulder, wrist, q4 = rotations[signs[1]]
+        first = _euler_zyz(shoulder, signs[0] * arm.joint_signs[1])
+        last = _euler_zyz(wrist, signs[2] * arm.joint_signs[5])
+        rows.append([*first[:3], q4, *last[:3]])
+        valid.append(first[3] > DEGENERACY and last[3] > DEGENERACY)
+    theta = np.array(arm.joint_signs) * (np.array(rows) - np.array(arm.joint_offsets))
+    joints = wrap_into_limits(arm, theta)
+    return [(signs, joints[k]) for k, signs in enumerate(BRANCHES) if valid[k]]
+
+
+def _euler_zyz(rotation: np.ndarray, sign: float) -> tuple[float, float, float, float]:
+    """ZYZ Euler angles (a, b, c) of a rotation (3, 3) with sin b of ``sign``, and |sin b|
+    (the same operations as :meth:`SelfMotion.model_joints`, on one rotation)."""
+    r02, r12, r22 = float(rotation[0, 2]), float(rotation[1, 2]), float(rotation[2, 2])
+    span = math.hypot(r02, r12)
+    return (
+        math.atan2(sign * r12, sign * r02),
+        math.atan2(sign * span, r22),
+        math.atan2(sign * float(rotation[2, 1]), -sign * float(rotation[2, 0])),
+        span,
+    )
