@@ -15,7 +15,7 @@ from srsik._kernels import available
 from srsik._validation import POSE_TOLERANCE
 from srsik.exceptions import InvalidInputError, InvalidParameterError, SrsikError
 from srsik.ik import BRANCHES, arm_angle, feasible_arm_angles, ik, ik_all, ik_batch
-from srsik.ik.compiled import TOLERANCE_MARGIN
+from srsik.ik.compiled import BRANCH_NUMBERS, TOLERANCE_MARGIN, kernels, parameters
 from srsik.model.rotations import exp_so3
 
 pytestmark = pytest.mark.skipif(not available(), reason="numba is not installed")
@@ -259,3 +259,7 @@ def test_batch_threads_give_the_same_bits():
     auto = ik_batch(arm, poses, psi, (1, 1, -1), backend="compiled")
     assert np.array_equal(one.q, two.q) and np.array_equal(one.q, auto.q)
     assert np.array_equal(one.status, two.status)
+    serial_q, serial_status = np.empty((len(poses), 7)), np.empty(len(poses), dtype=np.int8)
+    number = BRANCH_NUMBERS[(1, 1, -1)]
+    kernels().ik_rows_serial(poses, psi, number, parameters(arm), serial_q, serial_status)
+    assert np.array_equal(serial_q, one.q) and np.array_equal(serial_status, one.status)

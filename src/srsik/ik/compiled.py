@@ -117,12 +117,15 @@ def run_ik_rows(
     threads: object = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``ik_kernels.ik_rows`` on :func:`srsik._kernels.batch_threads` threads: (q (N, 7),
-    status (N,) int8). One thread: the serial kernel on the calling thread."""
+    status (N,) int8). One thread runs on the calling thread only: under numba's OpenMP
+    layer the parallel kernel with a team of one (OpenMP runs it on the calling thread; the
+    same machine code, and faster than ``ik_rows_serial``, which the compiler optimises less),
+    under the other layers ``ik_rows_serial``."""
     rows = len(poses)
     q, status = np.empty((rows, 7)), np.empty(rows, dtype=np.int8)
     count = batch_threads(rows, threads)
     module = kernels()
-    if count == 1:
+    if count == 1 and threading_layer() != "omp":
         module.ik_rows_serial(poses, psi, number, p, q, status)
         return q, status
     import numba
@@ -134,6 +137,15 @@ def run_ik_rows(
     finally:
         numba.set_num_threads(previous)
     return q, status
+
+
+@lru_cache(maxsize=1)
+def threading_layer() -> str:
+    """The threading layer numba launched (``"omp"``, ``"tbb"`` or ``"workqueue"``)."""
+    import numba
+
+    numba.get_num_threads()  # launches the layer if no parallel kernel ran yet
+    return str(numba.threading_layer())
 
 
 def finite_angle(value: object) -> bool:
