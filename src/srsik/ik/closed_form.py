@@ -30,14 +30,7 @@ from numpy.typing import ArrayLike
 from srsik._validation import as_scalar
 from srsik.exceptions import InvalidInputError, UnreachableError
 from srsik.ik.arm_angle import DEGENERACY, SIGN_JOINTS, model_pose, shoulder_wrist_frame
-from srsik.ik.compiled import (
-    branch_number,
-    fast_pose,
-    finite_angle,
-    kernels,
-    parameters,
-    use_compiled,
-)
+from srsik.ik.compiled import branch_number, kernels, plain_parameters
 from srsik.model.arm import SRSArm, check_arm
 
 Branch = tuple[int, int, int]
@@ -250,11 +243,12 @@ def ik(
             straight, the wrist centre on the joint-1 axis line, or joint 2 or 6 at sin = 0
             for this arm angle (reason in ``.reason``).
     """
-    if use_compiled(backend) and isinstance(arm, SRSArm) and fast_pose(pose):
+    p = plain_parameters(backend, arm, pose)
+    if p is not None and isinstance(arm_angle, float):
         number = branch_number(branch)
-        if number is not None and finite_angle(arm_angle):
+        if number is not None:
             q = np.empty(7)
-            if kernels().ik_one(pose, arm_angle, number, parameters(arm), q) == 0:
+            if kernels().ik_one(pose, arm_angle, number, p, q) == 0:
                 return q
     check_arm(arm)
     psi = as_scalar(arm_angle, "arm_angle")
@@ -282,14 +276,10 @@ def ik_all(
         InvalidInputError, InvalidParameterError, UnreachableError: as :func:`ik` for the pose
             (not for a branch).
     """
-    if (
-        use_compiled(backend)
-        and isinstance(arm, SRSArm)
-        and fast_pose(pose)
-        and finite_angle(arm_angle)
-    ):
+    p = plain_parameters(backend, arm, pose)
+    if p is not None and isinstance(arm_angle, float):
         joints, defined = np.empty((8, 7)), np.empty(8, dtype=np.bool_)
-        if kernels().ik_all_one(pose, arm_angle, parameters(arm), joints, defined) == 0:
+        if kernels().ik_all_one(pose, arm_angle, p, joints, defined) == 0:
             return [(BRANCHES[k], joints[k]) for k, ok in enumerate(defined.tolist()) if ok]
     check_arm(arm)
     psi = as_scalar(arm_angle, "arm_angle")

@@ -8,7 +8,6 @@ the same error (or, for a pose at the edge of the input check, answers).
 
 from __future__ import annotations
 
-import math
 from functools import lru_cache
 from itertools import product
 from types import ModuleType
@@ -27,6 +26,7 @@ BRANCH_NUMBERS = {signs: k for k, signs in enumerate(product((1, -1), repeat=3))
 #: rotation whose error is at the tolerance (within round-off) goes to the reference check.
 TOLERANCE_MARGIN = 1e-6
 
+_FLOAT64 = np.dtype(np.float64)
 _resolved: dict[str, bool] = {}
 _parameters: dict[int, tuple[SRSArm, np.ndarray]] = {}
 _MAX_CACHED_ARMS = 64
@@ -67,14 +67,26 @@ def branch_number(branch: object) -> int | None:
     return BRANCH_NUMBERS.get(branch)
 
 
-def fast_pose(pose: object) -> bool:
-    """Whether ``pose`` can go to the kernels as it is: a C-contiguous float64 (4, 4) array."""
-    return (
-        type(pose) is np.ndarray
-        and pose.dtype == np.float64
+def plain_parameters(backend: object, arm: object, pose: object) -> np.ndarray | None:
+    """The arm's parameter array (:func:`parameters`) when ``backend`` resolves to the
+    kernels (:func:`use_compiled`: its errors), ``arm`` is an :class:`SRSArm` and ``pose`` a
+    C-contiguous float64 (4, 4) array, the plain call the kernels take as it is; else None."""
+    compiled = _resolved.get(backend) if type(backend) is str else None
+    if compiled is None:
+        compiled = use_compiled(backend)
+    if not (
+        compiled
+        and isinstance(arm, SRSArm)
+        and type(pose) is np.ndarray
+        and pose.dtype is _FLOAT64
         and pose.shape == (4, 4)
-        and pose.flags.c_contiguous
-    )
+        and pose.strides == (32, 8)
+    ):
+        return None
+    entry = _parameters.get(id(arm))
+    if entry is not None and entry[0] is arm:
+        return entry[1]
+    return parameters(arm)
 
 
 def parameters(arm: SRSArm) -> np.ndarray:
@@ -146,8 +158,3 @@ def threading_layer() -> str:
 
     numba.get_num_threads()  # launches the layer if no parallel kernel ran yet
     return str(numba.threading_layer())
-
-
-def finite_angle(value: object) -> bool:
-    """Whether ``value`` is a float (or NumPy float64) the kernels can take as it is."""
-    return isinstance(value, float) and math.isfinite(value)

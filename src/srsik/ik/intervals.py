@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from srsik.ik.closed_form import Branch, SelfMotion, check_branch, inside_limits, self_motion
-from srsik.ik.compiled import branch_number, fast_pose, kernels, parameters, use_compiled
+from srsik.ik.compiled import branch_number, kernels, plain_parameters
 from srsik.model.arm import SRSArm, check_arm
 
 #: A branch counts as undefined at a stationary point of X = cos q2 (or cos q6) where
@@ -133,14 +133,14 @@ def feasible_arm_angles(
         InvalidParameterError: an unknown ``backend``, or ``"compiled"`` without numba.
         UnreachableError: the pose has no arm angle on this branch (as :func:`srsik.ik.ik`).
     """
-    if use_compiled(backend) and isinstance(arm, SRSArm) and fast_pose(pose):
-        number = branch_number(branch)
-        if number is not None:
-            module = kernels()
-            out = np.empty((module.MAX_EDGES, 2))
-            count = module.feasible_one(pose, number, parameters(arm), out)
-            if count >= 0:
-                return [(low, high) for low, high in out[:count].tolist()]
+    p = plain_parameters(backend, arm, pose)
+    number = None if p is None else branch_number(branch)
+    if number is not None:
+        module = kernels()
+        out = np.empty((module.MAX_EDGES, 2))
+        count = module.feasible_one(pose, number, p, out)
+        if count >= 0:
+            return [(low, high) for low, high in out[:count].tolist()]
     check_arm(arm)
     motion = self_motion(arm, pose, check_branch(branch))
     joints, _ = motion.robot_joints(np.array([0.0]))
