@@ -238,6 +238,7 @@ def test_refusals_and_inputs_the_kernels_do_not_take():
         lambda: feasible_arm_angles(arm, poses[0], (1, 1, 1), backend=3),
         lambda: ik_batch(arm, poses, psi, (1, 1, 1), backend="c"),
         lambda: ik_batch(arm, poses, psi, (1, 1, 1), threads=0),
+        lambda: ik_batch(arm, poses, psi, (1, 1, 1), backend="numpy", threads=1.5),
     ):
         with pytest.raises(InvalidParameterError):
             call()

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from srsik._kernels import check_threads
 from srsik._validation import POSE_TOLERANCE, as_array, as_values, check_finite_rows
 from srsik.exceptions import InvalidInputError, ShapeError
 from srsik.ik.arm_angle import DEGENERACY, SIGN_JOINTS
@@ -153,7 +154,8 @@ def ik_batch(
             kernels, ``srsik._kernels.ik_kernels``, rows in parallel) or ``"numpy"`` (the
             vectorised reference); the same angles to round-off.
         threads: compiled backend: the threads, 1 to ``NUMBA_NUM_THREADS``; None chooses
-            (:func:`srsik._kernels.batch_threads`: small batches on the calling thread).
+            (:func:`srsik._kernels.batch_threads`: small batches on the calling thread). The
+            numpy backend runs on the calling thread (the value is checked all the same).
 
     Raises:
         InvalidInputError: a bad ``poses`` (naming its first bad row), ``arm_angles`` or
@@ -162,6 +164,7 @@ def ik_batch(
             without numba.
     """
     check_arm(arm)
+    check_threads(threads)
     if not use_compiled(backend):
         checked = as_poses(poses, "poses")
         psi = as_values(arm_angles, "arm_angles", len(checked))
