@@ -1,5 +1,5 @@
-"""Time per call of the position-level IK (``srsik.ik``) on random reachable poses of the KUKA
-iiwa 14 with its limits, against two baselines measured in the same run: the feasible arm-angle
+"""Time per call of the position-level IK (``srsik.position_ik``) on random reachable poses of the
+KUKA iiwa 14 with its limits, against two baselines measured in the same run: the feasible arm-angle
 set found by sampling 73 and 2048 arm angles with srsik's own ``ik`` (one call per sample, a
 sample kept when every joint is inside its limits).
 

@@ -27,7 +27,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("solvers", ("srsik.solvers",)),
     ("paths", ("srsik.paths",)),
     ("motion", ("srsik.motion",)),
-    ("ik", ("srsik.ik",)),
+    ("ik", ("srsik.position_ik",)),
     ("viewer", ("srsik.viewer",)),
     ("package", ("srsik", "srsik._compat")),
     ("reproduce", ("srsik.reproduce",)),

@@ -5,7 +5,9 @@ for S-R-S Type Manipulators" (a spherical-prismatic remodelling of the positioni
 wrist frame {W}, the Singularity-Consistent factor b_z along the shoulder-wrist direction, and a
 self-motion column that removes the wrist singularity), with the corrections derived in
 ``docs/derivation.md``. ``docs/architecture.md`` shows the layers: :mod:`srsik.model`,
-:mod:`srsik.method`, :mod:`srsik.solvers`, :mod:`srsik.paths`, :mod:`srsik.motion`.
+:mod:`srsik.method`, :mod:`srsik.solvers`, :mod:`srsik.paths`, :mod:`srsik.motion`,
+:mod:`srsik.position_ik` (the closed-form IK with the arm angle: :func:`srsik.ik` and its
+siblings are that package's functions).
 
 Typical use::
 
@@ -20,7 +22,7 @@ Typical use::
 
 from types import ModuleType
 
-from srsik import _compat, exceptions, method, model, motion, paths, solvers
+from srsik import _compat, exceptions, method, model, motion, paths, position_ik, solvers
 from srsik.exceptions import NotSRSError, SrsikError
 from srsik.method import (
     LimitPolicy,
@@ -47,6 +49,15 @@ from srsik.paths import (
     SplinePath,
     StraightPath,
 )
+from srsik.position_ik import (
+    IKBatch,
+    arm_angle,
+    branch,
+    feasible_arm_angles,
+    ik,
+    ik_all,
+    ik_batch,
+)
 from srsik.solvers import (
     DampedLeastSquaresSolver,
     PositioningSolver,
@@ -66,6 +77,7 @@ __all__ = [
     "ConstantTwist",
     "DampedLeastSquaresSolver",
     "FollowRun",
+    "IKBatch",
     "LimitPolicy",
     "LimitStatus",
     "NotSRSError",
@@ -84,17 +96,24 @@ __all__ = [
     "SrsikError",
     "StraightPath",
     "Trajectory",
+    "arm_angle",
     "arm_state",
+    "branch",
     "classify",
     "elbow_singularity_index",
     "exceptions",
+    "feasible_arm_angles",
     "from_mjcf",
     "from_urdf",
+    "ik",
+    "ik_all",
+    "ik_batch",
     "internal_singularity_index",
     "method",
     "model",
     "motion",
     "paths",
+    "position_ik",
     "simulate",
     "singularity_measures",
     "solvers",

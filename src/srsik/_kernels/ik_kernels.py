@@ -1,22 +1,23 @@
-"""Compiled (numba) kernels of the position-level IK (``srsik.ik``): the closed form for one pose
-(one branch or all eight), the feasible arm-angle intervals, and the closed form over N poses.
+"""Compiled (numba) kernels of the position-level IK (``srsik.position_ik``): the closed form for
+one pose (one branch or all eight), the feasible arm-angle intervals, and the closed form over N
+poses.
 
-The NumPy implementation in :mod:`srsik.ik` is the reference (``docs/notes/ik.md`` sections 2
-and 3); ``tests/ik/test_compiled.py`` compares the two to 1e-12 on every preset. The stages work
-on scalars and small arrays and numba inlines them:
+The NumPy implementation in :mod:`srsik.position_ik` is the reference (``docs/notes/ik.md`` sections
+2 and 3); ``tests/position_ik/test_compiled.py`` compares the two to 1e-12 on every preset. The
+stages work on scalars and small arrays and numba inlines them:
 
 * :func:`model_flange` checks the pose (finite, |x| <= 1e100, its rotation orthonormal, the
   last row 0 0 0 1: a row that fails gets :data:`INVALID_INPUT` and the caller asks the
   reference, which raises the input error) and maps it to the model flange frame;
 * :func:`pose_geometry` gives the wrist centre's arm-angle frame (u, v, w) and the elbow
   triangle (C4, |S4|, cos a, sin a) or the reason there is none (the codes of
-  ``srsik.ik.batch.STATUS``);
+  ``srsik.position_ik.batch.STATUS``);
 * :func:`shoulder_terms` and :func:`wrist_terms` give R_03(psi) = A sin psi + B cos psi + C and
   R_47(psi) the same way, for one elbow sign;
 * :func:`euler_zyz` and :func:`wrap_into_limits` turn them into the robot's joint angles.
 
 All stages live in this one file: numba caches each function's machine code against its own
-file. Importing this module imports numba; :mod:`srsik.ik` loads it on first use only.
+file. Importing this module imports numba; :mod:`srsik.position_ik` loads it on first use only.
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ CROSSING_JOINTS = 75
 PARAMETER_SIZE = 82
 
 # ------------------------------------------------------------------ the status codes
-#: The codes of ``srsik.ik.batch.STATUS`` (same order).
+#: The codes of ``srsik.position_ik.batch.STATUS`` (same order).
 OK = 0
 OUT_OF_REACH = 1
 INSIDE_INNER_BOUNDARY = 2
@@ -60,9 +61,9 @@ WRIST_SINGULAR = 7
 #: A pose or arm angle the kernel does not take (the reference decides and raises).
 INVALID_INPUT = 8
 
-#: ``srsik.ik.arm_angle.DEGENERACY``.
+#: ``srsik.position_ik.arm_angle.DEGENERACY``.
 DEGENERACY = 1e-12
-#: ``srsik.ik.intervals.SINGULAR_SPAN``.
+#: ``srsik.position_ik.intervals.SINGULAR_SPAN``.
 SINGULAR_SPAN = 1e-7
 #: ``srsik._validation.MAX_MAGNITUDE``.
 MAX_MAGNITUDE = 1e100
@@ -129,8 +130,8 @@ def pose_is_valid(pose: np.ndarray, tolerance: float) -> bool:
 
 @njit(cache=True, inline="always")
 def model_flange(pose: np.ndarray, p: np.ndarray, rotation: np.ndarray, position: np.ndarray):
-    """``srsik.ik.arm_angle.model_pose``: the model flange rotation (3, 3) and position (3,)
-    of a world TCP pose, written into ``rotation`` and ``position``."""
+    """``srsik.position_ik.arm_angle.model_pose``: the model flange rotation (3, 3) and position
+    (3,) of a world TCP pose, written into ``rotation`` and ``position``."""
     flange = np.empty((4, 4))
     for i in range(4):  # the flange pose T_tcp T_tool^-1
         for k in range(4):
@@ -156,7 +157,7 @@ def model_flange(pose: np.ndarray, p: np.ndarray, rotation: np.ndarray, position
 
 @njit(cache=True, inline="always")
 def pose_geometry(rotation: np.ndarray, position: np.ndarray, p: np.ndarray, frame: np.ndarray):
-    """``srsik.ik.closed_form.pose_geometry``: writes the frame [u v w] (3, 3, columns) and
+    """``srsik.position_ik.closed_form.pose_geometry``: writes the frame [u v w] (3, 3, columns) and
     returns (status, C4, |S4|, cos a, sin a)."""
     d3, d5 = p[D_SE], p[D_EW]
     x = position[0] - p[D_WF] * rotation[0, 2]
@@ -243,7 +244,7 @@ def euler_zyz(rotation: np.ndarray, sign: float, model: np.ndarray, start: int) 
 
 @njit(cache=True, inline="always")
 def wrap_into_limits(p: np.ndarray, joint: int, theta: float) -> float:
-    """``srsik.ik.closed_form.wrap_into_limits`` for one joint."""
+    """``srsik.position_ik.closed_form.wrap_into_limits`` for one joint."""
     principal = math.pi - (math.pi - theta) % _TWO_PI
     if p[HAS_POSITION_LIMITS] == 0.0:
         return principal
@@ -278,7 +279,7 @@ def inside_limits(p: np.ndarray, theta: np.ndarray, row: int) -> bool:
 @njit(cache=True, inline="always")
 def branch_signs(p: np.ndarray, index: int) -> tuple[float, float, float]:
     """The model signs of sin q2, sin q4, sin q6 of branch number ``index`` of
-    ``srsik.ik.BRANCHES`` ((1, 1, 1), (1, 1, -1), ..., (-1, -1, -1))."""
+    ``srsik.position_ik.BRANCHES`` ((1, 1, 1), (1, 1, -1), ..., (-1, -1, -1))."""
     shoulder = 1.0 if index < 4 else -1.0
     elbow = 1.0 if index % 4 < 2 else -1.0
     wrist = 1.0 if index % 2 == 0 else -1.0
@@ -329,7 +330,7 @@ def _solve_row(
 # ------------------------------------------------------------------ one pose
 @njit(cache=True)
 def ik_one(pose: np.ndarray, psi: float, index: int, p: np.ndarray, out: np.ndarray) -> int:
-    """``srsik.ik.ik`` of one pose (4, 4) on branch number ``index`` into out (7,); the
+    """``srsik.position_ik.ik`` of one pose (4, 4) on branch number ``index`` into out (7,); the
     status (not OK: the caller asks the reference)."""
     rows = out.reshape((1, 7))
     return _solve_row(
@@ -339,7 +340,7 @@ def ik_one(pose: np.ndarray, psi: float, index: int, p: np.ndarray, out: np.ndar
 
 @njit(cache=True)
 def ik_all_one(pose: np.ndarray, psi: float, p: np.ndarray, out: np.ndarray, ok: np.ndarray) -> int:
-    """``srsik.ik.ik_all``: the eight branches of one pose into out (8, 7), ok[i] whether
+    """``srsik.position_ik.ik_all``: the eight branches of one pose into out (8, 7), ok[i] whether
     branch i is defined (joint 2 and 6 off sin = 0); the pose's status."""
     if not (pose_is_valid(pose, p[POSE_TOLERANCE]) and abs(psi) <= MAX_MAGNITUDE):
         return INVALID_INPUT
@@ -384,7 +385,7 @@ def ik_all_one(pose: np.ndarray, psi: float, p: np.ndarray, out: np.ndarray, ok:
 
 @njit(cache=True, inline="always")
 def sinusoid_roots(a: float, b: float, c: float, edges: np.ndarray, count: int) -> int:
-    """``srsik.ik.intervals.sinusoid_roots``: appends the psi in (-pi, pi] with
+    """``srsik.position_ik.intervals.sinusoid_roots``: appends the psi in (-pi, pi] with
     a sin psi + b cos psi + c = 0 to edges[count:]; the new count."""
     amplitude = math.hypot(a, b)
     if amplitude == 0.0 or abs(c) > amplitude:
@@ -400,8 +401,8 @@ def sinusoid_roots(a: float, b: float, c: float, edges: np.ndarray, count: int) 
 def joint_breakpoints(
     p: np.ndarray, terms: np.ndarray, start: int, edges: np.ndarray, count: int
 ) -> int:
-    """``srsik.ik.intervals._joint_breakpoints``: the limit crossings of the three joints of
-    ``terms`` (the first model joint ``start``) appended to edges[count:]; the new count."""
+    """``srsik.position_ik.intervals._joint_breakpoints``: the limit crossings of the three joints
+    of ``terms`` (the first model joint ``start``) appended to edges[count:]; the new count."""
     for offset in range(3):
         joint = start + offset
         if p[CROSSING_JOINTS + joint] == 0.0:
@@ -426,7 +427,8 @@ def joint_breakpoints(
 
 @njit(cache=True, inline="always")
 def singular_points(terms: np.ndarray, edges: np.ndarray, count: int) -> int:
-    """``srsik.ik.intervals._singular_points``: the psi where X = R_22 reaches +-1, appended."""
+    """``srsik.position_ik.intervals._singular_points``: the psi where X = R_22 reaches +-1,
+    appended."""
     a, b, c = terms[0, 2, 2], terms[1, 2, 2], terms[2, 2, 2]
     phase = math.atan2(a, b)
     for psi in (phase, phase + math.pi):
@@ -462,8 +464,9 @@ def _feasible_middle(
 
 @njit(cache=True)
 def feasible_one(pose: np.ndarray, index: int, p: np.ndarray, out: np.ndarray) -> int:
-    """``srsik.ik.feasible_arm_angles`` of one pose on branch number ``index``: the intervals
-    into out (MAX_EDGES, 2); their count, or minus the status (the caller asks the reference)."""
+    """``srsik.position_ik.feasible_arm_angles`` of one pose on branch number ``index``: the
+    intervals into out (MAX_EDGES, 2); their count, or minus the status (the caller asks the
+    reference)."""
     if not pose_is_valid(pose, p[POSE_TOLERANCE]):
         return -INVALID_INPUT
     rotation, frame, turned = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
@@ -536,7 +539,7 @@ def _ik_rows(
 def ik_rows(
     poses: np.ndarray, psi: np.ndarray, index: int, p: np.ndarray, q: np.ndarray, status: np.ndarray
 ):
-    """``srsik.ik.ik_batch`` of poses (N, 4, 4) at the arm angles psi (N,) on branch number
+    """``srsik.position_ik.ik_batch`` of poses (N, 4, 4) at the arm angles psi (N,) on branch number
     ``index`` into q (N, 7) and status (N,) (int8), in tasks of :data:`ROWS_PER_TASK` rows on
     numba's threads."""
     rows = poses.shape[0]

@@ -8,8 +8,8 @@ import pytest
 import srsik
 from conftest import MAPPED, random_configurations
 from srsik.exceptions import InvalidInputError, UnreachableError
-from srsik.ik import BRANCHES, arm_angle, branch, ik
-from srsik.ik.batch import STATUS, ik_batch
+from srsik.position_ik import BRANCHES, arm_angle, branch, ik
+from srsik.position_ik.batch import STATUS, ik_batch
 
 TOOL = np.array([[1.0, 0, 0, 0.02], [0, 0, -1, 0.01], [0, 1, 0, 0.1], [0, 0, 0, 1]])
 ARMS = {

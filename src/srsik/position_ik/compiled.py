@@ -1,8 +1,8 @@
-"""The compiled backend of :mod:`srsik.ik` (``srsik._kernels.ik_kernels``): the choice of
+"""The compiled backend of :mod:`srsik.position_ik` (``srsik._kernels.ik_kernels``): the choice of
 backend, the arms' parameter arrays, the branch numbers and the batch's threads.
 
-The NumPy functions of :mod:`srsik.ik` stay the reference. A compiled call that meets an input
-it does not take, or a pose without an answer, hands the call to the reference, which raises
+The NumPy functions of :mod:`srsik.position_ik` stay the reference. A compiled call that meets an
+input it does not take, or a pose without an answer, hands the call to the reference, which raises
 the same error (or, for a pose at the edge of the input check, answers).
 """
 
@@ -19,7 +19,7 @@ from srsik._validation import POSE_TOLERANCE
 from srsik.model.arm import SRSArm
 
 #: Branch (shoulder, elbow, wrist) -> its number in the kernels (the order of
-#: :data:`srsik.ik.BRANCHES`).
+#: :data:`srsik.position_ik.BRANCHES`).
 BRANCH_NUMBERS = {signs: k for k, signs in enumerate(product((1, -1), repeat=3))}
 
 #: The kernels' input check uses srsik's pose tolerance less this share of it, so that a

@@ -10,8 +10,8 @@ import pytest
 
 import srsik
 from conftest import MAPPED, random_configurations
-from srsik.ik import arm_angle, branch, feasible_arm_angles, ik
-from srsik.ik.closed_form import self_motion
+from srsik.position_ik import arm_angle, branch, feasible_arm_angles, ik
+from srsik.position_ik.closed_form import self_motion
 
 #: Samples closer than this (rad of psi) to an interval end may fall on either side: the ends
 #: are roots of the limit-crossing equations, exact to ~1e-15, ~sqrt(eps) at a tangency.

@@ -1,6 +1,6 @@
-"""The compiled backend of srsik.ik (srsik._kernels.ik_kernels) against the NumPy reference:
-ik, ik_all, feasible_arm_angles and ik_batch on every preset to 1e-12, rows without an answer
-with the same status, the refusals the same errors, the batch the same on 1 and 2 threads."""
+"""The compiled backend of srsik.position_ik (srsik._kernels.ik_kernels) against the NumPy
+reference: ik, ik_all, feasible_arm_angles and ik_batch on every preset to 1e-12, rows without an
+answer with the same status, the refusals the same errors, the batch the same on 1 and 2 threads."""
 
 from __future__ import annotations
 
@@ -14,9 +14,9 @@ from conftest import MAPPED, random_configurations
 from srsik._kernels import available
 from srsik._validation import POSE_TOLERANCE
 from srsik.exceptions import InvalidInputError, InvalidParameterError, SrsikError
-from srsik.ik import BRANCHES, arm_angle, feasible_arm_angles, ik, ik_all, ik_batch
-from srsik.ik.compiled import BRANCH_NUMBERS, TOLERANCE_MARGIN, kernels, parameters
 from srsik.model.rotations import exp_so3
+from srsik.position_ik import BRANCHES, arm_angle, feasible_arm_angles, ik, ik_all, ik_batch
+from srsik.position_ik.compiled import BRANCH_NUMBERS, TOLERANCE_MARGIN, kernels, parameters
 
 pytestmark = pytest.mark.skipif(not available(), reason="numba is not installed")
 

@@ -3,7 +3,7 @@
 Derivation (``docs/notes/ik.md`` section 2). The wrist centre W = p - d_wf z_7 fixes
 r = |W - S| and, by the law of cosines, C4 = (r^2 - d_se^2 - d_ew^2) / (2 d_se d_ew); the elbow
 sign picks the sign of q4. For psi = 0 the elbow lies in the reference plane towards +z, so the
-upper-arm frame {3} is, in the arm-angle frame (u, v, w) of :mod:`srsik.ik.arm_angle`,
+upper-arm frame {3} is, in the arm-angle frame (u, v, w) of :mod:`srsik.position_ik.arm_angle`,
 
     R_3^0 = [s4 (sin a u - cos a v), -s4 w, cos a u + sin a v],
 
@@ -29,9 +29,9 @@ from numpy.typing import ArrayLike
 
 from srsik._validation import as_scalar
 from srsik.exceptions import InvalidInputError, UnreachableError
-from srsik.ik.arm_angle import DEGENERACY, SIGN_JOINTS, model_pose, shoulder_wrist_frame
-from srsik.ik.compiled import branch_number, kernels, plain_parameters
 from srsik.model.arm import SRSArm, check_arm
+from srsik.position_ik.arm_angle import DEGENERACY, SIGN_JOINTS, model_pose, shoulder_wrist_frame
+from srsik.position_ik.compiled import branch_number, kernels, plain_parameters
 
 Branch = tuple[int, int, int]
 
@@ -223,8 +223,8 @@ def ik(
     arm: SRSArm, pose: ArrayLike, arm_angle: float, branch: Branch, *, backend: str = "auto"
 ) -> np.ndarray:
     """The robot's joint angles (7,), rad, that put the TCP at ``pose`` with the arm angle
-    ``arm_angle`` (rad, :func:`srsik.ik.arm_angle`) on ``branch`` ((shoulder, elbow, wrist)
-    signs, :func:`srsik.ik.branch`).
+    ``arm_angle`` (rad, :func:`srsik.position_ik.arm_angle`) on ``branch`` ((shoulder, elbow, wrist)
+    signs, :func:`srsik.position_ik.branch`).
 
     Args:
         pose: world pose (4, 4) of the TCP as :meth:`SRSArm.fk` returns it (the flange

@@ -11,7 +11,7 @@ import pytest
 
 import srsik
 from srsik.exceptions import InvalidInputError, SrsikError, UnreachableError
-from srsik.ik import arm_angle, feasible_arm_angles, ik, ik_all
+from srsik.position_ik import arm_angle, feasible_arm_angles, ik, ik_all
 
 ARM = srsik.SRSArm.paper()  # shoulder at the origin, d_se 0.45, d_ew 0.5, d_wf 0.08
 Q = np.array([0.1, 0.5, 0.3, 1.0, -0.2, 0.7, 0.0])

@@ -1,7 +1,8 @@
-"""The closed-form IK of :mod:`srsik.ik.closed_form` for many poses at once (NumPy, vectorised).
+"""The closed-form IK of :mod:`srsik.position_ik.closed_form` for many poses at once (NumPy,
+vectorised).
 
-Every row goes through the same steps as :func:`srsik.ik.ik` (``docs/notes/ik.md`` section 2),
-with R_03(psi) built directly from the rotated frame: v(psi) = cos psi v + sin psi w,
+Every row goes through the same steps as :func:`srsik.position_ik.ik` (``docs/notes/ik.md`` section
+2), with R_03(psi) built directly from the rotated frame: v(psi) = cos psi v + sin psi w,
 w(psi) = cos psi w - sin psi v, R_03 = [s4 (sin a u - cos a v(psi)), -s4 w(psi),
 cos a u + sin a v(psi)]. A row without an answer is not an exception here: its joints are NaN
 and its status names the reason (the same names as :class:`srsik.exceptions.UnreachableError`).
@@ -17,10 +18,10 @@ from numpy.typing import ArrayLike
 from srsik._kernels import check_threads
 from srsik._validation import POSE_TOLERANCE, as_array, as_values, check_finite_rows
 from srsik.exceptions import InvalidInputError, ShapeError
-from srsik.ik.arm_angle import DEGENERACY, SIGN_JOINTS
-from srsik.ik.closed_form import Branch, check_branch, wrap_into_limits
-from srsik.ik.compiled import BRANCH_NUMBERS, parameters, run_ik_rows, use_compiled
 from srsik.model.arm import SRSArm, check_arm
+from srsik.position_ik.arm_angle import DEGENERACY, SIGN_JOINTS
+from srsik.position_ik.closed_form import Branch, check_branch, wrap_into_limits
+from srsik.position_ik.compiled import BRANCH_NUMBERS, parameters, run_ik_rows, use_compiled
 
 #: The status names of :class:`IKBatch`, indexed by its ``status`` codes.
 STATUS = (
@@ -40,7 +41,7 @@ class IKBatch:
     """Joint angles of many poses on one branch.
 
     Attributes:
-        q: (N, 7) robot joint angles, rad, wrapped as by :func:`srsik.ik.ik`; NaN in rows
+        q: (N, 7) robot joint angles, rad, wrapped as by :func:`srsik.position_ik.ik`; NaN in rows
             without an answer.
         status: (N,) int8 codes into :data:`STATUS` (0: ``"ok"``).
     """
@@ -146,7 +147,7 @@ def ik_batch(
     backend: str = "auto",
     threads: int | None = None,
 ) -> IKBatch:
-    """:func:`srsik.ik.ik` for poses (N, 4, 4) (world TCP poses, as :meth:`SRSArm.fk_batch`
+    """:func:`srsik.position_ik.ik` for poses (N, 4, 4) (world TCP poses, as :meth:`SRSArm.fk_batch`
     returns them) at the arm angles ``arm_angles`` ((N,) or one for all, rad) on ``branch``.
 
     Args:

@@ -11,7 +11,7 @@ import pytest
 import srsik
 from conftest import MAPPED, PLAIN, random_configurations
 from srsik.exceptions import InvalidInputError
-from srsik.ik import arm_angle, branch
+from srsik.position_ik import arm_angle, branch
 
 
 def test_virtual_arm_with_joint_3_zero_is_the_reference_plane():

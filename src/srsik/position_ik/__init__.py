@@ -5,10 +5,10 @@ Joint angles are in the robot's convention and poses in the world frame, as ever
 srsik; a pose is what :meth:`srsik.SRSArm.fk` returns (the TCP with a tool).
 """
 
-from srsik.ik.arm_angle import arm_angle, branch
-from srsik.ik.batch import IKBatch, ik_batch
-from srsik.ik.closed_form import BRANCHES, ik, ik_all
-from srsik.ik.intervals import feasible_arm_angles
+from srsik.position_ik.arm_angle import arm_angle, branch
+from srsik.position_ik.batch import IKBatch, ik_batch
+from srsik.position_ik.closed_form import BRANCHES, ik, ik_all
+from srsik.position_ik.intervals import feasible_arm_angles
 
 __all__ = [
     "BRANCHES",

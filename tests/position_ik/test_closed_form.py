@@ -12,8 +12,8 @@ from scipy.optimize import least_squares
 
 import srsik
 from conftest import MAPPED, random_configurations
-from srsik.ik import BRANCHES, arm_angle, branch, ik, ik_all
 from srsik.model.rotations import exp_so3
+from srsik.position_ik import BRANCHES, arm_angle, branch, ik, ik_all
 
 TOOL = np.eye(4)
 TOOL[:3, :3] = exp_so3(np.array([0.3, -0.5, 0.2]))

@@ -1,8 +1,8 @@
 """The exact set of arm angles at which one branch of a pose keeps every joint in its limits.
 
 Construction (``docs/notes/ik.md`` section 3). On a branch every joint angle is a function of
-psi of one of two types (:mod:`srsik.ik.closed_form`): q = atan2(N(psi), D(psi)) (joints 1, 3, 5,
-7) or q = +-arccos(X(psi)) (joints 2, 6), with N, D, X each of the form
+psi of one of two types (:mod:`srsik.position_ik.closed_form`): q = atan2(N(psi), D(psi)) (joints 1,
+3, 5, 7) or q = +-arccos(X(psi)) (joints 2, 6), with N, D, X each of the form
 a sin psi + b cos psi + c (Shimizu et al., IEEE T-RO 2008; Faria et al., Mechanism and Machine
 Theory 121, 2018, section 5). Joint 4 does not depend on psi. The joint reaches a limit value m
 (a limit in the model's terms, modulo 2 pi) only where
@@ -26,9 +26,15 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik.ik.closed_form import Branch, SelfMotion, check_branch, inside_limits, self_motion
-from srsik.ik.compiled import branch_number, kernels, plain_parameters
 from srsik.model.arm import SRSArm, check_arm
+from srsik.position_ik.closed_form import (
+    Branch,
+    SelfMotion,
+    check_branch,
+    inside_limits,
+    self_motion,
+)
+from srsik.position_ik.compiled import branch_number, kernels, plain_parameters
 
 #: A branch counts as undefined at a stationary point of X = cos q2 (or cos q6) where
 #: sin q2 = sqrt(1 - X^2) is below this (an exact zero computes as ~sqrt(eps)).
@@ -112,8 +118,8 @@ def _merge(
 def feasible_arm_angles(
     arm: SRSArm, pose: ArrayLike, branch: Branch, *, backend: str = "auto"
 ) -> list[tuple[float, float]]:
-    """The arm angles (rad) at which :func:`srsik.ik.ik` of ``pose`` on ``branch`` has every
-    joint inside ``arm.position_limits`` (up to a 2 pi shift), as sorted disjoint intervals
+    """The arm angles (rad) at which :func:`srsik.position_ik.ik` of ``pose`` on ``branch`` has
+    every joint inside ``arm.position_limits`` (up to a 2 pi shift), as sorted disjoint intervals
     (low, high) within [-pi, pi].
 
     A set that contains psi = pi is returned as two pieces, (low, pi) and (-pi, high); the whole
@@ -124,14 +130,15 @@ def feasible_arm_angles(
 
     Args:
         pose: world pose (4, 4) of the TCP as :meth:`SRSArm.fk` returns it.
-        branch: (shoulder, elbow, wrist) signs, :func:`srsik.ik.branch`.
+        branch: (shoulder, elbow, wrist) signs, :func:`srsik.position_ik.branch`.
         backend: ``"auto"`` (compiled when numba is installed), ``"compiled"`` or ``"numpy"``
             (the reference).
 
     Raises:
         InvalidInputError: a bad ``pose`` or ``branch``.
         InvalidParameterError: an unknown ``backend``, or ``"compiled"`` without numba.
-        UnreachableError: the pose has no arm angle on this branch (as :func:`srsik.ik.ik`).
+        UnreachableError: the pose has no arm angle on this branch (as
+        :func:`srsik.position_ik.ik`).
     """
     p = plain_parameters(backend, arm, pose)
     number = None if p is None else branch_number(branch)
