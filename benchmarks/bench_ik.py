@@ -1,7 +1,8 @@
-"""Time per call of the position-level IK (``srsik.position_ik``) on random reachable poses of the
-KUKA iiwa 14 with its limits, against two baselines measured in the same run: the feasible arm-angle
-set found by sampling 73 and 2048 arm angles with srsik's own ``ik`` (one call per sample, a
-sample kept when every joint is inside its limits).
+"""Time per call of the position-level IK (srsik.position_ik) on random iiwa 14 poses.
+
+The poses are random reachable ones of the KUKA iiwa 14 with its limits; the baselines, measured
+in the same run, are the feasible arm-angle set found by sampling 73 and 2048 arm angles with
+srsik's own ``ik`` (one call per sample, a sample kept when every joint is inside its limits).
 
     python benchmarks/bench_ik.py                  # the table
     python benchmarks/bench_ik.py --poses 64 --blocks 200 --batch 100000
