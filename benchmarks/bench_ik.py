@@ -33,7 +33,7 @@ except ImportError:  # run from a checkout without installing: use its src/
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
     import srsik
 
-from srsik import ik as ik_module
+from srsik import position_ik as ik_module
 from srsik._kernels import available
 
 

@@ -1,0 +1,23 @@
+"""The benchmark scripts run (tiny sizes; what they time is not checked here)."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+BENCHMARKS = Path(__file__).parents[2] / "benchmarks"
+
+
+def load(name: str):
+    spec = importlib.util.spec_from_file_location(name, BENCHMARKS / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_bench_ik_prints_its_table(capsys):
+    assert load("bench_ik").main(["--poses", "3", "--blocks", "2", "--batch", "50"]) == 0
+    table = capsys.readouterr().out
+    assert "baseline: 73-sample arm-angle scan" in table
+    assert "ik_batch, per pose" in table and "M poses/s" in table
