@@ -329,6 +329,13 @@ def test_the_docs_checks_catch_a_stale_layout() -> None:
     assert layer_picture(picture) == ["bottom", "top"]
 
 
+def test_test_file_names_are_unique() -> None:
+    # The test folders have no __init__.py: pytest imports each file by its base name, so two
+    # files of one name in different folders fail at collection.
+    names = [path.name for path in Path(__file__).parent.rglob("test_*.py")]
+    assert sorted({name for name in names if names.count(name) > 1}) == []
+
+
 if __name__ == "__main__":
     found = modules()
     lines = sum(len(path.read_text().splitlines()) for path in found.values())
