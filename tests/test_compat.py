@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib
 import subprocess
 import sys
+import warnings
 
 import pytest
 
@@ -44,3 +45,40 @@ def test_an_unknown_attribute_is_an_attribute_error() -> None:
 def test_every_new_path_exists() -> None:
     for new in _compat.MOVED.values():
         assert importlib.util.find_spec(new) is not None, new
+
+
+def test_the_warning_is_shown_by_default_at_the_users_line(tmp_path) -> None:
+    # Python shows a DeprecationWarning by default only when it is attributed to __main__:
+    # the warning must name the user's file and line, not the alias machinery.
+    script = tmp_path / "user.py"
+    script.write_text(
+        "import srsik.arm\n"
+        "from srsik.boundary import find_boundary_contacts\n"
+        "import srsik\n"
+        "srsik.metrics\n"
+    )
+    result = subprocess.run([sys.executable, str(script)], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    for line, old in ((1, "srsik.arm"), (2, "srsik.boundary"), (4, "srsik.metrics")):
+        assert f"{script}:{line}: DeprecationWarning: {old} moved to" in result.stderr
+
+
+def test_a_submodule_of_a_moved_package_is_the_moved_submodule() -> None:
+    code = (
+        "import warnings\n"
+        "warnings.simplefilter('ignore')\n"
+        "import srsik.report.document as old\n"
+        "import srsik.reproduce.report.document as new\n"
+        "import srsik.reproduce.report as package\n"
+        "print(old is new, package.document is new)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["True", "True"]
+
+
+def test_the_old_urdf_module_still_offers_not_srs_error() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        old = importlib.import_module("srsik.urdf")
+    assert old.NotSRSError is srsik.exceptions.NotSRSError

@@ -128,5 +128,5 @@ _compat.install()
 def __getattr__(name: str) -> ModuleType:
     """``srsik.boundary``, ``srsik.metrics``, ...: the old flat module names, as aliases."""
     if f"srsik.{name}" in _compat.MOVED:
-        return _compat.moved(f"srsik.{name}", stacklevel=3)
+        return _compat.moved(f"srsik.{name}")
     raise AttributeError(f"module 'srsik' has no attribute {name!r}")

@@ -25,6 +25,7 @@ import numpy as np
 
 from srsik.exceptions import (
     InvalidParameterError,
+    NotSRSError,  # noqa: F401 (raised through model.chain; the old srsik.urdf.NotSRSError)
     PlaceholderVelocityWarning,
     RobotDescriptionError,
 )
