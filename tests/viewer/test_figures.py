@@ -45,3 +45,29 @@ def test_the_contacts_are_optional_and_checked(follower_and_run, tmp_path):
     assert path.stat().st_size > 1000
     with pytest.raises(srsik.exceptions.InvalidParameterError, match="contacts"):
         following_figure({"run": run}, arm, follower.contacts)
+
+
+BAD = {
+    "a list of runs": (lambda arm, run: ([run], arm, None), "runs"),
+    "no runs": (lambda arm, run: ({}, arm, None), "runs"),
+    "a run that is a string": (lambda arm, run: ({"a": "x"}, arm, None), "runs"),
+    "a name that is a number": (lambda arm, run: ({1: run}, arm, None), "runs"),
+    "no arm": (lambda arm, run: ({"a": run}, None, None), "arm"),
+    "an arm by name": (lambda arm, run: ({"a": run}, "paper", None), "arm"),
+    "contacts of numbers": (lambda arm, run: ({"a": run}, arm, {"a": [1.0]}), "contacts"),
+    "contacts of None": (lambda arm, run: ({"a": run}, arm, {"a": None}), "contacts"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_arguments_are_refused_by_name(follower_and_run, case):
+    arm, _, run = follower_and_run
+    build, name = BAD[case]
+    with pytest.raises(srsik.exceptions.InvalidParameterError, match=name):
+        following_figure(*build(arm, run))
+
+
+def test_more_runs_than_colours_are_all_drawn(follower_and_run):
+    arm, _, run = follower_and_run
+    figure = following_figure({f"run {k}": run for k in range(9)}, arm)
+    assert len(figure.axes[0].get_lines()) == 9

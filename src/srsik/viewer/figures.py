@@ -7,13 +7,14 @@ this module; ``srsik.viewer`` loads it on first use.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
 
 from srsik.exceptions import InvalidParameterError
-from srsik.model.arm import SRSArm
+from srsik.model.arm import SRSArm, check_arm
 from srsik.motion.following import FollowRun
 from srsik.paths.boundary import BoundaryContact
 
@@ -35,14 +36,11 @@ def following_figure(
     the path's own factor acted), S4, the pose errors (m, rad), the largest joint rate (rad/s)
     and the shoulder-wrist distance (m) against both boundaries. Write it with
     ``figure.savefig(path)``."""
-    contacts = {} if contacts is None else contacts
-    if not isinstance(contacts, Mapping):
-        raise InvalidParameterError(
-            "contacts", contacts, "must map run names to contacts, e.g. {name: follower.contacts}"
-        )
+    contacts = _checked(runs, arm, contacts, title)
     figure = Figure(figsize=(12, 9), layout="constrained")
     axes = figure.subplots(3, 2, sharex=True).ravel()
-    for (name, run), color, style in zip(runs.items(), COLORS, LINESTYLES, strict=False):
+    styles = zip(itertools.cycle(COLORS), itertools.cycle(LINESTYLES), strict=False)
+    for (name, run), (color, style) in zip(runs.items(), styles, strict=False):
         t = run.time
         label = name + (f" (held at {run.held_at:.2f} s)" if run.held_at is not None else "")
         axes[0].plot(t, run.s, color=color, linestyle=style, label=label)
@@ -80,3 +78,33 @@ def following_figure(
     axes[5].set_xlabel("time (s)")
     figure.suptitle(title)
     return figure
+
+
+def _checked(
+    runs: object, arm: object, contacts: object, title: object
+) -> Mapping[str, Sequence[BoundaryContact]]:
+    """The arguments of :func:`following_figure` checked; the contacts ({} for None)."""
+    if not isinstance(runs, Mapping) or not runs:
+        message = "must map run names to FollowRun, e.g. {name: run}"
+        raise InvalidParameterError("runs", runs, message)
+    for name, run in runs.items():
+        if not isinstance(name, str) or not isinstance(run, FollowRun):
+            raise InvalidParameterError(
+                "runs", {name: run}, "must map run names (str) to srsik.FollowRun"
+            )
+    check_arm(arm)
+    if not isinstance(title, str):
+        raise InvalidParameterError("title", title, "must be a string")
+    contacts = {} if contacts is None else contacts
+    if not isinstance(contacts, Mapping):
+        raise InvalidParameterError(
+            "contacts", contacts, "must map run names to contacts, e.g. {name: follower.contacts}"
+        )
+    for name, found in contacts.items():
+        if not isinstance(found, Sequence) or not all(
+            isinstance(c, BoundaryContact) for c in found
+        ):
+            raise InvalidParameterError(
+                f"contacts[{name!r}]", found, "must be a sequence of BoundaryContact"
+            )
+    return contacts
