@@ -19,7 +19,8 @@ from srsik.motion.following import (
     StraightPath,
     pose_error,
 )
-from srsik.paths.flange import WristPath, pose_distance
+from srsik.motion.modes import Hold, Phase, Transition
+from srsik.paths.flange import FlangePath, WristPath, pose_distance
 from srsik.reproduce import cases as following_cases
 from srsik.reproduce.experiments import boundary_contacts
 
@@ -247,6 +248,73 @@ def test_the_path_runs_forward_on_the_branch_the_arm_starts_on():
     solver = srsik.SingularityConsistentSolver(ARM)
     run = PathFollower(solver, path, 0.2).run(q0, 0.5, dt=5e-3)
     assert run.scale[0] == 1.0 and run.s[-1] == pytest.approx(0.1, abs=1e-12)
+
+
+def test_a_policy_object_acts_as_its_name():
+    """at_boundary also takes an object of the BoundaryPolicy protocol: srsik's own Hold gives
+    the run "hold" gives, bit for bit; a user's policy that always holds does too."""
+    line = _experiment_a_line()
+    solver = srsik.SingularityConsistentSolver(ARM)
+    by_name = PathFollower(solver, line, 0.4, at_boundary="hold").run(Q0, 1.0, dt=2e-3)
+
+    class AlwaysHold:
+        name = "always hold"
+
+        def at_boundary(self, turning, b):
+            return Transition("hold", Phase.HELD)
+
+    for policy in (Hold(), AlwaysHold()):
+        follower = PathFollower(solver, line, 0.4, at_boundary=policy)
+        assert follower.at_boundary == policy.name
+        run = follower.run(Q0, 1.0, dt=2e-3)
+        assert np.array_equal(run.q, by_name.q) and run.held_at == by_name.held_at
+
+
+class _BadPath(FlangePath):
+    """A path in one piece whose tangent or corners a test spoils."""
+
+    def __init__(self, tangent=None, corners=None):
+        self._line, self._tangent, self._corners = _experiment_a_line(), tangent, corners
+        self.s_start, self.s_end = self._line.s_start, self._line.s_end
+
+    def pose(self, s):
+        return self._line.pose(s)
+
+    def tangent(self, s):
+        return self._line.tangent(s) if self._tangent is None else self._tangent
+
+    @property
+    def corners(self):
+        return self._line.corners if self._corners is None else self._corners
+
+
+class _CornersOnly:
+    """An object with pose, tangent and corners but no segment methods."""
+
+    s_start, s_end, corners = 0.0, 0.1, (0.05,)
+
+    def pose(self, s):
+        return _experiment_a_line().pose(s)
+
+    def tangent(self, s):
+        return _experiment_a_line().tangent(s)
+
+
+@pytest.mark.parametrize(
+    ("path", "name"),
+    [
+        (_BadPath(tangent=np.zeros(3)), "path.tangent"),
+        (_BadPath(tangent=[0.0] * 5 + [math.nan]), "path.tangent"),
+        (_BadPath(corners="ab"), "path.corners"),
+        (_BadPath(corners=[0.2, 0.1]), "path.corners"),
+        (_BadPath(corners=[math.nan]), "path.corners"),
+        (_BadPath(corners=[-1.0]), "path.corners"),
+        (_CornersOnly(), "path"),
+    ],
+)
+def test_a_path_with_a_bad_tangent_or_corners_is_refused(path, name):
+    with pytest.raises(srsik.exceptions.SrsikError, match=name):
+        PathFollower(srsik.SingularityConsistentSolver(ARM), path, 0.4)
 
 
 @pytest.fixture(scope="module")

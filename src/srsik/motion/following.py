@@ -51,7 +51,13 @@ from srsik.model.arm import SRSArm
 from srsik.model.rotations import cross, log_so3
 from srsik.motion.events import LimitSignature, limit_policy, limit_signature
 from srsik.motion.integrator import Point, located_step, rk4_step
-from srsik.motion.modes import BOUNDARY_POLICIES, FollowEvent, FollowMode, ModeMachine
+from srsik.motion.modes import (
+    BOUNDARY_POLICIES,
+    BoundaryPolicy,
+    FollowEvent,
+    FollowMode,
+    ModeMachine,
+)
 from srsik.paths.boundary import TangentWindow, find_boundary_contacts, tangent_windows
 from srsik.paths.flange import (
     ArcPath,
@@ -102,6 +108,36 @@ def _with_s(x: np.ndarray, s: float) -> np.ndarray:
     state = x.copy()
     state[7] = s
     return state
+
+
+def _policy(at_boundary: object) -> BoundaryPolicy:
+    """The boundary policy of ``at_boundary``: a name of :data:`POLICIES` or a policy object."""
+    if isinstance(at_boundary, str) and at_boundary in POLICIES:
+        return BOUNDARY_POLICIES[at_boundary]()
+    if isinstance(at_boundary, BoundaryPolicy) and isinstance(
+        getattr(at_boundary, "name", None), str
+    ):
+        return at_boundary
+    raise InvalidParameterError(
+        "at_boundary", at_boundary, f"must be one of {POLICIES} or an srsik BoundaryPolicy"
+    )
+
+
+def _corners(path: FlangePath) -> np.ndarray:
+    """The path's joints between segments (``path.corners``) checked: finite, strictly
+    increasing, inside (s_start, s_end)."""
+    try:
+        corners = np.asarray(path.corners, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InvalidParameterError("path.corners", path.corners, "must be numbers") from None
+    inside = np.all((corners > path.s_start) & (corners < path.s_end))
+    if not (np.all(np.isfinite(corners)) and inside and np.all(np.diff(corners) > 0.0)):
+        raise InvalidParameterError(
+            "path.corners",
+            corners,
+            "must be increasing path parameters strictly inside (s_start, s_end)",
+        )
+    return corners
 
 
 def pose_error(target: np.ndarray, pose: np.ndarray) -> np.ndarray:
@@ -180,7 +216,8 @@ class PathFollower:
         speed: Nominal path speed ds/dt (m/s for the paths here), a number or a function of s;
             zero past s_end (the follower stops there) and before s_start.
         gain: K of the pose-error feedback, 1/s.
-        at_boundary: ``"reflect"``, ``"hold"`` or ``"pass"`` (module docstring).
+        at_boundary: ``"reflect"``, ``"hold"`` or ``"pass"`` (module docstring), or an object
+            of the :class:`srsik.motion.modes.BoundaryPolicy` protocol (its own rule).
         contact_samples: Samples of the wrist path for the contact search.
         pass_tolerance: A b sign change within this distance (in s) of a turning contact is
             that contact (the policy applies to it; a radial tracking error makes the elbow
@@ -196,7 +233,7 @@ class PathFollower:
         speed: float | Callable[[float], float],
         *,
         gain: float = 10.0,
-        at_boundary: str = "reflect",
+        at_boundary: str | BoundaryPolicy = "reflect",
         contact_samples: int = 4001,
         pass_tolerance: float = 1e-2,
         path_factor: bool = True,
@@ -207,12 +244,11 @@ class PathFollower:
             raise InvalidParameterError(
                 "solver", solver, "must be a SingularityConsistentSolver with the SC rule"
             )
-        if not isinstance(at_boundary, str) or at_boundary not in POLICIES:
-            raise InvalidParameterError("at_boundary", at_boundary, f"must be one of {POLICIES}")
+        policy = _policy(at_boundary)
         self._path = as_flange_path(path, "path")
         if not isinstance(path_factor, bool):
             raise InvalidParameterError("path_factor", path_factor, "must be True or False")
-        self.solver, self.path, self.at_boundary = solver, path, at_boundary
+        self.solver, self.path, self.at_boundary = solver, path, policy.name
         self.arm = solver.arm
         self.gain = check_real(gain, "gain", minimum=0.0, allow_minimum=True)
         self.pass_tolerance = check_real(pass_tolerance, "pass_tolerance", minimum=0.0)
@@ -224,7 +260,7 @@ class PathFollower:
         self._build_solvers(solver)
         self._read_path(check_integer(contact_samples, "contact_samples", 3, 10**7), path_factor)
         self.machine = ModeMachine(
-            BOUNDARY_POLICIES[at_boundary](),
+            policy,
             self.windows,
             self.contacts,
             self.turning,
@@ -259,6 +295,7 @@ class PathFollower:
         path = self._path
         for end in (path.s_start, path.s_end):
             check_pose(path.pose(end), f"path.pose({end:g})")
+            as_vector(path.tangent(end), f"path.tangent({end:g})", (6,))
         self.wrist_path = WristPath(self.arm, path)
         s_range = (path.s_start, path.s_end)
         self.contacts = find_boundary_contacts(self.arm, self.wrist_path, *s_range, samples=samples)
@@ -273,7 +310,7 @@ class PathFollower:
                 derivative=self.wrist_path.derivative,
                 samples=samples,
             )
-        self._corners = np.sort(np.asarray(path.corners, dtype=float))
+        self._corners = _corners(path)
         self._corner_set = {float(c) for c in self._corners}
         # A turning contact at a joint of the path is that joint (located to round-off).
         self.turning = sorted(
@@ -284,7 +321,7 @@ class PathFollower:
     def speed(self, s: float) -> float:
         """The nominal ds/dt at s (0 outside the path; at its ends the follower also stops
         where the motion would leave it)."""
-        if not self.path.s_start <= s <= self.path.s_end:
+        if not self._path.s_start <= s <= self._path.s_end:
             return 0.0
         raw = self._speed(s)
         try:
@@ -319,8 +356,8 @@ class PathFollower:
     def _clip(self, mode: FollowMode, s: float) -> float:
         """s within the path, and not past the corner a turning contact makes it wait at."""
         clamp = self._clamp(mode, s)
-        high = self.path.s_end if clamp is None else min(self.path.s_end, clamp)
-        return min(max(s, self.path.s_start), high)
+        high = self._path.s_end if clamp is None else min(self._path.s_end, clamp)
+        return min(max(s, self._path.s_start), high)
 
     # ------------------------------------------------------------------ rates
     def rates(self, q: np.ndarray, s: float, mode: FollowMode) -> tuple[np.ndarray, float, float]:
@@ -432,7 +469,7 @@ class PathFollower:
         """How far s may run in one (sub-)step: the path's ends, the turning contact it waits
         at, and the next joint of a CompositePath in the direction of motion (a jump of the
         tangent, which RK4 must not straddle either)."""
-        low, high = self.path.s_start, self.path.s_end
+        low, high = self._path.s_start, self._path.s_end
         clamp = self._clamp(mode, s)
         if clamp is not None:
             high = min(high, clamp)
@@ -570,7 +607,7 @@ class PathFollower:
             )
         length = check_real(tolerance[0], "start_tolerance", minimum=0.0)
         angle = check_real(tolerance[1], "start_tolerance", minimum=0.0)
-        error = pose_error(self.path.pose(s), self.arm.fk(q))
+        error = pose_error(self._path.pose(s), self.arm.fk(q))
         position, orientation = float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
         if position > length or orientation > angle:
             raise InvalidParameterError(
@@ -602,10 +639,10 @@ class PathFollower:
         dt = check_real(dt, "dt", minimum=0.0, maximum=max(duration, 1e-300))
         check_step(dt, self.solver.limits, self.arm)
         check_step_count(duration, dt)
-        s = self.path.s_start if s0 is None else check_real(s0, "s0", minimum=-math.inf)
-        if not self.path.s_start <= s <= self.path.s_end:
+        s = self._path.s_start if s0 is None else check_real(s0, "s0", minimum=-math.inf)
+        if not self._path.s_start <= s <= self._path.s_end:
             raise InvalidParameterError(
-                "s0", s0, f"must lie on the path, [{self.path.s_start:g}, {self.path.s_end:g}]"
+                "s0", s0, f"must lie on the path, [{self._path.s_start:g}, {self._path.s_end:g}]"
             )
         self._check_start(q, s, start_tolerance)
         steps = int(math.ceil(duration / dt - 1e-9))
@@ -680,7 +717,7 @@ class PathFollower:
 
     def _result(self, record: _Record, events: list[FollowEvent]) -> FollowRun:
         """The FollowRun of the recorded samples, with the pose errors along the path."""
-        rows, path = record.rows, self.path
+        rows, path = record.rows, self._path
         qs, ss = np.array(rows["q"]), np.array(rows["s"])
         poses = self.arm.fk_batch(qs)
         errors = np.array(

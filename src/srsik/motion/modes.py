@@ -19,7 +19,7 @@ from __future__ import annotations
 import enum
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 from srsik.paths.boundary import BoundaryContact, TangentWindow
 
@@ -79,6 +79,7 @@ class Transition:
     crossing: float | None = None
 
 
+@runtime_checkable
 class BoundaryPolicy(Protocol):
     """What the follower does where b reaches 0 (or turns negative) outside a tangent window."""
 

@@ -134,9 +134,19 @@ class _OnePiece(FlangePath):
 
 def as_flange_path(path: object, name: str = "path") -> FlangePath:
     """``path`` checked (:func:`check_flange_path`) as a :class:`FlangePath`: itself if it has
-    the whole interface, else a view of it in one piece (no corners)."""
+    the whole interface, else a view of it in one piece (no corners; an object with corners but
+    without the segment methods is refused)."""
     check_flange_path(path, name)
-    return path if isinstance(path, FlangePath) else _OnePiece(path)
+    if isinstance(path, FlangePath):
+        return path
+    if hasattr(path, "corners"):
+        raise InvalidParameterError(
+            name,
+            path,
+            "has corners but not the segment methods the follower reads at them "
+            "(segment_index, segment_pose, segment_tangent): subclass srsik.paths.FlangePath",
+        )
+    return _OnePiece(path)
 
 
 class StraightPath(FlangePath):
