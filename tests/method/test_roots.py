@@ -6,6 +6,7 @@ import math
 
 import pytest
 
+from srsik.exceptions import InvalidParameterError
 from srsik.method.roots import bracket_root
 
 
@@ -66,3 +67,28 @@ def test_without_illinois_a_two_valued_function_is_bisected():
         assert x == 0.5 * (low + high)
         low, high = (x, high) if x < change else (low, x)
     assert found == high and len(tried) == 10 and high - low == 2.0**-10
+
+
+@pytest.mark.parametrize(
+    ("arguments", "name"),
+    [
+        ((None, 0.0, 1.0, -1.0, 1.0), "function"),
+        ((math.sin, math.nan, 1.0, -1.0, 1.0), "low"),
+        ((math.sin, 1.0, 0.0, -1.0, 1.0), "high"),
+        ((math.sin, 0.5, 1.0, 1.0, 1.0), "f_high"),  # no sign change
+        ((math.sin, 0.0, 1.0, -1.0, 0.0), "f_high"),
+        ((lambda x: math.nan, 0.0, 1.0, -1.0, 1.0), "function"),
+        ((lambda x: "a", 0.0, 1.0, -1.0, 1.0), "function"),
+    ],
+)
+def test_a_bad_bracket_is_refused_by_name(arguments, name):
+    with pytest.raises(InvalidParameterError, match=name):
+        bracket_root(*arguments, width=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("width", "iterations"), [(-1.0, 60), (math.nan, 60), (0.0, 10**9), (0.0, 1.5)]
+)
+def test_a_bad_width_or_iteration_count_is_refused(width, iterations):
+    with pytest.raises(InvalidParameterError, match="width|iterations"):
+        bracket_root(lambda x: x - 0.3, 0.0, 1.0, -0.3, 0.7, width=width, iterations=iterations)
