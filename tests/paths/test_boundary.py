@@ -325,3 +325,35 @@ def test_a_contact_in_the_last_grid_interval_is_found(beyond):
     end = beyond * step * (1.0 + 0.5 / (samples - 1))
     contacts = find_boundary_contacts(ARM, path, end - 1.0, end, samples=samples)
     assert [c.kind for c in contacts] == ["tangent"] and abs(contacts[0].s) < 1e-6
+
+
+def test_tangent_windows_refuses_bad_arguments_by_name():
+    from srsik.paths.boundary import tangent_windows
+
+    arm = srsik.SRSArm.paper()
+
+    def line(s):
+        return arm.shoulder + np.outer(s, [0.5, 0.0, 0.0])
+
+    good = {"contacts": [], "threshold": 0.38, "s_range": (0.0, 1.0), "samples": 11}
+    for name, bad in [
+        ("threshold", math.nan),
+        ("threshold", 0.0),
+        ("samples", 1),
+        ("samples", 2.5),
+        ("contacts", None),
+        ("contacts", [1.0]),
+        ("s_range", (1.0, 0.0)),
+        ("s_range", 1.0),
+    ]:
+        arguments = good | {name: bad}
+        with pytest.raises(srsik.exceptions.InvalidParameterError, match=name):
+            tangent_windows(
+                arm,
+                line,
+                arguments["contacts"],
+                arguments["threshold"],
+                arguments["s_range"],
+                samples=arguments["samples"],
+            )
+    assert tangent_windows(arm, line, **{k: v for k, v in good.items() if k != "samples"}) == ()

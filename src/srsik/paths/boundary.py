@@ -584,7 +584,26 @@ def tangent_windows(
     """The window of each tangent contact among ``contacts`` (in path order) of ``path`` on
     ``s_range``: the grid interval around it where the path's |S4| = sqrt(g_out g_in) / 2 is
     below ``threshold``, one grid step wider on each side, cut halfway to the neighbouring
-    contacts; a window that reaches an end of the range extends past it (open intervals)."""
+    contacts; a window that reaches an end of the range extends past it (open intervals).
+
+    Raises:
+        InvalidParameterError: a bad arm, ``path`` not callable, ``contacts`` not a sequence of
+            BoundaryContact, ``threshold`` not in (0, 1], ``s_range`` not two finite increasing
+            numbers, ``samples`` not an integer in [3, 1e7].
+    """
+    check_arm(arm)
+    if not callable(path):
+        raise InvalidParameterError("path", path, "must be callable: s (N,) -> points (N, 3)")
+    if not isinstance(contacts, (list, tuple)) or not all(
+        isinstance(c, BoundaryContact) for c in contacts
+    ):
+        raise InvalidParameterError("contacts", contacts, "must be a list of BoundaryContact")
+    threshold = check_real(threshold, "threshold", minimum=0.0, maximum=1.0)
+    if not (isinstance(s_range, tuple) and len(s_range) == 2):
+        raise InvalidParameterError("s_range", s_range, "must be (s_start, s_end)")
+    start = check_real(s_range[0], "s_range", minimum=-math.inf)
+    check_real(s_range[1], "s_range", minimum=start)
+    samples = check_integer(samples, "samples", 3, 10**7)
     grid = np.linspace(s_range[0], s_range[1], samples)
     points = path_points(path, grid)
     g_out = np.maximum(boundary_function(arm, points, "outer"), 0.0)
