@@ -799,6 +799,7 @@ def run_bench(
     """
     for value, parameter in ((samples, "samples"), (repeats, "repeats"), (rounds, "rounds")):
         check_integer(value, parameter, 1, 10**9)
+    check_integer(seed, "seed", 0, 2**63 - 1)
     arm = SRSArm.kuka_iiwa14() if arm is None else arm
     machine = machine_info()
     q, twists = sample_problems(arm, samples, seed)

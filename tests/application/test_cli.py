@@ -46,6 +46,8 @@ def test_module_entry_point():
         (["bench", "--samples", "0", "--skip-batch"], "srsik bench: samples=0"),
         (["bench", "--rounds", "-1", "--skip-batch"], "srsik bench: rounds=-1"),
         (["selfcheck", "--samples", "0"], "srsik selfcheck: samples=0"),
+        (["selfcheck", "--seed", "-1", "--samples", "5"], "srsik selfcheck: seed=-1"),
+        (["bench", "--seed", "-1", "--skip-batch"], "srsik bench: seed=-1"),
     ],
 )
 def test_a_bad_argument_is_a_message_and_status_2(argv, message, capsys):

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from srsik._validation import check_integer
 from srsik.exceptions import UnsupportedConfigurationError
 from srsik.model.arm import SRSArm
 from srsik.solvers import SingularityConsistentSolver
@@ -43,7 +44,14 @@ def _finite_difference_jacobian(arm: SRSArm, q: np.ndarray, step: float = 1e-6) 
 
 
 def run_selfcheck(samples: int = 500, seed: int = 0) -> list[CheckResult]:
-    """Run the checks on ``samples`` random configurations; return one result per check."""
+    """Run the checks on ``samples`` random configurations; return one result per check.
+
+    Raises:
+        InvalidParameterError: ``samples`` not an integer in [1, 1e7] or ``seed`` not a
+            non-negative integer.
+    """
+    check_integer(samples, "samples", 1, 10**7)
+    check_integer(seed, "seed", 0, 2**63 - 1)
     arm = SRSArm.paper()
     solver = SingularityConsistentSolver(arm, n=2)
     rng = np.random.default_rng(seed)
