@@ -113,4 +113,4 @@ def main(speed: float = 0.1, dt: float = 2e-3, figure: str | Path | None = None)
 
 
 if __name__ == "__main__":
-    main()
+    main(figure="follow_inner_tangent_line.png")

@@ -117,4 +117,4 @@ def main(
 
 
 if __name__ == "__main__":
-    main()
+    main(figure="follow_tangent_circles.png")

@@ -143,4 +143,4 @@ def main(speed: float = 0.2, dt: float = 2e-3, figure: str | Path | None = None)
 
 
 if __name__ == "__main__":
-    main()
+    main(figure="follow_tangent_spline.png")
