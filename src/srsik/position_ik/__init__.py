@@ -9,14 +9,17 @@ from srsik.position_ik.arm_angle import arm_angle, branch
 from srsik.position_ik.batch import IKBatch, ik_batch
 from srsik.position_ik.closed_form import BRANCHES, ik, ik_all
 from srsik.position_ik.intervals import feasible_arm_angles
+from srsik.position_ik.path import IKPath, ik_path
 
 __all__ = [
     "BRANCHES",
     "IKBatch",
+    "IKPath",
     "arm_angle",
     "branch",
     "feasible_arm_angles",
     "ik",
     "ik_all",
     "ik_batch",
+    "ik_path",
 ]
