@@ -327,6 +327,7 @@ def test_refusals_shapes(simple):
         ((poses, psi, (1, 0, 1)), "start"),
         ((poses, psi, (1.0, 1.0, 1.0)), "start"),
         ((poses, psi, q[0] + 1.0), "start"),
+        ((poses, psi, np.where(np.arange(7) == 3, 0.0, q[0])), "start"),  # elbow sign undefined
     ]
     bad = poses.copy()
     bad[7, :3, :3] *= 1.1

@@ -89,7 +89,10 @@ def _start(arm: SRSArm, start: ArrayLike) -> tuple[Branch, np.ndarray | None]:
             f"got shape {array.shape}",
         )
     q0 = as_vector(array, "start", (7,))
-    return branch_of(arm, q0), q0
+    try:
+        return branch_of(arm, q0), q0
+    except InvalidInputError as error:  # a sign joint at sin = 0: no branch to keep
+        raise InvalidInputError("start", str(error).split(": ", 1)[1]) from None
 
 
 def _check_steps(poses: np.ndarray, position_step: float, rotation_step: float) -> None:
