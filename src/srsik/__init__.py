@@ -51,12 +51,14 @@ from srsik.paths import (
 )
 from srsik.position_ik import (
     IKBatch,
+    IKPath,
     arm_angle,
     branch,
     feasible_arm_angles,
     ik,
     ik_all,
     ik_batch,
+    ik_path,
 )
 from srsik.solvers import (
     DampedLeastSquaresSolver,
@@ -78,6 +80,7 @@ __all__ = [
     "DampedLeastSquaresSolver",
     "FollowRun",
     "IKBatch",
+    "IKPath",
     "LimitPolicy",
     "LimitStatus",
     "NotSRSError",
@@ -108,6 +111,7 @@ __all__ = [
     "ik",
     "ik_all",
     "ik_batch",
+    "ik_path",
     "internal_singularity_index",
     "method",
     "model",
