@@ -1,0 +1,197 @@
+"""The arm angle psi of an S-R-S arm and its gradient d psi / d q.
+
+Definitions (``docs/notes/ik.md`` section 1). Let S be the shoulder centre, W the wrist centre,
+E the elbow centre, u = (W - S)/|W - S| the shoulder-wrist direction and z the joint-1 axis (the
+model base z axis). The reference plane is that of the virtual arm with joint 3 = 0 reaching the
+same wrist position (Shimizu et al., IEEE T-RO 24(5), 2008): with q3 = 0 the whole arm lies in
+the plane through z and W, so the reference plane is the plane through S spanned by z and u.
+Its in-plane unit normal to u is v = (z - (z.u) u)/|z - (z.u) u| and w = u x v completes the
+right-handed frame (u, v, w). The arm angle is
+
+    psi = atan2((E - S).w, (E - S).v) in (-pi, pi],
+
+the angle, right-handed about u, from the reference plane's "elbow up" half (psi = 0: the
+elbow on the side of +z) to the plane S-E-W. It is the same angle for all eight solutions of a
+pose (it fixes the elbow point); of the two elbow positions of the virtual arm, psi = 0 is the
+one nearer +z and psi = pi the other one. It is undefined where W = S, where u is parallel to z
+(the wrist centre on the joint-1 axis line) and where the elbow is straight or folded (E on the
+shoulder-wrist line).
+
+psi depends on E and W only (S is fixed), so d psi / d q is non-zero for joints 2-4 at most:
+joints 5-7 move neither point and joint 1 turns E, W and the reference plane together about z
+(``docs/derivation.md``, section "The arm angle at the velocity level").
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from srsik._validation import as_vector, check_real
+from srsik.exceptions import InvalidInputError, UnreachableError
+from srsik.model.arm import SRSArm, check_arm, triangle_legs
+from srsik.model.rotations import shoulder_rotation
+
+#: Below this, |z - (z.u) u| (dimensionless), the elbow's distance from the shoulder-wrist
+#: line (relative to d_se) and |W - S| (relative to d_se + d_ew) count as zero: the reference
+#: plane or the arm angle is undefined.
+DEGENERACY = 1e-12
+
+
+def shoulder_wrist_frame(
+    arm: SRSArm, wrist: np.ndarray, argument: str = "pose"
+) -> tuple[np.ndarray, float]:
+    """The frame [u v w] (3, 3, columns) of the arm angle and r = |W - S| (m) for the model
+    wrist centre ``wrist`` (3,), model base frame.
+
+    Raises:
+        UnreachableError: W = S (|W - S| <= DEGENERACY (d_se + d_ew)), or W on the joint-1
+            axis line (no reference plane).
+    """
+    relative = wrist - np.array([0.0, 0.0, arm.d_bs])
+    r = float(np.linalg.norm(relative))
+    if r <= DEGENERACY * arm.outer_reach:
+        raise UnreachableError(
+            argument, "wrist_at_shoulder", "the wrist centre is at the shoulder", (("r", r),)
+        )
+    u = relative / r
+    normal = np.array([-u[2] * u[0], -u[2] * u[1], 1.0 - u[2] * u[2]])
+    size = math.hypot(u[0], u[1])  # |z - (z.u) u| = |u x z|
+    if size <= DEGENERACY:
+        raise UnreachableError(
+            argument,
+            "reference_plane_undefined",
+            "the wrist centre lies on the joint-1 axis line through the shoulder: the "
+            "reference plane (and so the arm angle) is undefined",
+            (("r", r), ("distance_from_axis", size * r)),
+        )
+    v = normal / size
+    w = np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
+    return np.column_stack([u, v, w]), r
+
+
+def _model_points(
+    arm: SRSArm, q: ArrayLike
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Model angles (7,), the upper-arm rotation R123 (3, 3) and the elbow and wrist centres
+    (3,) in the model base frame."""
+    model = np.asarray(arm.to_model(as_vector(q, "q", (7,))), dtype=float)
+    rotation = shoulder_rotation(model)
+    shoulder = np.array([0.0, 0.0, arm.d_bs])
+    along, lateral = triangle_legs(arm, float(model[3]))
+    elbow = shoulder + arm.d_se * rotation[:, 2]
+    wrist = shoulder + rotation @ np.array([lateral, 0.0, along])
+    return model, rotation, elbow, wrist
+
+
+def _frame_and_offset(
+    arm: SRSArm, elbow: np.ndarray, wrist: np.ndarray
+) -> tuple[np.ndarray, float, np.ndarray]:
+    """The frame [u v w], r = |W - S| and the upper arm E - S; InvalidInputError naming ``q``
+    where psi is undefined."""
+    try:
+        frame, r = shoulder_wrist_frame(arm, wrist, "q")
+    except UnreachableError as error:
+        raise InvalidInputError("q", f"the arm angle is undefined: {error}") from None
+    upper = elbow - np.array([0.0, 0.0, arm.d_bs])
+    if math.hypot(float(upper @ frame[:, 1]), float(upper @ frame[:, 2])) <= DEGENERACY * arm.d_se:
+        raise InvalidInputError(
+            "q", "the arm angle is undefined: the elbow is straight or folded (S4 = 0)"
+        )
+    return frame, r, upper
+
+
+def arm_angle(arm: SRSArm, q: ArrayLike) -> float:
+    """The arm angle psi of the robot's joint angles ``q`` ((7,), rad), in (-pi, pi], rad.
+
+    See the module docstring for the definition (Shimizu et al. 2008's reference plane of the
+    virtual arm with joint 3 = 0; psi = 0 the elbow towards +z, positive right-handed about the
+    shoulder-wrist line).
+
+    Raises:
+        InvalidInputError: ``q`` is not a finite (7,) vector, or psi is undefined there (the
+            wrist centre at the shoulder or on the joint-1 axis line, the elbow straight or
+            folded).
+    """
+    check_arm(arm)
+    _, _, elbow, wrist = _model_points(arm, q)
+    frame, _, upper = _frame_and_offset(arm, elbow, wrist)
+    psi = math.atan2(float(upper @ frame[:, 2]), float(upper @ frame[:, 1]))
+    return math.pi if psi == -math.pi else psi
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+def arm_angle_jacobian(arm: SRSArm, q: ArrayLike) -> np.ndarray:
+    """d psi / d q (7,), rad/rad, at the robot's joint angles ``q`` ((7,), rad), in the robot's
+    joint convention (joint signs applied): the arm angle's rate is ``arm_angle_jacobian(arm, q)
+    @ qdot``. Entries 1 and 5-7 are zero (joint 1 turns E, W and the reference plane together;
+    joints 5-7 move neither E nor W).
+
+    With e = E - S, psi = atan2(Y, X), Y = u . (z x e), X = (u x z) . (u x e) (the common factor
+    |u x z| cancels), so d psi = (X dY - Y dX) / (X^2 + Y^2) with de = dE and
+    du = (I - u u^T) dW / |W - S| (``docs/derivation.md``, section "The arm angle at the velocity
+    level"). It stays bounded as S4 -> 0 from either side (psi has one-sided limits there and
+    jumps by pi across S4 = 0) and grows where the wrist centre nears the joint-1 axis line
+    (the reference plane turns fast).
+
+    Raises:
+        InvalidInputError: ``q`` is not a finite (7,) vector, or psi is undefined there (as
+            :func:`arm_angle`).
+    """
+    check_arm(arm)
+    model, rotation, elbow, wrist = _model_points(arm, q)
+    frame, r, e = _frame_and_offset(arm, elbow, wrist)
+    u = frame[:, 0]
+    z = np.array([0.0, 0.0, 1.0])
+    u_z, u_e = float(u[2]), float(u @ e)
+    u_cross_z = _cross(u, z)
+    z_cross_e = _cross(z, e)
+    y_value = float(u @ z_cross_e)
+    x_value = float(e[2]) - u_z * u_e
+    size = x_value * x_value + y_value * y_value
+    # Gradients of psi with respect to e and to u (as a free vector), then W.
+    grad_e = (x_value * u_cross_z - y_value * (z - u_z * u)) / size
+    grad_u = (x_value * z_cross_e + y_value * (u_e * z + u_z * e)) / size
+    grad_w = (grad_u - float(u @ grad_u) * u) / r
+    # Joint axes (model base frame) of joints 1-4: z, Rz(q1) y, R12 z = R123 z, R123 y.
+    c1, s1 = math.cos(float(model[0])), math.sin(float(model[0]))
+    axes = (z, np.array([-s1, c1, 0.0]), rotation[:, 2], rotation[:, 1])
+    shoulder = np.array([0.0, 0.0, arm.d_bs])
+    gradient = np.zeros(7)
+    for joint in range(3):  # E and W both turn about the joint's axis through S
+        axis = axes[joint]
+        gradient[joint] = grad_e @ _cross(axis, elbow - shoulder) + grad_w @ _cross(
+            axis, wrist - shoulder
+        )
+    gradient[3] = grad_w @ _cross(axes[3], wrist - elbow)  # E does not move with joint 4
+    gradient[0] = 0.0  # exactly: the whole arm and the reference plane turn about z
+    return arm.rates_from_model(gradient)
+
+
+def wrapped(angle: float) -> float:
+    """``angle`` (rad) wrapped into (-pi, pi]."""
+    wrapped_angle = math.remainder(angle, 2.0 * math.pi)
+    return math.pi if wrapped_angle == -math.pi else wrapped_angle
+
+
+def arm_angle_feedback(arm: SRSArm, q: ArrayLike, target: float, gain: float) -> float:
+    """The arm-angle rate (rad/s) that holds psi at ``target`` (rad): gain * (target - psi),
+    the difference wrapped into (-pi, pi] (the short way round), for
+    ``SingularityConsistentSolver.solve(q, twist, arm_angle_rate=...)``. With a step dt keep
+    gain * dt well below 1 (explicit Euler overshoots at gain * dt > 1).
+
+    Raises:
+        InvalidParameterError: ``target`` not a finite real number, ``gain`` not a finite
+            real number >= 0.
+        InvalidInputError: bad ``q``, or psi undefined there (as :func:`arm_angle`).
+    """
+    target = check_real(target, "target", minimum=-math.inf)
+    gain = check_real(gain, "gain", minimum=0.0, allow_minimum=True, unit=" 1/s")
+    return gain * wrapped(target - arm_angle(arm, q))
