@@ -65,6 +65,8 @@ class Solution:
         wrist_sigma_min: Smallest singular value of the normalised J-bar_omega (SC solver only).
         limits: What the joint-limit handling did (``limits.velocity_scale`` is already part
             of ``scale``; ``limits.active`` says whether a limit reduced the motion).
+        arm_angle_rate: The arm angle's rate J_psi(q) . qdot that ``qdot`` achieves (rad/s),
+            when the solve was asked for one (``arm_angle_rate=``); None otherwise.
         arm, q: The model and configuration, kept to evaluate :attr:`achieved` on demand.
 
     Every array it exposes (qdot, command, q, achieved, residual) is read-only, so that the
@@ -87,9 +89,11 @@ class Solution:
         "_limits",
         "_achieved",
         "_unexpected_reversal",
+        "_arm_angle_rate",
     )
     _achieved: np.ndarray
     _unexpected_reversal: bool
+    _arm_angle_rate: float
 
     def __init__(
         self,
@@ -174,6 +178,16 @@ class Solution:
             return self._unexpected_reversal
         except AttributeError:
             return False
+
+    @property
+    def arm_angle_rate(self) -> float | None:
+        """d psi / dt = J_psi(q) . qdot of the returned rates (rad/s) for a solve asked for an
+        arm-angle rate, None for any other solve. It is what the rates do, so it differs from
+        the request where the self-motion bound or the joint limits acted."""
+        try:
+            return self._arm_angle_rate
+        except AttributeError:
+            return None
 
     @property
     def exact(self) -> bool:

@@ -19,6 +19,7 @@ by the arm's self-motion and rate bounds, so the direction stays exact.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 import os
@@ -38,6 +39,7 @@ from srsik._validation import (
     as_scalar,
     as_values,
     as_vector,
+    check_real,
 )
 from srsik.exceptions import (
     InvalidInputError,
@@ -57,10 +59,14 @@ from srsik.method.limits import DEFAULT_LIMIT_POLICY, LimitPolicy, LimitStatus, 
 from srsik.method.scaling import check_region_order, region_threshold, sc_factors
 from srsik.method.singularity import SingularityMeasures
 from srsik.model.arm import SRSArm, check_arm
+from srsik.model.arm_angle import arm_angle_jacobian
 from srsik.model.state import ArmState, arm_state
 from srsik.solvers.base import CompiledPositioningSolution, CompiledSolution, Solution
 
 RULES = ("singularity_consistent", "path_factor")
+#: Default largest joint-space speed (rad/s) of the self-motion chosen for an arm-angle rate
+#: (``SingularityConsistentSolver(arm_angle_self_motion_speed=...)``).
+ARM_ANGLE_SELF_MOTION_SPEED = 2.0
 
 
 _empty = np.empty
@@ -299,12 +305,18 @@ class _PaperSolver(ABC):
         """Short human-readable name, used in tables and plots."""
 
     def _limited(
-        self, state: ArmState, qdot: np.ndarray, null_model: np.ndarray
+        self,
+        state: ArmState,
+        qdot: np.ndarray,
+        null_model: np.ndarray,
+        policy: LimitPolicy | None | bool = True,
     ) -> tuple[np.ndarray, LimitStatus]:
-        if self.limits is None:
+        """Joint rates within the limits of ``policy`` (True: the solver's own)."""
+        limits = self.limits if policy is True else policy
+        if not isinstance(limits, LimitPolicy):
             return qdot, LimitStatus()
         null = self.arm.rates_from_model(null_model)
-        return apply_limits(self.arm, state.q, qdot, null, self.limits)
+        return apply_limits(self.arm, state.q, qdot, null, limits)
 
     def _solution(
         self,
@@ -359,6 +371,11 @@ class SingularityConsistentSolver(_PaperSolver):
         limits: How to respect the arm's joint limits (default policy), or None to ignore them.
         backend: ``"auto"`` (compiled with numba when it is installed), ``"compiled"`` or
             ``"numpy"`` (the reference implementation). Both give the same results to ~1e-12.
+        arm_angle_self_motion_speed: The largest joint-space speed (rad/s, > 0) of the
+            self-motion :meth:`solve` chooses for an ``arm_angle_rate``; where more would be
+            needed (near S4 = 0, S2 = 0 or the wrist on the joint-1 axis line, where psi is
+            ill-conditioned) the self-motion stays at this speed and
+            :attr:`Solution.arm_angle_rate` reports the smaller rate achieved.
     """
 
     def __init__(
@@ -370,7 +387,15 @@ class SingularityConsistentSolver(_PaperSolver):
         rule: str = "singularity_consistent",
         limits: LimitPolicy | None = DEFAULT_LIMIT_POLICY,
         backend: str = "auto",
+        *,
+        arm_angle_self_motion_speed: float = ARM_ANGLE_SELF_MOTION_SPEED,
     ) -> None:
+        self.arm_angle_self_motion_speed = check_real(
+            arm_angle_self_motion_speed, "arm_angle_self_motion_speed", minimum=0.0, unit=" rad/s"
+        )
+        # The arm-angle rate's parameter sets (built on first use): without limits (the exact
+        # rates) and with the limits but no avoidance self-motion (the requested rate owns it).
+        self._arm_angle_sets: dict[tuple[str, int], np.ndarray] = {}
         self._step: Callable[..., int] | None = None
         self._fast_step: Callable[..., int] | None = None  # the SC rule's, once a branch is set
         super().__init__(arm, rule, n, elbow_sign, regularization, limits, backend)
@@ -414,6 +439,7 @@ class SingularityConsistentSolver(_PaperSolver):
         *,
         self_motion_rate: float = 0.0,
         radial_velocity_over_s4: float | None = None,
+        arm_angle_rate: float | None = None,
     ) -> Solution:
         """Joint rates that move the flange with the twist ``scale * twist``.
 
@@ -426,14 +452,30 @@ class SingularityConsistentSolver(_PaperSolver):
             radial_velocity_over_s4: Path-factor rule only (required there): the path's radial
                 wrist speed divided by S4, m/s; it replaces the radial part of the wrist
                 velocity (``Solution.command`` shows the twist actually followed).
+            arm_angle_rate: The arm angle's rate d psi / dt (rad/s, :mod:`srsik.model.arm_angle`)
+                to achieve with the self-motion, the flange still moving with ``scale * twist``
+                (``docs/derivation.md``, section "The arm angle at the velocity level"). It is
+                not multiplied by the SC scale b (a self-motion is not part of the flange
+                command), but the velocity limits' kappa slows it with the rest of the motion;
+                the self-motion is at most ``arm_angle_self_motion_speed``, the limits' avoidance
+                self-motion is off (the request owns the self-motion) and the position and rate
+                bounds win. :attr:`Solution.arm_angle_rate` is the rate achieved, J_psi . qdot.
 
         Raises:
-            InvalidInputError: bad shape, dtype or non-finite values of the arguments.
+            InvalidParameterError: ``arm_angle_rate`` not a finite real number, or given
+                together with a nonzero ``self_motion_rate``.
+            InvalidInputError: bad shape, dtype or non-finite values of the arguments; with
+                ``arm_angle_rate``, a ``q`` where psi is undefined (the elbow straight or
+                folded, the wrist centre at the shoulder or on the joint-1 axis line).
             UnsupportedConfigurationError: ``q`` is on the north pole or the internal
                 shoulder singularity, where n_sm = 0 and the decomposition is undefined.
             JointLimitError: a joint of ``q`` is outside its position limits (with limits on
                 and ``LimitPolicy.outside == "raise"``).
         """
+        if arm_angle_rate is not None:
+            return self._solve_arm_angle(
+                q, twist, self_motion_rate, radial_velocity_over_s4, arm_angle_rate
+            )
         step = self._fast_step
         if step is not None and radial_velocity_over_s4 is None and type(self_motion_rate) is float:
             # The common call, kept short (a 1 kHz loop calls it): SC rule, float64 vectors.
@@ -484,6 +526,97 @@ class SingularityConsistentSolver(_PaperSolver):
             # Non-finite input or an unsupported configuration: the reference raises the error.
         return self._observed(
             self._solve_reference(q, twist, self_motion_rate, radial_velocity_over_s4)
+        )
+
+    # ------------------------------------------------------------------ the arm-angle rate
+    def _solve_arm_angle(
+        self,
+        q: ArrayLike,
+        twist: ArrayLike,
+        self_motion_rate: float,
+        radial_velocity_over_s4: float | None,
+        arm_angle_rate: object,
+    ) -> Solution:
+        """:meth:`solve` with ``arm_angle_rate``: the arguments checked, the branch taken."""
+        rate = check_real(arm_angle_rate, "arm_angle_rate", minimum=-math.inf, unit=" rad/s")
+        if as_scalar(self_motion_rate, "self_motion_rate") != 0.0:
+            raise InvalidParameterError(
+                "arm_angle_rate",
+                arm_angle_rate,
+                "cannot be combined with a nonzero self_motion_rate (both choose the self-motion)",
+            )
+        return self._from_start(
+            q,
+            lambda: self._observed(
+                self._arm_angle_checked(q, twist, rate, radial_velocity_over_s4)
+            ),
+        )
+
+    def _arm_angle_parameters(self, kind: str) -> np.ndarray:
+        """The compiled step's parameters of the followed branch: ``"free"`` without limits,
+        ``"held"`` with the limits but no avoidance self-motion."""
+        key = (kind, self._model_sign)
+        parameters = self._arm_angle_sets.get(key)
+        if parameters is None:
+            parameters = compiled.step_parameters(
+                self.arm,
+                rule=self.rule,
+                n=self.n,
+                elbow_sign=self._model_sign,
+                regularization=self.regularization,
+                limits=None if kind == "free" else self._held_limits(),
+            )
+            self._arm_angle_sets[key] = parameters
+        return parameters
+
+    def _held_limits(self) -> LimitPolicy | None:
+        """The limit policy with an arm-angle rate: the same bounds, no avoidance self-motion."""
+        if self.limits is None:
+            return None
+        return dataclasses.replace(self.limits, self_motion_gain=0.0)
+
+    def _arm_angle_self_motion(
+        self, gradient: np.ndarray, task: np.ndarray, null: np.ndarray, rate: float
+    ) -> float:
+        """The self-motion speed mu (rad/s) along the unit null vector ``null`` (robot
+        convention) that gives J_psi . (task + mu null) = ``rate``, bounded by
+        arm_angle_self_motion_speed (then of the sign that moves psi towards the request)."""
+        gain = float(gradient @ null)  # d psi / d mu: the swivel rate, >= 0 (derivation)
+        needed = rate - float(gradient @ task)
+        bound = self.arm_angle_self_motion_speed
+        if abs(needed) <= bound * abs(gain):
+            return needed / gain if needed else 0.0
+        if needed == 0.0:
+            return 0.0
+        return math.copysign(bound, needed) * (1.0 if gain >= 0.0 else -1.0)
+
+    def _arm_angle_checked(
+        self, q: ArrayLike, twist: ArrayLike, rate: float, radial_velocity_over_s4: float | None
+    ) -> Solution:
+        q, twist = as_vector(q, "q", (7,)), as_vector(twist, "twist", (6,))
+        if self.rule == "path_factor" or radial_velocity_over_s4 is not None:
+            ratio = self._path_ratio(radial_velocity_over_s4)
+        else:
+            ratio = None
+        gradient = arm_angle_jacobian(self.arm, q)  # InvalidInputError where psi is undefined
+        if self.backend == "compiled":
+            step = self._step or self._load_step()
+            free, held = self._arm_angle_parameters("free"), self._arm_angle_parameters("held")
+            path_ratio = 0.0 if ratio is None else ratio
+            exact, null = np.empty(layout.OUTPUT_SIZE), np.empty(layout.OUTPUT_SIZE)
+            if (
+                step(q, twist, 0.0, path_ratio, free, exact) == layout.OK
+                and step(q, np.zeros(6), 1.0, 0.0, free, null) == layout.OK
+            ):
+                mu = self._arm_angle_self_motion(gradient, exact[:7], null[:7], rate)
+                results = np.empty(layout.OUTPUT_SIZE)
+                if step(q, twist, mu, path_ratio, held, results) == layout.OK:
+                    solution = CompiledSolution(results, self)
+                    solution._arm_angle_rate = float(gradient @ results[:7])
+                    return solution
+            # An unsupported configuration or one outside the limits: the reference decides.
+        return self._solve_reference(
+            q, twist, 0.0, radial_velocity_over_s4, arm_angle=(gradient, rate)
         )
 
     def _observed(self, solution: Solution) -> Solution:
@@ -669,9 +802,11 @@ class SingularityConsistentSolver(_PaperSolver):
         self_motion_rate: float,
         radial_velocity_over_s4: float | None,
         model_sign: int | None = None,
+        arm_angle: tuple[np.ndarray, float] | None = None,
     ) -> Solution:
         """The numpy implementation of :meth:`solve` (the reference); ``model_sign`` replaces
-        the followed branch's model sign of S4 (a batch row's own)."""
+        the followed branch's model sign of S4 (a batch row's own); ``arm_angle``: (J_psi (7,),
+        the requested d psi / dt) chooses the self-motion instead of ``self_motion_rate``."""
         state = self._state(q, (7,))
         twist = as_vector(twist, "twist", (6,))
         self_motion_rate = as_scalar(self_motion_rate, "self_motion_rate")
@@ -697,12 +832,21 @@ class SingularityConsistentSolver(_PaperSolver):
             regularization=self.regularization,
             radial_velocity_over_s4=ratio,
         )
-        qdot, limits = self._limited(
-            state, self.arm.rates_from_model(rates.qdot), rates.null_vector
-        )
-        return self._solution(
+        task = self.arm.rates_from_model(rates.qdot)
+        if arm_angle is None:
+            qdot, limits = self._limited(state, task, rates.null_vector)
+            return self._solution(
+                state, qdot, b, twist, rates.regularized, limits, rates.wrist_sigma_min
+            )
+        gradient, rate = arm_angle
+        null = self.arm.rates_from_model(rates.null_vector)
+        task = task + self._arm_angle_self_motion(gradient, task, null, rate) * null
+        qdot, limits = self._limited(state, task, rates.null_vector, self._held_limits())
+        solution = self._solution(
             state, qdot, b, twist, rates.regularized, limits, rates.wrist_sigma_min
         )
+        solution._arm_angle_rate = float(gradient @ qdot)
+        return solution
 
     def _followed_twist(
         self,
