@@ -122,12 +122,6 @@ def arm_angle(arm: SRSArm, q: ArrayLike) -> float:
     return math.pi if psi == -math.pi else psi
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
-
-
 def arm_angle_jacobian(arm: SRSArm, q: ArrayLike) -> np.ndarray:
     """d psi / d q (7,), rad/rad, at the robot's joint angles ``q`` ((7,), rad), in the robot's
     joint convention (joint signs applied): the arm angle's rate is ``arm_angle_jacobian(arm, q)
@@ -148,30 +142,40 @@ def arm_angle_jacobian(arm: SRSArm, q: ArrayLike) -> np.ndarray:
     check_arm(arm)
     model, rotation, elbow, wrist = _model_points(arm, q)
     frame, r, e = _frame_and_offset(arm, elbow, wrist)
-    u = frame[:, 0]
-    z = np.array([0.0, 0.0, 1.0])
-    u_z, u_e = float(u[2]), float(u @ e)
-    u_cross_z = _cross(u, z)
-    z_cross_e = _cross(z, e)
-    y_value = float(u @ z_cross_e)
-    x_value = float(e[2]) - u_z * u_e
+    # Plain floats: a handful of 3-vectors, faster than numpy's small arrays (a solve per step).
+    ux, uy, uz = (float(value) for value in frame[:, 0])
+    ex, ey, ez = (float(value) for value in e)
+    u_e = ux * ex + uy * ey + uz * ez
+    y_value = uy * ex - ux * ey  # u . (z x e), z x e = (-ey, ex, 0)
+    x_value = ez - uz * u_e
     size = x_value * x_value + y_value * y_value
-    # Gradients of psi with respect to e and to u (as a free vector), then W.
-    grad_e = (x_value * u_cross_z - y_value * (z - u_z * u)) / size
-    grad_u = (x_value * z_cross_e + y_value * (u_e * z + u_z * e)) / size
-    grad_w = (grad_u - float(u @ grad_u) * u) / r
-    # Joint axes (model base frame) of joints 1-4: z, Rz(q1) y, R12 z = R123 z, R123 y.
+    # grad_e psi = (X (u x z) - Y (z - (u.z) u)) / size, u x z = (uy, -ux, 0).
+    gex = (x_value * uy + y_value * uz * ux) / size
+    gey = (-x_value * ux + y_value * uz * uy) / size
+    gez = -y_value * (1.0 - uz * uz) / size
+    # grad_u psi = (X (z x e) + Y ((u.e) z + (u.z) e)) / size, then grad_W = (I - u u^T) grad_u / r.
+    gux = (-x_value * ey + y_value * uz * ex) / size
+    guy = (x_value * ex + y_value * uz * ey) / size
+    guz = y_value * (u_e + uz * ez) / size
+    along = ux * gux + uy * guy + uz * guz
+    gwx, gwy, gwz = (gux - along * ux) / r, (guy - along * uy) / r, (guz - along * uz) / r
+    # A joint turning E and W about axis a through S changes psi by a . (e x grad_e + w x
+    # grad_W) (the triple product of dE = a x e, dW = a x w), w = W - S = r u.
+    wx, wy, wz = r * ux, r * uy, r * uz
+    mx = ey * gez - ez * gey + wy * gwz - wz * gwy
+    my = ez * gex - ex * gez + wz * gwx - wx * gwz
+    mz = ex * gey - ey * gex + wx * gwy - wy * gwx
+    # Joint 4 turns W alone about R123 y through E: a4 . ((W - E) x grad_W).
+    fx, fy, fz = wx - ex, wy - ey, wz - ez
     c1, s1 = math.cos(float(model[0])), math.sin(float(model[0]))
-    axes = (z, np.array([-s1, c1, 0.0]), rotation[:, 2], rotation[:, 1])
-    shoulder = np.array([0.0, 0.0, arm.d_bs])
-    gradient = np.zeros(7)
-    for joint in range(3):  # E and W both turn about the joint's axis through S
-        axis = axes[joint]
-        gradient[joint] = grad_e @ _cross(axis, elbow - shoulder) + grad_w @ _cross(
-            axis, wrist - shoulder
-        )
-    gradient[3] = grad_w @ _cross(axes[3], wrist - elbow)  # E does not move with joint 4
-    gradient[0] = 0.0  # exactly: the whole arm and the reference plane turn about z
+    a3x, a3y, a3z = (float(value) for value in rotation[:, 2])
+    a4x, a4y, a4z = (float(value) for value in rotation[:, 1])
+    gradient = np.zeros(7)  # joint 1: z . m = 0 exactly (the arm and the reference plane turn)
+    gradient[1] = -s1 * mx + c1 * my  # axis Rz(q1) y
+    gradient[2] = a3x * mx + a3y * my + a3z * mz  # axis R123 z = R12 z
+    gradient[3] = (
+        a4x * (fy * gwz - fz * gwy) + a4y * (fz * gwx - fx * gwz) + a4z * (fx * gwy - fy * gwx)
+    )
     return arm.rates_from_model(gradient)
 
 
