@@ -131,6 +131,18 @@ def test_rate_is_not_scaled_by_the_sc_factor(backend: str) -> None:
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
+def test_path_factor_rule_follows_its_twist_with_the_requested_rate(backend: str) -> None:
+    arm = _iiwa_arm()
+    solver = SingularityConsistentSolver(arm, rule="path_factor", limits=None, backend=backend)
+    q = np.array([0.4, 0.9, -0.3, 0.02, 0.4, -0.6, 0.2])
+    twist = np.array([0.05, 0.02, -0.04, 0.1, -0.1, 0.2])
+    solution = solver.solve(q, twist, radial_velocity_over_s4=0.3, arm_angle_rate=0.2)
+    assert solution.arm_angle_rate == pytest.approx(0.2, abs=1e-12)
+    assert _psi_rate(arm, q, solution.qdot) == pytest.approx(0.2, abs=1e-6)
+    np.testing.assert_allclose(arm.jacobian(q) @ solution.qdot, solution.command, atol=1e-12)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_near_the_straight_elbow_the_rate_is_achieved_with_bounded_rates(backend: str) -> None:
     """psi has one-sided limits at S4 = 0, so its rate stays controllable as the elbow
     straightens: the requested rate is met and the joint rates stay bounded."""
