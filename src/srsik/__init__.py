@@ -37,7 +37,16 @@ from srsik.method import (
     singularity_measures,
     wrist_singularity_index,
 )
-from srsik.model import ArmState, SRSArm, arm_state, from_mjcf, from_urdf, to_urdf
+from srsik.model import (
+    ArmState,
+    SRSArm,
+    arm_angle_feedback,
+    arm_angle_jacobian,
+    arm_state,
+    from_mjcf,
+    from_urdf,
+    to_urdf,
+)
 from srsik.motion import FollowRun, PathFollower, Trajectory, simulate
 from srsik.paths import (
     ArcPath,
@@ -100,6 +109,8 @@ __all__ = [
     "StraightPath",
     "Trajectory",
     "arm_angle",
+    "arm_angle_feedback",
+    "arm_angle_jacobian",
     "arm_state",
     "branch",
     "classify",
