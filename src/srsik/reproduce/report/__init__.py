@@ -1,9 +1,10 @@
 """The paper-reproduction report written by ``srsik reproduce``.
 
 It runs both experiments of section V with srsik and the baselines (same integrator, step and
-command) and the path-following cases beyond the paper (:mod:`srsik.reproduce.cases`), reruns
-srsik and the pseudoinverse at twice the step as a convergence check, measures every number
-from the trajectories (:mod:`srsik.motion.metrics`), and writes into the output folder:
+command), the path-following cases beyond the paper (:mod:`srsik.reproduce.cases`) and the
+position-level IK (:mod:`.ik`), reruns srsik and the pseudoinverse at twice the step as a
+convergence check, measures every number from the trajectories (:mod:`srsik.motion.metrics`),
+and writes into the output folder:
 
 * ``report.md`` and ``report.html`` (figures embedded): the tables "paper vs srsik vs
   baselines" and the explanation of every difference from the paper (:mod:`.narrative`);
@@ -50,6 +51,8 @@ from srsik.reproduce.report import narrative
 from srsik.reproduce.report.document import Document
 from srsik.reproduce.report.following import run_group
 from srsik.reproduce.report.following import section as following_section
+from srsik.reproduce.report.ik import run_ik
+from srsik.reproduce.report.ik import section as ik_section
 from srsik.solvers import PseudoinverseSolver
 from srsik.solvers.selfcheck import CheckResult, run_selfcheck
 
@@ -66,6 +69,7 @@ def _slug(name: str) -> str:
 #: the compiled solver and of scipy.optimize). Only their order matters: the pool starts the
 #: longest first, so that the workers end together.
 TASK_COST = {
+    "position_ik": 2.0,
     "following_tangent_circles": 2.0,
     "following_tangent_spline": 2.0,
     "following_corner": 1.9,
@@ -214,13 +218,20 @@ def _analyse(
     jobs: int,
     gif: bool,
     selfcheck_samples: int,
-) -> tuple[dict[str, Any], dict[str, list[tuple[Path, str]]], list[CheckResult], dict[str, Any]]:
+) -> tuple[
+    dict[str, Any],
+    dict[str, list[tuple[Path, str]]],
+    list[CheckResult],
+    dict[str, Any],
+    dict[str, Any],
+]:
     """Everything after the simulations, spread over ``jobs`` worker processes.
 
     One task per experiment's metrics, per figure, for the boundary contacts and for the
     self-check, the longest submitted first (``TASK_COST``). Returns the experiments' metric
     entries (in ``experiments`` order), their (figure path, caption) lists (in
-    :func:`_figure_kinds` order) and the self-check.
+    :func:`_figure_kinds` order), the self-check, the following groups and the position-level
+    IK section (:func:`.ik.run_ik`).
     """
     tasks: list[tuple[float, tuple[str, ...], Callable[..., Any], tuple[Any, ...]]] = []
     for e in experiments:
@@ -237,6 +248,7 @@ def _analyse(
         cost = TASK_COST[f"following_{group}"]
         tasks.append((cost, ("following", group), run_group, (group, out / "figures")))
     tasks.append((TASK_COST["selfcheck"], ("selfcheck",), run_selfcheck, (selfcheck_samples,)))
+    tasks.append((TASK_COST["position_ik"], ("position_ik",), run_ik, (out / "figures",)))
     tasks.sort(key=lambda task: -task[0])  # stable: equal costs keep the report's order
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         futures = {name: pool.submit(function, *args) for _, name, function, args in tasks}
@@ -250,7 +262,8 @@ def _analyse(
         }
         checks = futures[("selfcheck",)].result()
         following = {group: futures[("following", group)].result() for group in REPORT_GROUPS}
-    return entries, made, checks, following
+        position_ik = futures[("position_ik",)].result()
+    return entries, made, checks, following, position_ik
 
 
 def _machine() -> str:
@@ -307,7 +320,7 @@ def write_report(
     experiments = paper_experiments + [experiment_iiwa_line(), experiment_iiwa_circle()]
     by_step = _simulate(experiments, paper_experiments, dt, method, jobs, progress)
     simulated = time.perf_counter()
-    entries, made, checks, following = _analyse(
+    entries, made, checks, following, position_ik = _analyse(
         experiments,
         by_step,
         dt,
@@ -329,6 +342,13 @@ def write_report(
             }
             for group, result in following.items()
         },
+        "position_ik": {
+            **position_ik,
+            "figure": {
+                **position_ik["figure"],
+                "figure": Path(position_ik["figure"]["figure"]).relative_to(out).as_posix(),
+            },
+        },
         "selfcheck": [
             {"check": c.name, "worst": c.worst, "bound": c.bound, "samples": c.samples}
             for c in checks
@@ -340,7 +360,7 @@ def write_report(
     }
     (out / "metrics.json").write_text(json.dumps(results, indent=2))
 
-    document = _build_document(experiments, results, made, checks, dt, following)
+    document = _build_document(experiments, results, made, checks, dt, following, position_ik)
     report = out / "report.md"
     report.write_text(document.markdown(out))
     (out / "report.html").write_text(document.html("srsik: reproduction of section V"))
@@ -383,6 +403,7 @@ def _build_document(
     checks: list[CheckResult],
     dt: float,
     following: dict[str, Any],
+    position_ik: dict[str, Any],
 ) -> Document:
     doc = Document()
     narrative.preamble(doc, results)
@@ -394,5 +415,6 @@ def _build_document(
         key = experiment.key
         narrative.iiwa_section(doc, experiment, results["experiments"][key], made[key])
     following_section(doc, following)
+    ik_section(doc, position_ik)
     narrative.closing(doc, checks)
     return doc
