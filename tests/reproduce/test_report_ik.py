@@ -183,7 +183,8 @@ def test_metrics_are_plain_json_and_the_text_quotes_them(result):
     text = doc.markdown(Path(result["figure"]["figure"]).parent)
     m = result["intervals"]
     for n, s in m["scans"].items():
-        assert f"| {n}-sample scan | {s['poses_none_found']} / {POSES} " in text
+        spacing = section_ik.number(2 * math.pi / (int(n) - 1))
+        assert f"| {n}-sample scan | {spacing} | {s['poses_none_found']} / {POSES} " in text
     assert "the scans and the exact set agree" in text
     k = result["passage"]["s4_sign_changes"][0]
     assert f"between samples {k - 1} and {k}" in text

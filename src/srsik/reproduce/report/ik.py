@@ -44,6 +44,12 @@ BOX_WIDTHS = (0.02, 0.1, 0.3, 1.0, 3.0)
 #: The follower's run through the outer boundary: the tangent wrist circle of
 #: ``docs/notes/ik.md`` section 7 (radius m, tilt rad, rad either side of the contact).
 PASSAGE = {"radius": 0.3, "tilt": 0.6, "angle": 0.3, "speed": 0.2, "dt": 4e-3}
+#: The backend of the section's ik_batch and ik_path calls. The section runs in a worker the
+#: report's process pool forks, and numba's OpenMP threading layer aborts a parallel kernel in
+#: a child forked from a process that has used it (as a test session may have): the batch
+#: calls take the NumPy reference (the same angles to round-off, docs/notes/ik.md section 5).
+#: The one-pose calls (ik, ik_all, feasible_arm_angles) run serial kernels and stay compiled.
+BATCH_BACKEND = "numpy"
 #: Arm-angle samples of the figure.
 FIGURE_SAMPLES = 1441
 
@@ -118,7 +124,8 @@ def scan(arm: SRSArm, pose: np.ndarray, signs: tuple[int, int, int], samples: in
     """The arm-angle scan: ``samples`` arm angles on [-pi, pi] (both ends) and whether ik there
     has every joint inside the limits ((samples,) bool). One ik_batch call: ik row by row."""
     psi = np.linspace(-math.pi, math.pi, samples)
-    batch = srsik.ik_batch(arm, np.broadcast_to(pose, (samples, 4, 4)), psi, signs)
+    poses = np.broadcast_to(pose, (samples, 4, 4))
+    batch = srsik.ik_batch(arm, poses, psi, signs, backend=BATCH_BACKEND)
     inside = np.all((batch.q >= arm.lower_limits) & (batch.q <= arm.upper_limits), axis=1)
     return batch.ok & inside
 
@@ -256,7 +263,7 @@ def passage() -> dict[str, Any]:
         ("fk_of_run", arm.fk_batch(run.q)),
         ("path_poses", np.array([path.pose(s) for s in run.s])),
     ):
-        result = srsik.ik_path(arm, poses, psi, run.q[0], convention="srsik")
+        result = srsik.ik_path(arm, poses, psi, run.q[0], convention="srsik", backend=BATCH_BACKEND)
         feeds[name] = {
             "elbow_changes": list(result.elbow_changes),
             "branches_equal_run": bool(
@@ -309,7 +316,8 @@ def feasibility_figure(folder: Path, seed: int) -> dict[str, Any]:
     pose = arm.fk(q)
     intervals = srsik.feasible_arm_angles(arm, pose, signs)
     psi = np.linspace(-math.pi, math.pi, FIGURE_SAMPLES)
-    batch = srsik.ik_batch(arm, np.broadcast_to(pose, (len(psi), 4, 4)), psi, signs)
+    poses = np.broadcast_to(pose, (len(psi), 4, 4))
+    batch = srsik.ik_batch(arm, poses, psi, signs, backend=BATCH_BACKEND)
     figure = Figure(figsize=(11, 8.5), layout="constrained")
     axes = figure.subplots(4, 2, sharex=True).ravel()
     psi_q = srsik.arm_angle(arm, q)
@@ -369,8 +377,7 @@ def run_ik(
     arm = SRSArm.kuka_iiwa14()  # the compiled kernels' first calls: loaded (or compiled)
     pose = arm.fk(np.full(7, 0.3))
     srsik.feasible_arm_angles(arm, pose, (1, 1, 1))
-    srsik.ik_all(arm, pose, 0.0)
-    timed("loading_kernels", srsik.ik_batch(arm, pose[None], 0.0, (1, 1, 1)))
+    timed("loading_kernels", srsik.ik_all(arm, pose, 0.0))
     result: dict[str, Any] = {
         "round_trips": timed(
             "round_trips",
@@ -468,6 +475,7 @@ def _intervals(doc: Document, m: dict[str, Any], narrow: dict[str, Any]) -> None
     rows = [
         [
             f"{n}-sample scan",
+            number(2 * math.pi / (int(n) - 1)),
             f"{s['poses_none_found']} / {m['poses']} "
             f"({100 * s['fraction_poses_none_found']:.1f} %)",
             f"{s['missed_pieces']} / {m['pieces']}",
@@ -487,13 +495,15 @@ def _intervals(doc: Document, m: dict[str, Any], narrow: dict[str, Any]) -> None
         f"{m['poses_set_contains_own_arm_angle']}; {m['pieces']} pieces on the circle, "
         f"{number(m['total_measure_rad'])} rad in all, the narrowest "
         f"{number(m['narrowest_piece_rad'])} rad. A scan samples psi evenly on [-pi, pi] "
-        "(both ends), runs `srsik.ik` at each (one `ik_batch` call, which is ik row by row) "
+        "(both ends), runs `srsik.ik` at each (one `ik_batch` call, which is ik row by row; "
+        f"backend {BATCH_BACKEND!r}) "
         "and keeps the samples with every joint inside the limits. The narrow box: limits "
         f"q +- {narrow['half_width_rad']:g} rad around one iiwa 14 configuration."
     )
     doc.table(
         [
             "scan",
+            "spacing (rad)",
             "poses where it finds no feasible psi (the set is not empty)",
             "pieces it misses",
             "measure it misses (rad)",
