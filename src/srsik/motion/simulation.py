@@ -11,6 +11,7 @@ baseline); it never returns NaN.
 from __future__ import annotations
 
 import csv
+import inspect
 import json
 import math
 import zipfile
@@ -270,13 +271,41 @@ def _command_value(sample: CommandSample | ArrayLike) -> np.ndarray:
     return np.asarray(value, dtype=float)
 
 
+def _takes_arm_angle_rate(solver: Solver) -> bool:
+    """Whether ``solver.solve`` has an ``arm_angle_rate`` keyword (or takes any keyword)."""
+    try:
+        parameters = inspect.signature(solver.solve).parameters.values()
+    except (TypeError, ValueError):  # no signature to read (a builtin): assume not
+        return False
+    return any(
+        p.kind is inspect.Parameter.VAR_KEYWORD
+        or (p.name == "arm_angle_rate" and p.kind is not inspect.Parameter.POSITIONAL_ONLY)
+        for p in parameters
+    )
+
+
 def _solve(solver: Solver, q: np.ndarray, sample: CommandSample | ArrayLike) -> Solution:
-    """Call the solver with the command, passing a path factor only to the rule that uses it."""
+    """Call the solver with the command, passing a path factor only to the rule that uses it
+    and an arm-angle rate only when the sample carries one.
+
+    Raises:
+        InvalidParameterError: naming ``command``, when a sample carries an ``arm_angle_rate``
+            and the solver's ``solve`` has no such parameter.
+    """
     if isinstance(sample, CommandSample):
+        keywords: dict[str, float | None] = {}
         if getattr(solver, "rule", None) == "path_factor":
-            return solver.solve(  # type: ignore[call-arg]
-                q, sample.value, radial_velocity_over_s4=sample.radial_velocity_over_s4
-            )
+            keywords["radial_velocity_over_s4"] = sample.radial_velocity_over_s4
+        if sample.arm_angle_rate is not None:
+            if not _takes_arm_angle_rate(solver):
+                raise InvalidParameterError(
+                    "command",
+                    sample,
+                    f"carries an arm_angle_rate but {solver.name}.solve has no such parameter",
+                )
+            keywords["arm_angle_rate"] = sample.arm_angle_rate
+        if keywords:
+            return solver.solve(q, sample.value, **keywords)
         return solver.solve(q, sample.value)
     return solver.solve(q, sample)
 

@@ -43,10 +43,24 @@ class CommandSample:
             frame, SI units.
         radial_velocity_over_s4: The path's radial wrist speed divided by S4 (m/s), used only by
             ``PositioningSolver(rule="path_factor")`` (eqs. 24-25); None otherwise.
+        arm_angle_rate: The arm angle's rate d psi / dt (rad/s, :mod:`srsik.model.arm_angle`) to
+            achieve with the self-motion, passed as ``solve(..., arm_angle_rate=...)`` (only
+            solvers with that parameter, e.g. ``SingularityConsistentSolver``); None: no request.
+
+    Raises:
+        InvalidParameterError: ``arm_angle_rate`` neither None nor a finite real number.
     """
 
     value: np.ndarray
     radial_velocity_over_s4: float | None = None
+    arm_angle_rate: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.arm_angle_rate is not None:
+            rate = check_real(
+                self.arm_angle_rate, "arm_angle_rate", minimum=-math.inf, unit=" rad/s"
+            )
+            object.__setattr__(self, "arm_angle_rate", rate)
 
 
 class Command(Protocol):
