@@ -15,6 +15,7 @@ import pytest
 import srsik
 from srsik.exceptions import InvalidInputError, InvalidParameterError
 from srsik.model import arm_angle
+from srsik.motion.metrics import directional_errors
 from srsik.paths.commands import CommandSample, ConstantTwist
 from srsik.position_ik import ArmAngleInterval, branch, feasible_arm_angles, ik
 from srsik.position_ik.policy import ArmAngleCommand, arc_target, arcs
@@ -174,3 +175,52 @@ def test_the_command_carries_the_rate_and_keeps_the_path() -> None:
     )
     radial = policy.command(lambda t, q: CommandSample(np.ones(3), 0.25))(0.0, Q_WRAP)
     assert radial.radial_velocity_over_s4 == 0.25 and radial.arm_angle_rate == 0.0
+
+
+#: The demonstration (examples/arm_angle_within_limits.py; found by a seeded search over
+#: starts within 70 % of the limits and constant twists of 0.1 m/s and 0.2 rad/s).
+DEMO_Q0 = np.array([1.526, 0.387, 1.289, -0.464, 0.181, -0.891, 2.122])
+DEMO_TWIST = np.array([0.093, -0.006, -0.036, 0.033, -0.043, 0.193])
+
+
+def _end_distance(q: np.ndarray) -> float:
+    """Distance (rad) of psi from the nearest end of the feasible set (the +-pi cut is none)."""
+    psi = arm_angle(ARM, q)
+    intervals = feasible_arm_angles(ARM, ARM.fk(q), branch(ARM, q))
+    assert any(low <= psi <= high for low, high in intervals)  # inside the set
+    ends = [x for pair in intervals for x in pair if abs(x) != math.pi]
+    return min(abs(math.remainder(psi - end, 2 * math.pi)) for end in ends)
+
+
+def test_the_interval_policy_keeps_off_the_limit_the_default_parks_on() -> None:
+    """Measured (RK4, 5 ms, 3 s): the default avoidance swivels psi from 0.86 down to 0.49 rad
+    and joint 7 sits within 1e-3 rad of its limit for 0.75 s (closest 5.4e-7 rad) with b = 1;
+    the policy pushes psi up ahead of the moving infeasible band (0.86 -> 2.03 rad), every joint
+    stays >= 0.31 rad from its limits and psi >= 0.41 rad from the set's ends (margin 0.5 less the
+    feedback's lag behind the moving end). In both runs the
+    flange moves at b = 1 with directional errors ~2e-15 rad and stays within 4e-11 m, 3e-10 rad
+    of the commanded curve."""
+    command = ConstantTwist(DEMO_TWIST)
+    policy = ArmAngleInterval(ARM, margin=0.5, gain=10.0)
+    runs = [
+        srsik.simulate(
+            srsik.SingularityConsistentSolver(ARM), DEMO_Q0, c, 3.0, 5e-3, progress=False
+        )
+        for c in (command, policy.command(command))
+    ]
+    for run in runs:
+        assert run.completed and np.all(run.scale == 1.0)
+        errors = directional_errors(run)
+        assert errors["linear"].max_against_scaled < 1e-12
+        assert errors["angular"].max_against_scaled < 1e-12
+        position, orientation = command.deviations(run.flange_pose[0], run.flange_pose)
+        assert position.max() < 1e-9 and orientation.max() < 1e-8
+    distance = [np.minimum(run.q - LOW, HIGH - run.q) for run in runs]
+    nearest = [d.min(axis=1) for d in distance]
+    parked = nearest[0][:-1] < 1e-3
+    assert np.diff(runs[0].time)[parked].sum() >= 0.7
+    assert nearest[0].min() < 1e-5 and np.argmin(distance[0].min(axis=0)) == 6
+    assert nearest[1].min() > 0.3
+    psi = [np.unwrap([arm_angle(ARM, q) for q in run.q]) for run in runs]
+    assert psi[0].min() < psi[0][0] - 0.3 and psi[1][-1] > psi[1][0] + 1.0
+    assert min(_end_distance(q) for q in runs[1].q) > 0.4
