@@ -158,3 +158,16 @@ def test_follow_your_own_path_short_run(capsys):
     assert abs(run.s[-1] - 0.22) < 1e-9  # 0.1 m of line and 0.6 rad of a 0.2 m circle
     assert run.position_error.max() < 1e-8 and run.orientation_error.max() < 1e-8
     assert _between(out, "at most ", "% of")[0] < 100
+
+
+def test_arm_angle_within_limits(capsys):
+    """The default limit policy parks joint 7 on its limit; the interval policy keeps every
+    joint clear, and the flange moves exactly in both runs."""
+    default, interval = load("arm_angle_within_limits").main()
+    out = capsys.readouterr().out
+    assert "default limit policy:" in out and "ArmAngleInterval:" in out
+    assert default["min_distance"] < 1e-3 and default["time_at_limit"] > 0.5
+    assert interval["min_distance"] > 0.2 and interval["time_at_limit"] == 0.0
+    for result in (default, interval):
+        assert result["completed"] and result["scale"] == (1.0, 1.0)
+        assert max(result["linear_error"], result["angular_error"]) < 1e-12

@@ -59,6 +59,8 @@ from srsik.paths import (
     StraightPath,
 )
 from srsik.position_ik import (
+    ArmAngleCommand,
+    ArmAngleInterval,
     IKBatch,
     IKPath,
     arm_angle,
@@ -80,6 +82,8 @@ from srsik.solvers import (
 
 __all__ = [
     "ArcPath",
+    "ArmAngleCommand",
+    "ArmAngleInterval",
     "ArmState",
     "CallablePath",
     "CircularWristPath",
