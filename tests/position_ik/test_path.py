@@ -146,7 +146,7 @@ def sign_change(run) -> int:
 
 @pytest.mark.parametrize("which", ["outer_run", "inner_run"])
 def test_follower_passage_flips_the_elbow_and_turns_psi_by_pi(which, request):
-    """The derivation of docs/notes/ik.md section 7 on the follower's run (nothing of ik_path):
+    """The derivation of docs/position_ik.md section 7 on the follower's run (nothing of ik_path):
     at the S4 sign change the elbow sign flips, the shoulder and wrist signs stay and srsik's
     arm angle steps by pi (to within its step elsewhere)."""
     arm, _, run = request.getfixturevalue(which)

@@ -144,7 +144,7 @@ def test_passage(result):
     assert before * after < 0.0
     assert m["branch_before"][1] == -m["branch_after"][1]
     assert m["branch_before"][::2] == m["branch_after"][::2]
-    # The arm angle steps by pi at the passage (docs/notes/ik.md section 7).
+    # The arm angle steps by pi at the passage (docs/position_ik.md section 7).
     step = abs(m["arm_angle_step_at_change_rad"])
     assert abs(step - math.pi) <= 2 * m["max_other_arm_angle_step_rad"]
     for feed in m["ik_path"].values():

@@ -2,9 +2,9 @@
 one pose (one branch or all eight), the feasible arm-angle intervals, and the closed form over N
 poses.
 
-The NumPy implementation in :mod:`srsik.position_ik` is the reference (``docs/notes/ik.md`` sections
-2 and 3); ``tests/position_ik/test_ik_compiled.py`` compares the two to 1e-12 on every preset. The
-stages work on scalars and small arrays and numba inlines them:
+The NumPy implementation in :mod:`srsik.position_ik` is the reference (``docs/position_ik.md``
+sections 2 and 3); ``tests/position_ik/test_ik_compiled.py`` compares the two to 1e-12 on every
+preset. The stages work on scalars and small arrays and numba inlines them:
 
 * :func:`model_flange` checks the pose (finite, |x| <= 1e100, its rotation orthonormal, the
   last row 0 0 0 1: a row that fails gets :data:`INVALID_INPUT` and the caller asks the

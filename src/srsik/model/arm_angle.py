@@ -1,6 +1,6 @@
 """The arm angle psi of an S-R-S arm and its gradient d psi / d q.
 
-Definitions (``docs/notes/ik.md`` section 1). Let S be the shoulder centre, W the wrist centre,
+Definitions (``docs/position_ik.md`` section 1). Let S be the shoulder centre, W the wrist centre,
 E the elbow centre, u = (W - S)/|W - S| the shoulder-wrist direction and z the joint-1 axis (the
 model base z axis). The reference plane is that of the virtual arm with joint 3 = 0 reaching the
 same wrist position (Shimizu et al., IEEE T-RO 24(5), 2008): with q3 = 0 the whole arm lies in

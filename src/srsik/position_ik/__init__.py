@@ -1,5 +1,5 @@
 """Position-level IK of S-R-S arms: the arm angle, the eight branches, the closed form, the
-exact feasible arm-angle intervals (``docs/notes/ik.md``) and the joint-limit policy that keeps
+exact feasible arm-angle intervals (``docs/position_ik.md``) and the joint-limit policy that keeps
 the arm angle inside them (:class:`ArmAngleInterval`).
 
 Joint angles are in the robot's convention and poses in the world frame, as everywhere in

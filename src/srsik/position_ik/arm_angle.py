@@ -1,7 +1,7 @@
 """The arm angle psi and the configuration signs (shoulder, elbow, wrist) of an S-R-S arm.
 
 The arm angle, its reference frame and its gradient are geometry of the arm model:
-:mod:`srsik.model.arm_angle` defines them (the convention of ``docs/notes/ik.md`` section 1,
+:mod:`srsik.model.arm_angle` defines them (the convention of ``docs/position_ik.md`` section 1,
 Shimizu et al., IEEE T-RO 24(5), 2008) and this module re-exports ``arm_angle``,
 ``shoulder_wrist_frame`` and ``DEGENERACY`` for the position IK. The configuration signs are
 here.

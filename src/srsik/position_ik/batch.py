@@ -1,8 +1,8 @@
 """The closed-form IK of :mod:`srsik.position_ik.closed_form` for many poses at once (NumPy,
 vectorised).
 
-Every row goes through the same steps as :func:`srsik.position_ik.ik` (``docs/notes/ik.md`` section
-2), with R_03(psi) built directly from the rotated frame: v(psi) = cos psi v + sin psi w,
+Every row goes through the same steps as :func:`srsik.position_ik.ik` (``docs/position_ik.md``
+section 2), with R_03(psi) built directly from the rotated frame: v(psi) = cos psi v + sin psi w,
 w(psi) = cos psi w - sin psi v, R_03 = [s4 (sin a u - cos a v(psi)), -s4 w(psi),
 cos a u + sin a v(psi)]. A row without an answer is not an exception here: its joints are NaN
 and its status names the reason (the same names as :class:`srsik.exceptions.UnreachableError`).

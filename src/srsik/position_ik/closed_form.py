@@ -1,6 +1,6 @@
 """Closed-form position-level IK of an S-R-S arm for a pose, an arm angle and a branch.
 
-Derivation (``docs/notes/ik.md`` section 2). The wrist centre W = p - d_wf z_7 fixes
+Derivation (``docs/position_ik.md`` section 2). The wrist centre W = p - d_wf z_7 fixes
 r = |W - S| and, by the law of cosines, C4 = (r^2 - d_se^2 - d_ew^2) / (2 d_se d_ew); the elbow
 sign picks the sign of q4. For psi = 0 the elbow lies in the reference plane towards +z, so the
 upper-arm frame {3} is, in the arm-angle frame (u, v, w) of :mod:`srsik.position_ik.arm_angle`,

@@ -1,6 +1,6 @@
 """The exact set of arm angles at which one branch of a pose keeps every joint in its limits.
 
-Construction (``docs/notes/ik.md`` section 3). On a branch every joint angle is a function of
+Construction (``docs/position_ik.md`` section 3). On a branch every joint angle is a function of
 psi of one of two types (:mod:`srsik.position_ik.closed_form`): q = atan2(N(psi), D(psi)) (joints 1,
 3, 5, 7) or q = +-arccos(X(psi)) (joints 2, 6), with N, D, X each of the form
 a sin psi + b cos psi + c (Shimizu et al., IEEE T-RO 2008; Faria et al., Mechanism and Machine

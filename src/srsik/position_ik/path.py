@@ -1,6 +1,6 @@
 """Position-level IK along a pose sequence: continuous joints, the arm angle followed, the
 shoulder and wrist branches kept and the elbow branch changed where the sequence passes the
-elbow boundary S4 = 0 (``docs/notes/ik.md`` section 7).
+elbow boundary S4 = 0 (``docs/position_ik.md`` section 7).
 
 At a passage the wrist centre touches the outer (or inner) boundary and comes back; the joints
 move continuously through q4 = 0 (or pi) onto the other elbow branch, as the velocity-level
@@ -176,7 +176,7 @@ def ik_path(
     configuration is nearest (max over joints) to the prediction 2 q[k - 1] - q[k - 2]
     (q[0] at k = 1). Joints are continued by 2 pi from sample to sample; from a start branch
     each joint's track is then shifted by 2 pi into its limits where that fits (otherwise to
-    the most samples inside); from q0 it continues from q0 (``docs/notes/ik.md`` section 7).
+    the most samples inside); from q0 it continues from q0 (``docs/position_ik.md`` section 7).
 
     Args:
         start: the branch (shoulder, elbow, wrist) (3,), or a configuration q0 (7,) at (or

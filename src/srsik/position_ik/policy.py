@@ -3,7 +3,7 @@
 At a configuration q the flange pose T = ``arm.fk(q)`` and the branch of q fix every joint as a
 function of the arm angle psi alone; :func:`srsik.position_ik.feasible_arm_angles` gives the
 exact set of psi at which every joint of that branch is inside ``arm.position_limits``
-(``docs/notes/ik.md`` section 3). The policy keeps psi inside the piece of that set that holds
+(``docs/position_ik.md`` section 3). The policy keeps psi inside the piece of that set that holds
 it, at least ``margin`` from the piece's ends (in the spirit of Faria et al., Mechanism and
 Machine Theory 121, 2018): the target is psi itself where it is that far inside, the nearest
 point ``margin`` inside otherwise (the midpoint of a piece narrower than 2 margin), and the

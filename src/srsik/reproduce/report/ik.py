@@ -5,7 +5,7 @@ Built on the public API only (:func:`srsik.arm_angle`, :func:`srsik.branch`, :fu
 :func:`srsik.ik_all`, :func:`srsik.feasible_arm_angles`, :func:`srsik.ik_batch`,
 :func:`srsik.ik_path`, :class:`srsik.PathFollower`). :func:`run_ik` is one worker task: it
 measures every number (seeded) and draws the figure; :func:`section` writes the text from
-those numbers (``docs/notes/ik.md`` explains the mathematics).
+those numbers (``docs/position_ik.md`` explains the mathematics).
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ PRESETS = ("paper", "kuka_iiwa7", "kuka_iiwa14", "kuka_med7", "kuka_med14", "kuk
 SCANS = (73, 2048)
 #: A sampled feasible (infeasible) arm angle this close (rad) to an interval end may fall on
 #: either side: the ends are roots of the limit-crossing equations, exact to ~1e-15 rad,
-#: ~sqrt(eps) where a joint is stationary at its limit (docs/notes/ik.md section 3).
+#: ~sqrt(eps) where a joint is stationary at its limit (docs/position_ik.md section 3).
 MARGIN = 1e-7
 #: Two of ik_all's solutions count as distinct when they differ by more than this (rad, max
 #: over joints, modulo 2 pi).
@@ -42,12 +42,12 @@ NARROW = 1e-4
 #: Joint-box half-widths (rad) the random boxes are drawn from (each side a random fraction).
 BOX_WIDTHS = (0.02, 0.1, 0.3, 1.0, 3.0)
 #: The follower's run through the outer boundary: the tangent wrist circle of
-#: ``docs/notes/ik.md`` section 7 (radius m, tilt rad, rad either side of the contact).
+#: ``docs/position_ik.md`` section 7 (radius m, tilt rad, rad either side of the contact).
 PASSAGE = {"radius": 0.3, "tilt": 0.6, "angle": 0.3, "speed": 0.2, "dt": 4e-3}
 #: The backend of the section's ik_batch and ik_path calls. The section runs in a worker the
 #: report's process pool forks, and numba's OpenMP threading layer aborts a parallel kernel in
 #: a child forked from a process that has used it (as a test session may have): the batch
-#: calls take the NumPy reference (the same angles to round-off, docs/notes/ik.md section 5).
+#: calls take the NumPy reference (the same angles to round-off, docs/position_ik.md section 5).
 #: The one-pose calls (ik, ik_all, feasible_arm_angles) run serial kernels and stay compiled.
 BATCH_BACKEND = "numpy"
 #: Arm-angle samples of the figure.
@@ -404,7 +404,7 @@ def section(doc: Document, result: dict[str, Any]) -> None:
         "`srsik.ik(arm, pose, psi, branch)` is the closed form of an S-R-S arm at the arm angle "
         "psi (the elbow's angle about the shoulder-wrist line) on a branch (the signs of joints "
         "2, 4, 6); `srsik.feasible_arm_angles` gives the exact set of arm angles at which a "
-        "branch keeps every joint inside its limits (docs/notes/ik.md). Measured here through "
+        "branch keeps every joint inside its limits (docs/position_ik.md). Measured here through "
         f"the public API, seeded; this section took {runtime['total']:.1f} s ("
         + ", ".join(f"{k.replace('_', ' ')} {v:.2f} s" for k, v in runtime.items() if k != "total")
         + ")."
