@@ -1,8 +1,10 @@
 """The report's position-level IK section on small sizes, its numbers against independent
 evidence: the round trip through FK, a recount of the scans with ``srsik.ik`` one sample at a
 time, the misses from the grid's arithmetic, the narrow box's ends by evaluating just inside
-and outside them, the figure's intervals against dense sampling, and the text built from the
-numbers."""
+and outside them, the figure's intervals against dense sampling, the joint-limit policy's runs
+re-simulated and measured here (limit distances from the arm's limits, the flange's direction
+by finite differences of FK, its curve in closed form, psi's depth in its feasible set by the
+closed-form IK), and the text built from the numbers."""
 
 from __future__ import annotations
 
@@ -195,3 +197,181 @@ def test_metrics_are_plain_json_and_the_text_quotes_them(result):
     section_ik.section(doc, changed)
     text = doc.markdown(Path(result["figure"]["figure"]).parent)
     assert "the scans and the exact set agree" not in text and "3 feasible samples" in text
+
+
+# ------------------------------------------------------------------ the joint-limit policy
+@pytest.fixture(scope="module")
+def policy_runs():
+    """The demonstration's two runs, simulated here from the brief's inputs (not the module's
+    constants)."""
+    arm = srsik.SRSArm.kuka_iiwa14()
+    q0 = np.array([1.526, 0.387, 1.289, -0.464, 0.181, -0.891, 2.122])
+    command = srsik.ConstantTwist(np.array([0.093, -0.006, -0.036, 0.033, -0.043, 0.193]))
+    policy = srsik.ArmAngleInterval(arm, margin=0.5, gain=10.0)
+    runs = {}
+    for name, commanded in (("default", command), ("interval", policy.command(command))):
+        solver = srsik.SingularityConsistentSolver(arm)
+        runs[name] = srsik.simulate(solver, q0, commanded, 3.0, 5e-3, progress=False)
+    return arm, command, runs
+
+
+def rotation_angle(r: np.ndarray) -> np.ndarray:
+    """Angles (N,) of rotation matrices (N, 3, 3), robust near 0 (atan2 of sin and cos)."""
+    cosine = 0.5 * (np.trace(r, axis1=1, axis2=2) - 1.0)
+    axis = np.stack([r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1]], 1)
+    return np.arctan2(0.5 * np.linalg.norm(axis, axis=1), cosine)
+
+
+def rodrigues(omega: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """exp([omega] t) for each t: (N, 3, 3)."""
+    theta = np.linalg.norm(omega)
+    x, y, z = omega / theta
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    a = (theta * t)[:, None, None]
+    return np.eye(3)[None] + np.sin(a) * k[None] + (1.0 - np.cos(a)) * (k @ k)[None]
+
+
+def test_policy_limit_distances_recomputed_from_the_trajectories(result, policy_runs):
+    arm, _, runs = policy_runs
+    m = result["policy"]
+    limits = np.array(arm.position_limits)  # (7, 2): the arm's own limits
+    for name, run in runs.items():
+        r = m["runs"][name]
+        assert run.status == r["status"] == "completed" and r["samples"] == len(run.q)
+        gap = np.minimum(run.q - limits[:, 0], limits[:, 1] - run.q)  # (N, 7)
+        k, j = np.unravel_index(np.argmin(gap), gap.shape)
+        assert r["min_distance_to_limit_rad"] == pytest.approx(gap[k, j], abs=1e-15)
+        assert r["nearest_joint"] == j + 1
+        near = gap.min(axis=1) < 1e-3
+        # Left-point rule: a step counts when the joint is near a limit at its start.
+        time_near = sum(run.time[i + 1] - run.time[i] for i in range(len(run.q) - 1) if near[i])
+        assert r["time_within_at_limit_s"] == pytest.approx(time_near, abs=1e-12)
+        assert (r["scale_min"], r["scale_max"]) == (run.scale.min(), run.scale.max())
+        psi = np.unwrap([srsik.arm_angle(arm, q) for q in run.q])
+        assert r["psi_every_half_second_rad"] == pytest.approx(psi[::100], abs=1e-12)
+        assert (r["psi_min_rad"], r["psi_max_rad"]) == pytest.approx((psi.min(), psi.max()))
+    default, interval = m["runs"]["default"], m["runs"]["interval"]
+    # What the demonstration shows: the default avoidance parks joint 7 on its limit, the
+    # interval policy keeps every joint well clear; the flange is never slowed (b = 1).
+    assert default["nearest_joint"] == 7 and default["min_distance_to_limit_rad"] < 1e-5
+    assert default["time_within_at_limit_s"] >= 0.7
+    assert interval["min_distance_to_limit_rad"] > 0.3
+    assert interval["time_within_at_limit_s"] == 0.0
+    for r in (default, interval):
+        assert r["scale_min"] == r["scale_max"] == 1.0
+
+
+def test_policy_flange_direction_and_curve(result, policy_runs):
+    arm, command, runs = policy_runs
+    twist = command.twist
+    h = 1e-5
+    for name, run in runs.items():
+        r = result["policy"]["runs"][name]
+        assert 0.0 <= r["linear_directional_error_rad"] < 1e-12
+        assert 0.0 <= r["angular_directional_error_rad"] < 1e-12
+        # The flange twist by central differences of FK along each sample's joint rates.
+        ahead, behind = arm.fk_batch(run.q + h * run.qdot), arm.fk_batch(run.q - h * run.qdot)
+        v = (ahead[:, :3, 3] - behind[:, :3, 3]) / (2 * h)
+        rel = np.einsum("nij,nkj->nik", ahead[:, :3, :3], behind[:, :3, :3])
+        w = np.stack(
+            [rel[:, 2, 1] - rel[:, 1, 2], rel[:, 0, 2] - rel[:, 2, 0], rel[:, 1, 0] - rel[:, 0, 1]],
+            1,
+        ) / (4 * h)  # sin(2h|w|)/(2h) ~ |w|
+        for achieved, part in ((v, twist[:3]), (w, twist[3:])):
+            cosine = achieved @ part / np.linalg.norm(achieved, axis=1) / np.linalg.norm(part)
+            # The finite differences bound the directional error to their own accuracy.
+            assert np.all(np.arccos(np.clip(cosine, -1, 1)) < 1e-6)
+            assert np.linalg.norm(achieved, axis=1) == pytest.approx(np.linalg.norm(part), rel=1e-6)
+        # The flange against the commanded curve p0 + v s, exp([omega] s) R0 (closed form),
+        # s of the line's nearest point; b = 1 throughout, so s is the time.
+        poses = arm.fk_batch(run.q)
+        p0, r0 = poses[0, :3, 3], poses[0, :3, :3]
+        offsets = poses[:, :3, 3] - p0
+        along = offsets @ twist[:3] / (twist[:3] @ twist[:3])
+        assert np.max(np.abs(along - run.time)) < 1e-8
+        off_line = np.linalg.norm(offsets - np.outer(along, twist[:3]), axis=1)
+        assert r["max_position_deviation_m"] == pytest.approx(off_line.max(), abs=1e-13)
+        relative = np.einsum("nji,njk->nik", rodrigues(twist[3:], along) @ r0, poses[:, :3, :3])
+        assert r["max_orientation_deviation_rad"] == pytest.approx(
+            rotation_angle(relative).max(), abs=1e-12
+        )
+        assert r["max_position_deviation_m"] < 1e-9 and r["max_orientation_deviation_rad"] < 1e-8
+    # Both runs follow the same flange curve: the same poses, so the same feasible sets.
+    a, b = (arm.fk_batch(run.q) for run in runs.values())
+    assert np.max(np.abs(a - b)) < 1e-9
+    assert result["policy"]["feasible_set_same_piece_count"]
+    assert result["policy"]["feasible_set_max_end_difference_rad"] < 1e-8
+
+
+def test_policy_psi_depth_in_the_feasible_set(result, policy_runs):
+    arm, _, runs = policy_runs
+    limits = np.array(arm.position_limits)
+
+    def feasible(pose, psi, signs):
+        try:
+            q = srsik.ik(arm, pose, float(psi), signs)
+        except srsik.SrsikError:
+            return False
+        return bool(np.all((q >= limits[:, 0]) & (q <= limits[:, 1])))
+
+    interval = result["policy"]["runs"]["interval"]
+    depth = interval["min_depth_in_feasible_set_rad"]
+    assert depth > 0.4 and interval["samples_outside_feasible_set"] == 0
+    run = runs["interval"]
+    closest = math.inf
+    for q in run.q[::20]:
+        pose, signs, psi = arm.fk(q), srsik.branch(arm, q), srsik.arm_angle(arm, q)
+        # Every arm angle within the reported depth of psi keeps every joint inside...
+        around = psi + np.linspace(-0.999 * depth, 0.999 * depth, 41)
+        assert all(feasible(pose, x, signs) for x in around)
+        # ... and the nearest infeasible arm angle, by bisection on a fine scan, is no nearer.
+        scan = psi + np.linspace(-math.pi, math.pi, 2001)
+        bad = np.array([not feasible(pose, x, signs) for x in scan])
+        if bad.any():
+            closest = min(closest, float(np.min(np.abs(scan[bad] - psi))))
+    assert closest >= depth - 2 * math.pi / 2000
+    # The default avoidance drives psi onto an end of the set (a joint at its limit).
+    default = result["policy"]["runs"]["default"]
+    assert 0.0 <= default["min_depth_in_feasible_set_rad"] < 1e-5
+    assert default["branches"] == interval["branches"] == [list(srsik.branch(arm, run.q[0]))]
+
+
+def test_depth_in_set_on_the_circle():
+    depth = section_ik.depth_in_set
+    # A set through pi: (1, pi) and (-pi, -2) are one arc from 1 to 2 pi - 2; psi = 3 is
+    # (pi - 3) + (pi - 2) from its far end and 2 from its near one.
+    assert depth(3.0, [(-math.pi, -2.0), (1.0, math.pi)]) == pytest.approx(2 * math.pi - 5)
+    assert depth(0.0, [(-math.pi, -2.0), (1.0, math.pi)]) == pytest.approx(-1.0)
+    assert depth(-1.5, [(-math.pi, -2.0), (1.0, math.pi)]) == pytest.approx(-0.5)
+    assert depth(0.25, [(0.0, 1.0)]) == pytest.approx(0.25)
+    assert depth(0.0, [(-math.pi, math.pi)]) == math.inf
+    assert depth(0.0, []) == -math.inf
+
+
+def test_policy_figure_and_text(result):
+    m = result["policy"]
+    path = Path(m["figure"])
+    assert path.exists() and path.stat().st_size > 20_000
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert path.name == "position_ik_limit_policy.png"
+    doc = Document()
+    section_ik.section(doc, result)
+    text = doc.markdown(path.parent)
+    default, interval = m["runs"]["default"], m["runs"]["interval"]
+    assert (
+        f"| time within 0.001 rad of a limit | {default['time_within_at_limit_s']:.3f} s | "
+        f"{interval['time_within_at_limit_s']:.3f} s |" in text
+    )
+    assert f"{section_ik.number(default['min_distance_to_limit_rad'])} rad (joint 7)" in text
+    assert "position_ik_limit_policy.png" in text
+    assert "the interval policy keeps every joint at least" in text
+    # Had the interval policy, too, reached a limit, the text would say so.
+    touched = {**interval, "time_within_at_limit_s": 0.125}
+    changed = {**result, "policy": {**m, "runs": {**m["runs"], "interval": touched}}}
+    doc = Document()
+    section_ik.section(doc, changed)
+    text = doc.markdown(path.parent)
+    assert "the interval policy keeps every joint" not in text
+    assert (
+        "the interval policy, too, brings a joint within 0.001 rad of a limit, for 0.125 s" in text
+    )

@@ -1,11 +1,14 @@
 """The report's section "Position-level IK": round trips, exact intervals against sampling, the
-passage of the elbow boundary along a path, and the figure of the feasible arm angles.
+passage of the elbow boundary along a path, the figure of the feasible arm angles, and the
+interval-based joint-limit policy against the default avoidance.
 
 Built on the public API only (:func:`srsik.arm_angle`, :func:`srsik.branch`, :func:`srsik.ik`,
 :func:`srsik.ik_all`, :func:`srsik.feasible_arm_angles`, :func:`srsik.ik_batch`,
-:func:`srsik.ik_path`, :class:`srsik.PathFollower`). :func:`run_ik` is one worker task: it
-measures every number (seeded) and draws the figure; :func:`section` writes the text from
-those numbers (``docs/position_ik.md`` explains the mathematics).
+:func:`srsik.ik_path`, :class:`srsik.PathFollower`, :func:`srsik.simulate`,
+:class:`srsik.ArmAngleInterval`). :func:`run_ik` is one worker task: it measures every number
+(seeded) and draws the figures; :func:`section` writes the text from those numbers
+(``docs/position_ik.md`` explains the mathematics, ``docs/derivation.md`` section 28 the
+policy).
 """
 
 from __future__ import annotations
@@ -21,6 +24,8 @@ from matplotlib.figure import Figure
 
 import srsik
 from srsik import SRSArm
+from srsik.motion.metrics import directional_errors, twist_path_deviation
+from srsik.paths.commands import Command
 from srsik.reproduce import plots
 from srsik.reproduce.cases import tangent_circle
 from srsik.reproduce.report.document import Document
@@ -52,6 +57,25 @@ PASSAGE = {"radius": 0.3, "tilt": 0.6, "angle": 0.3, "speed": 0.2, "dt": 4e-3}
 BATCH_BACKEND = "numpy"
 #: Arm-angle samples of the figure.
 FIGURE_SAMPLES = 1441
+
+#: The joint-limit policy demonstration (docs/derivation.md section 28): a KUKA iiwa 14 start
+#: and a constant flange twist (m/s, rad/s, base frame) under which the default avoidance runs
+#: joint 7 onto its limit; RK4 for ``duration`` s at step ``dt`` s; the interval policy's
+#: margin (rad) and gain (1/s).
+POLICY: dict[str, Any] = {
+    "q0": (1.526, 0.387, 1.289, -0.464, 0.181, -0.891, 2.122),
+    "twist": (0.093, -0.006, -0.036, 0.033, -0.043, 0.193),
+    "duration": 3.0,
+    "dt": 5e-3,
+    "margin": 0.5,
+    "gain": 10.0,
+}
+#: Within this of a limit (rad) a joint counts as at it.
+AT_LIMIT = 1e-3
+#: The demonstration's runs, by their key in the metrics: the default policy, the interval one.
+POLICY_RUNS = ("default", "interval")
+#: The figure samples the feasible set every this many steps.
+POLICY_FIGURE_EVERY = 5
 
 CAPTION = (
     "The feasible arm angles of one KUKA iiwa 14 pose (a random configuration inside the "
@@ -354,6 +378,194 @@ def feasibility_figure(folder: Path, seed: int) -> dict[str, Any]:
     }
 
 
+def policy_runs() -> tuple[SRSArm, srsik.ConstantTwist, dict[str, srsik.Trajectory]]:
+    """The demonstration's two runs of :data:`POLICY`: ``SingularityConsistentSolver`` with its
+    default ``LimitPolicy``, once on the plain command, once on the command of
+    ``ArmAngleInterval(arm, margin, gain)``."""
+    p = POLICY
+    arm = SRSArm.kuka_iiwa14()
+    command = srsik.ConstantTwist(np.array(p["twist"]))
+    interval = srsik.ArmAngleInterval(arm, margin=p["margin"], gain=p["gain"])
+    commands: dict[str, Command] = {
+        POLICY_RUNS[0]: command,
+        POLICY_RUNS[1]: interval.command(command),
+    }
+    runs = {}
+    for name, commanded in commands.items():
+        solver = srsik.SingularityConsistentSolver(arm)
+        runs[name] = srsik.simulate(
+            solver, np.array(p["q0"]), commanded, p["duration"], p["dt"], progress=False
+        )
+    return arm, command, runs
+
+
+def _ends(intervals: list[tuple[float, float]]) -> np.ndarray:
+    """The ends of a feasible set on the circle: the cut at +-pi of a set through pi is none."""
+    ends = [end for interval in intervals for end in interval]
+    if len(intervals) >= 1 and ends[0] == -math.pi and ends[-1] == math.pi:
+        ends = ends[1:-1]
+    return np.array(ends)
+
+
+def depth_in_set(psi: float, intervals: list[tuple[float, float]]) -> float:
+    """How far (rad) arm angle ``psi`` lies inside the feasible set, along the circle: the
+    distance to the nearest end, negative outside the set; inf for the whole circle, -inf for
+    the empty set."""
+    ends = _ends(intervals)
+    if not intervals or not len(ends):
+        return -math.inf if not intervals else math.inf
+    psi = float(wrapped(np.asarray(psi)))
+    distance = float(np.min(np.abs(wrapped(psi - ends))))
+    member = any(low <= psi <= high for low, high in intervals)
+    return distance if member else -distance
+
+
+def _policy_figures(
+    arm: SRSArm, run: srsik.Trajectory, command: srsik.ConstantTwist
+) -> dict[str, Any]:
+    """One run's numbers: limit distances, time at a limit, b, flange errors, psi."""
+    assert arm.lower_limits is not None and arm.upper_limits is not None
+    distance = np.minimum(run.q - arm.lower_limits, arm.upper_limits - run.q)
+    nearest = distance.min(axis=1)
+    errors = directional_errors(run)
+    position, orientation = twist_path_deviation(run, command)
+    psi = np.unwrap([srsik.arm_angle(arm, q) for q in run.q])
+    depth = np.array(
+        [
+            depth_in_set(x, srsik.feasible_arm_angles(arm, arm.fk(q), srsik.branch(arm, q)))
+            for x, q in zip(psi, run.q, strict=True)
+        ]
+    )
+    step = max(1, round(0.5 / run.dt))
+    return {
+        "status": run.status,
+        "samples": len(run.q),
+        "min_distance_to_limit_rad": float(nearest.min()),
+        "nearest_joint": int(np.argmin(distance.min(axis=0))) + 1,
+        "time_within_at_limit_s": float(np.diff(run.time)[nearest[:-1] < AT_LIMIT].sum()),
+        "scale_min": float(run.scale.min()),
+        "scale_max": float(run.scale.max()),
+        "linear_directional_error_rad": errors["linear"].max_against_scaled,
+        "angular_directional_error_rad": errors["angular"].max_against_scaled,
+        "max_position_deviation_m": float(position.max()),
+        "max_orientation_deviation_rad": float(orientation.max()),
+        "psi_every_half_second_rad": psi[::step].tolist(),
+        "psi_min_rad": float(psi.min()),
+        "psi_max_rad": float(psi.max()),
+        "min_depth_in_feasible_set_rad": float(depth.min()),
+        "samples_outside_feasible_set": int(np.sum(depth < 0)),
+        "branches": [list(b) for b in sorted({srsik.branch(arm, q) for q in run.q})],
+    }
+
+
+POLICY_CAPTION = (
+    "The interval policy against the default avoidance on the KUKA iiwa 14 (constant flange "
+    "twist, 3 s): top, the arm angle psi of both runs over time, the feasible set of the moving "
+    "pose on its branch (`ArmAngleInterval.intervals`, every {every} steps) shaded green; "
+    "bottom, the distance of the nearest joint from its limits, log scale, {at_limit:g} rad "
+    "dashed."
+)
+
+
+def _policy_figure(
+    folder: Path,
+    arm: SRSArm,
+    runs: dict[str, srsik.Trajectory],
+    sampled: list[list[tuple[float, float]]],
+    every: int,
+) -> Path:
+    """psi of both runs over time over the feasible set ``sampled`` every ``every`` steps
+    (vertical bars), and the nearest joint's distance from its limits."""
+    p = POLICY
+    figure = Figure(figsize=(10, 7), layout="constrained")
+    top, bottom = figure.subplots(2, 1, sharex=True)
+    width = every * p["dt"]
+    for k in (-1, 0, 1):
+        times, lows, heights = [], [], []
+        for t, intervals in zip(runs["interval"].time[::every], sampled, strict=True):
+            for low, high in intervals:
+                times.append(t)
+                lows.append(low + 2 * math.pi * k)
+                heights.append(high - low)
+        top.bar(
+            times,
+            heights,
+            width,
+            lows,
+            align="edge",
+            color="C2",
+            alpha=0.25,
+            lw=0,
+            label="feasible psi" if k == 0 else None,
+        )
+    psi_all = []
+    for color, (name, label) in zip(
+        ("C0", "C1"),
+        (
+            ("default", "default LimitPolicy"),
+            ("interval", f"ArmAngleInterval(margin={p['margin']:g}, gain={p['gain']:g})"),
+        ),
+        strict=True,
+    ):
+        run = runs[name]
+        psi = np.unwrap([srsik.arm_angle(arm, q) for q in run.q])
+        psi_all.append(psi)
+        top.plot(run.time, psi, color=color, lw=1.6, label=label)
+        assert arm.lower_limits is not None and arm.upper_limits is not None
+        nearest = np.minimum(run.q - arm.lower_limits, arm.upper_limits - run.q).min(axis=1)
+        bottom.semilogy(run.time, np.maximum(nearest, 1e-12), color=color, lw=1.6, label=label)
+    low = min(-math.pi, *(float(x.min()) for x in psi_all))
+    high = max(math.pi, *(float(x.max()) for x in psi_all))
+    top.set_ylim(low - 0.1, high + 0.1)
+    top.set_ylabel("arm angle psi (rad)")
+    top.legend(loc="lower left", fontsize=8)
+    bottom.axhline(AT_LIMIT, color="k", ls="--", lw=1)
+    bottom.set_ylabel("nearest joint to its limits (rad)")
+    bottom.set_xlabel("time (s)")
+    bottom.set_xlim(0.0, p["duration"])
+    bottom.legend(loc="lower left", fontsize=8)
+    figure.suptitle("KUKA iiwa 14: the arm angle and the feasible intervals under two policies")
+    return plots.save_figure(figure, Path(folder) / "position_ik_limit_policy.png")
+
+
+def policy_demonstration(folder: Path) -> dict[str, Any]:
+    """Both runs of :func:`policy_runs`, their numbers and the figure."""
+    arm, command, runs = policy_runs()
+    p = POLICY
+    policy = srsik.ArmAngleInterval(arm, margin=p["margin"], gain=p["gain"])
+    result: dict[str, Any] = {
+        "arm": "kuka_iiwa14",
+        "q0_rad": list(p["q0"]),
+        "twist": list(p["twist"]),
+        "duration_s": p["duration"],
+        "dt_s": p["dt"],
+        "method": runs["default"].method,
+        "margin_rad": p["margin"],
+        "gain_per_s": p["gain"],
+        "at_limit_rad": AT_LIMIT,
+        "runs": {name: _policy_figures(arm, run, command) for name, run in runs.items()},
+    }
+    # The feasible set is a function of the pose and the branch: the same in both runs, which
+    # follow the same flange curve, whatever psi does.
+    every = POLICY_FIGURE_EVERY
+    sampled = {name: [policy.intervals(q) for q in run.q[::every]] for name, run in runs.items()}
+    same = [len(a) == len(b) for a, b in zip(sampled["default"], sampled["interval"], strict=True)]
+    result["feasible_set_same_piece_count"] = all(same)
+    result["feasible_set_max_end_difference_rad"] = (
+        max(
+            float(np.max(np.abs(np.array(a) - np.array(b)), initial=0.0))
+            for a, b in zip(sampled["default"], sampled["interval"], strict=True)
+        )
+        if all(same)
+        else None
+    )
+    path = _policy_figure(Path(folder), arm, runs, sampled["interval"], every)
+    result["figure_sample_every_steps"] = every
+    result["figure"] = str(path)
+    result["caption"] = POLICY_CAPTION.format(every=every, at_limit=AT_LIMIT)
+    return result
+
+
 def run_ik(
     folder: Path,
     *,
@@ -363,7 +575,8 @@ def run_ik(
 ) -> dict[str, Any]:
     """Every number of the section and its figure (written into ``folder``): round trips on
     ``configurations`` random configurations of each preset, ``poses`` random iiwa 14 poses with
-    random joint boxes, the narrow box, the passage and the figure; seeded by ``seed``."""
+    random joint boxes, the narrow box, the passage, the figure and the joint-limit policy's
+    demonstration (not random); seeded by ``seed``."""
     started = time.perf_counter()
     timing: dict[str, float] = {}
 
@@ -390,6 +603,7 @@ def run_ik(
         "narrow_box": timed("narrow_box", narrow_box(seed + 11)),
         "passage": timed("passage", passage()),
         "figure": timed("figure", feasibility_figure(Path(folder), seed + 12)),
+        "policy": timed("policy", policy_demonstration(Path(folder))),
     }
     result["runtime_s"] = {**timing, "total": sum(timing.values())}
     return result
@@ -420,6 +634,138 @@ def section(doc: Document, result: dict[str, Any]) -> None:
         f"({figure['measure_rad']:.4f} rad in all)."
     )
     doc.image(Path(figure["figure"]), figure["caption"])
+    _policy(doc, result["policy"])
+
+
+def _policy_rows(
+    m: dict[str, Any], default: dict[str, Any], interval: dict[str, Any]
+) -> list[list[str]]:
+    """The demonstration's table: one row per measure, one column per run."""
+
+    def b_range(r: dict[str, Any]) -> str:
+        low, high = r["scale_min"], r["scale_max"]
+        return f"{low:.4g}" if low == high else f"[{low:.4g}, {high:.4g}]"
+
+    def psi_list(r: dict[str, Any]) -> str:
+        return ", ".join(f"{x:.3f}" for x in r["psi_every_half_second_rad"])
+
+    return [
+        ["run status", *(r["status"] for r in (default, interval))],
+        [
+            "closest to a limit (joint)",
+            *(
+                f"{number(r['min_distance_to_limit_rad'])} rad (joint {r['nearest_joint']})"
+                for r in (default, interval)
+            ),
+        ],
+        [
+            f"time within {m['at_limit_rad']:g} rad of a limit",
+            *(f"{r['time_within_at_limit_s']:.3f} s" for r in (default, interval)),
+        ],
+        ["applied scale b", *(b_range(r) for r in (default, interval))],
+        [
+            "directional error, linear / angular (rad)",
+            *(
+                f"{number(r['linear_directional_error_rad'])} / "
+                f"{number(r['angular_directional_error_rad'])}"
+                for r in (default, interval)
+            ),
+        ],
+        [
+            "off the commanded curve",
+            *(
+                f"{number(r['max_position_deviation_m'])} m, "
+                f"{number(r['max_orientation_deviation_rad'])} rad"
+                for r in (default, interval)
+            ),
+        ],
+        [
+            "psi inside the feasible set, closest to its ends (rad)",
+            *(
+                f"{number(r['min_depth_in_feasible_set_rad'])}"
+                + (
+                    f" ({r['samples_outside_feasible_set']} of {r['samples']} samples outside)"
+                    if r["samples_outside_feasible_set"]
+                    else ""
+                )
+                for r in (default, interval)
+            ),
+        ],
+        [
+            f"psi at t = 0, 0.5, ..., {m['duration_s']:g} s (rad)",
+            *(psi_list(r) for r in (default, interval)),
+        ],
+    ]
+
+
+def _policy(doc: Document, m: dict[str, Any]) -> None:
+    """The joint-limit policy's demonstration: the paragraph, the table, the figure."""
+    default, interval = (m["runs"][name] for name in POLICY_RUNS)
+    q0 = ", ".join(f"{x:g}" for x in m["q0_rad"])
+    twist = ", ".join(f"{x:g}" for x in m["twist"])
+    doc.paragraph(
+        "**Keeping the arm angle inside its feasible interval.** `srsik.ArmAngleInterval` "
+        "(docs/derivation.md section 28) reads, at every step, the exact feasible arm angles of "
+        "the current pose on its branch and requests an arm-angle rate that keeps psi at least "
+        "a margin inside the piece holding it; the solver realises it with the self-motion, the "
+        f"flange moving as commanded. KUKA iiwa 14 from q0 = ({q0}) rad, constant flange twist "
+        f"({twist}) (m/s, rad/s), {m['method'].upper()} at {m['dt_s'] * 1e3:g} ms for "
+        f"{m['duration_s']:g} s, `srsik.SingularityConsistentSolver` with its default "
+        "`LimitPolicy`, once on the plain command and once on "
+        f"`ArmAngleInterval(arm, margin={m['margin_rad']:g}, gain={m['gain_per_s']:g})"
+        ".command(command)`."
+    )
+    rows = _policy_rows(m, default, interval)
+    doc.table(
+        [
+            "",
+            "default LimitPolicy",
+            f"ArmAngleInterval(margin={m['margin_rad']:g}, gain={m['gain_per_s']:g})",
+        ],
+        rows,
+    )
+    parked = default["time_within_at_limit_s"] > 0.0
+    clear = interval["time_within_at_limit_s"] == 0.0
+    same = m["feasible_set_max_end_difference_rad"]
+    facts = [
+        (
+            f"The default avoidance runs joint {default['nearest_joint']} to within "
+            f"{number(default['min_distance_to_limit_rad'])} rad of its limit and keeps it "
+            f"within {m['at_limit_rad']:g} rad for {default['time_within_at_limit_s']:.3f} s"
+            if parked
+            else "The default avoidance keeps every joint more than "
+            f"{m['at_limit_rad']:g} rad from its limits"
+        ),
+        (
+            "the interval policy keeps every joint at least "
+            f"{number(interval['min_distance_to_limit_rad'])} rad from its limits (joint "
+            f"{interval['nearest_joint']} closest) and psi at least "
+            f"{number(interval['min_depth_in_feasible_set_rad'])} rad inside the feasible set"
+            if clear
+            else "the interval policy, too, brings a joint within "
+            f"{m['at_limit_rad']:g} rad of a limit, for "
+            f"{interval['time_within_at_limit_s']:.3f} s"
+        ),
+    ]
+    worst = max(
+        r[key]
+        for r in (default, interval)
+        for key in ("linear_directional_error_rad", "angular_directional_error_rad")
+    )
+    doc.paragraph(
+        f"{facts[0]}; {facts[1]}. In both runs the flange keeps its direction (directional "
+        f"errors at most {number(worst)} rad, against b * twist, "
+        "`srsik.motion.metrics.directional_errors`) and its curve "
+        "(`twist_path_deviation`): the policy acts through the self-motion alone. "
+        + (
+            "The feasible set of the moving pose, sampled every "
+            f"{m['figure_sample_every_steps']} steps on both runs, is the same to "
+            f"{number(same)} rad: it depends on the pose and the branch, not on psi."
+            if same is not None
+            else "The feasible sets sampled on the two runs have different numbers of pieces."
+        )
+    )
+    doc.image(Path(m["figure"]), m["caption"])
 
 
 def _interval_list(intervals: list[list[float]]) -> str:
@@ -574,4 +920,17 @@ def _passage(doc: Document, m: dict[str, Any]) -> None:
     )
 
 
-__all__ = ["CAPTION", "MARGIN", "PRESETS", "SCANS", "run_ik", "scan", "section"]
+__all__ = [
+    "AT_LIMIT",
+    "CAPTION",
+    "MARGIN",
+    "POLICY",
+    "POLICY_RUNS",
+    "PRESETS",
+    "SCANS",
+    "depth_in_set",
+    "policy_runs",
+    "run_ik",
+    "scan",
+    "section",
+]
