@@ -348,6 +348,10 @@ def write_report(
                 **position_ik["figure"],
                 "figure": Path(position_ik["figure"]["figure"]).relative_to(out).as_posix(),
             },
+            "policy": {
+                **position_ik["policy"],
+                "figure": Path(position_ik["policy"]["figure"]).relative_to(out).as_posix(),
+            },
         },
         "selfcheck": [
             {"check": c.name, "worst": c.worst, "bound": c.bound, "samples": c.samples}
