@@ -182,12 +182,6 @@ def test_ik_path(poses, psi, start, convention, bound, backend):
     _call(lambda: srsik.ik_path(IIWA, valid, PSI, Q, max_joint_step=bound).q)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ValueError,
-    reason="ik_path tests `convention not in CONVENTIONS` on an array: numpy's ambiguous "
-    "truth value (ValueError) instead of InvalidParameterError",
-)
 @pytest.mark.parametrize("convention", [np.array([1.0, 2.0]), np.eye(3)], ids=["(2,)", "(3, 3)"])
 def test_ik_path_refuses_an_array_convention(convention):
     with pytest.raises(SrsikError):
@@ -197,12 +191,12 @@ def test_ik_path_refuses_an_array_convention(convention):
 @FUZZ
 @given(q=Q_LIKE, target=ANGLE_LIKE, gain=st.one_of(SCALARS, GARBAGE))
 def test_arm_angle_feedback(q, target, gain):
-    rate = _call(lambda: srsik.arm_angle_feedback(IIWA, q, target, gain))
+    rate = _call(lambda: srsik.arm_angle_feedback(IIWA, q, target, gain, target_elbow=1))
     if rate is not None:
         assert isinstance(rate, float)
-    _call(lambda: srsik.arm_angle_feedback(IIWA, Q, target, 5.0))
-    _call(lambda: srsik.arm_angle_feedback(IIWA, Q, PSI, gain))
-    _call(lambda: srsik.arm_angle_feedback(target, Q, PSI, 5.0))
+    _call(lambda: srsik.arm_angle_feedback(IIWA, Q, target, 5.0, target_elbow=1))
+    _call(lambda: srsik.arm_angle_feedback(IIWA, Q, PSI, gain, target_elbow=1))
+    _call(lambda: srsik.arm_angle_feedback(target, Q, PSI, 5.0, target_elbow=1))
 
 
 @FUZZ
@@ -255,7 +249,7 @@ def test_arm_angle_rate_near_undefined_sets(q, rate, size, backend):
         )
         if solution is not None:
             assert _finite(solution.qdot) and _finite(solution.arm_angle_rate)
-        _call(lambda arm=arm: srsik.arm_angle_feedback(arm, EDGE_Q[q], 0.0, 5.0))
+        _call(lambda arm=arm: srsik.arm_angle_feedback(arm, EDGE_Q[q], 0.0, 5.0, target_elbow=1))
         _call(lambda arm=arm: srsik.ArmAngleInterval(arm).rate(EDGE_Q[q]))
 
 
@@ -338,12 +332,6 @@ AXES_ALIGNED = {
 }
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="at S6 = 0 the sign of the self-motion is that of J_psi . n's round-off "
-    "(_arm_angle_self_motion: gain >= 0): the backends move joints 5 and 7 in opposite "
-    "directions, 2.8 rad/s apart",
-)
 def test_backends_agree_with_an_arm_angle_rate_at_the_wrist_singularity():
     q = AXES_ALIGNED["S6 = 0"]
     rates = [
@@ -355,12 +343,6 @@ def test_backends_agree_with_an_arm_angle_rate_at_the_wrist_singularity():
     np.testing.assert_allclose(rates[0], rates[1], atol=1e-9)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="where J_psi . n = 0 the bound's branch of _arm_angle_self_motion still returns "
-    "mu = +-arm_angle_self_motion_speed: 2 rad/s of self-motion (joints 1 and 3, or 5 and 7, "
-    "at 1.41 rad/s each) that turns psi not at all",
-)
 @pytest.mark.parametrize("where", sorted(AXES_ALIGNED))
 @pytest.mark.parametrize("backend", ["compiled", "numpy"])
 def test_a_self_motion_that_cannot_turn_the_elbow_is_not_applied(where, backend):

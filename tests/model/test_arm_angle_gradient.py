@@ -15,6 +15,7 @@ from conftest import MAPPED, _rigid
 from srsik.exceptions import InvalidInputError, InvalidParameterError
 from srsik.method.decomposition import complete_solution
 from srsik.model import arm_angle, arm_angle_feedback, arm_angle_jacobian
+from srsik.model.arm_angle import reference_plane_sine
 from srsik.model.state import arm_state
 
 TOOL = _rigid(0.4, [0.3, -1.0, 0.2], [0.02, -0.03, 0.11])
@@ -173,11 +174,14 @@ def test_feedback_holds_the_target_the_short_way_round() -> None:
     arm = ARMS["iiwa14"]
     q = np.array([0.2, 0.7, -0.3, 1.0, 0.4, 0.5, 0.6])
     psi = arm_angle(arm, q)
-    assert arm_angle_feedback(arm, q, psi + 0.25, 2.0) == pytest.approx(0.5, abs=1e-14)
-    assert arm_angle_feedback(arm, q, psi + 2 * math.pi - 0.1, 3.0) == pytest.approx(
-        -0.3, abs=1e-12
+    elbow = arm.elbow_branch(q)
+    assert arm_angle_feedback(arm, q, psi + 0.25, 2.0, target_elbow=elbow) == pytest.approx(
+        0.5, abs=1e-14
     )
-    assert arm_angle_feedback(arm, q, psi, 5.0) == 0.0
+    assert arm_angle_feedback(
+        arm, q, psi + 2 * math.pi - 0.1, 3.0, target_elbow=arm.elbow_branch(q)
+    ) == pytest.approx(-0.3, abs=1e-12)
+    assert arm_angle_feedback(arm, q, psi, 5.0, target_elbow=arm.elbow_branch(q)) == 0.0
 
 
 @pytest.mark.parametrize(
@@ -195,5 +199,29 @@ def test_feedback_refuses_bad_parameters(target: object, gain: object, parameter
     arm = ARMS["paper"]
     q = np.array([0.2, 0.7, -0.3, 1.0, 0.4, 0.5, 0.6])
     with pytest.raises(InvalidParameterError) as caught:
-        arm_angle_feedback(arm, q, target, gain)  # type: ignore[arg-type]
+        arm_angle_feedback(arm, q, target, gain, target_elbow=1)  # type: ignore[arg-type]
     assert caught.value.parameter == parameter
+
+
+def test_reference_plane_sine_is_the_angle_to_the_joint_1_axis() -> None:
+    """|u x z| against the angle between the world shoulder-wrist line and the base z axis
+    (the presets' base frame is the model's)."""
+    arm = srsik.SRSArm.kuka_iiwa14()
+    rng = np.random.default_rng(4)
+    shoulder = np.array([0.0, 0.0, arm.d_bs])
+    for q in rng.uniform(-1.5, 1.5, (20, 7)):
+        line = arm.wrist_center(q) - shoulder
+        angle = math.acos(line[2] / np.linalg.norm(line))
+        assert reference_plane_sine(arm, q) == pytest.approx(math.sin(angle), abs=1e-14)
+
+
+def test_the_hold_target_is_turned_by_pi_on_the_other_elbow_branch() -> None:
+    arm = srsik.SRSArm.kuka_iiwa14()
+    q = np.array([0.2, 0.7, -0.3, 1.0, 0.4, 0.5, 0.6])
+    psi, elbow = arm_angle(arm, q), arm.elbow_branch(q)
+    assert arm_angle_feedback(arm, q, psi, 2.0, target_elbow=elbow) == 0.0
+    other = arm_angle_feedback(arm, q, psi - math.pi + 0.1, 2.0, target_elbow=-elbow)
+    assert other == pytest.approx(0.2, abs=1e-13)
+    for bad in (0, 2, True, 1.5, np.ones(2), None):
+        with pytest.raises(InvalidParameterError, match="target_elbow"):
+            arm_angle_feedback(arm, q, psi, 2.0, target_elbow=bad)  # type: ignore[arg-type]

@@ -103,14 +103,14 @@ def test_a_narrow_interval_is_aimed_at_its_middle() -> None:
     assert arcs([(-math.pi, math.pi)]) == [(-math.pi, 2 * math.pi)]
 
 
-def test_an_empty_or_whole_set_requests_nothing_and_max_rate_clips() -> None:
+def test_an_empty_or_whole_set_makes_no_request_and_max_rate_clips() -> None:
     elbow_out = Q_WRAP.copy()
     elbow_out[3] = HIGH[3] + 0.1  # joint 4 does not depend on psi: no feasible arm angle
     assert feasible_arm_angles(ARM, ARM.fk(elbow_out), branch(ARM, elbow_out)) == []
-    assert ArmAngleInterval(ARM).rate(elbow_out) == 0.0
+    assert ArmAngleInterval(ARM).rate(elbow_out) is None  # the solver's own policy acts
     free = dataclasses.replace(ARM, position_limits=None)
     assert ArmAngleInterval(free).intervals(Q_WRAP) == [(-math.pi, math.pi)]
-    assert ArmAngleInterval(free).rate(Q_WRAP) == 0.0
+    assert ArmAngleInterval(free).rate(Q_WRAP) is None
     start, _ = _interval_and_ends(Q_WRAP)
     q = _at(Q_WRAP, start + 0.01)
     assert ArmAngleInterval(ARM, margin=0.3, gain=10.0, max_rate=0.5).rate(q) == 0.5
@@ -224,3 +224,18 @@ def test_the_interval_policy_keeps_off_the_limit_the_default_parks_on() -> None:
     psi = [np.unwrap([arm_angle(ARM, q) for q in run.q]) for run in runs]
     assert psi[0].min() < psi[0][0] - 0.3 and psi[1][-1] > psi[1][0] + 1.0
     assert min(_end_distance(q) for q in runs[1].q) > 0.4
+
+
+def test_where_the_branch_is_undefined_no_rate_is_requested_and_a_run_goes_on() -> None:
+    """A home pose with q6 = 0 (the wrist branch undefined) or q2 = 0: the policy makes no
+    request (None), the command's samples carry none, and simulate runs from there with the
+    solver's own joint-limit policy."""
+    policy = ArmAngleInterval(ARM)
+    for joint in (1, 5):
+        q = Q_WRAP.copy()
+        q[joint] = 0.0
+        assert policy.rate(q) is None
+        command = policy.command(srsik.ConstantTwist([0.02, 0.0, 0.01, 0.0, 0.0, 0.05]))
+        assert command(0.0, q).arm_angle_rate is None
+        run = srsik.simulate(srsik.SingularityConsistentSolver(ARM), q, command, 0.2, 1e-2)
+        assert run.completed

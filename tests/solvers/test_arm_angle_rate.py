@@ -10,12 +10,18 @@ import math
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 import srsik
 from conftest import MAPPED, _rigid
 from srsik.exceptions import InvalidInputError, InvalidParameterError
 from srsik.model import arm_angle, arm_angle_feedback
-from srsik.solvers.singularity_consistent import SingularityConsistentSolver
+from srsik.model.arm_angle import reference_plane_sine
+from srsik.paths.commands import CommandSample
+from srsik.solvers.singularity_consistent import (
+    ARM_ANGLE_AXIS_FADE,
+    SingularityConsistentSolver,
+)
 
 BACKENDS = ("compiled", "numpy")
 ARMS = {
@@ -177,18 +183,20 @@ def test_at_the_straight_elbow_psi_is_undefined_and_refused(backend: str) -> Non
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_near_the_shoulder_singularity_the_self_motion_is_bounded(backend: str) -> None:
-    """At S2 -> 0 the self-motion no longer swivels the arm (J_psi . n = r_s S2 ... -> 0): the
-    self-motion stays at arm_angle_self_motion_speed and the reported rate is the smaller one
-    achieved, measured by the differences."""
+def test_near_the_shoulder_singularity_the_self_motion_fades(backend: str) -> None:
+    """At S2 -> 0 the self-motion no longer swivels the arm (J_psi . n = r_s S2 ... -> 0): its
+    speed fades with the gain (the bounded reciprocal below ARM_ANGLE_SWIVEL_THRESHOLD) rather
+    than running at arm_angle_self_motion_speed for nothing, and the reported rate is the
+    smaller one achieved, measured by the differences."""
     arm = _iiwa_arm()
     solver = SingularityConsistentSolver(
         arm, limits=None, backend=backend, arm_angle_self_motion_speed=1.5
     )
     q = np.array([0.4, 1e-4, -0.3, 1.0, 0.4, -0.6, 0.2])
     solution = solver.solve(q, np.zeros(6), arm_angle_rate=0.5)
-    assert np.linalg.norm(solution.qdot) == pytest.approx(1.5, abs=1e-12)  # pure self-motion
-    assert 0.0 < solution.arm_angle_rate < 1e-2
+    speed = float(np.linalg.norm(solution.qdot))  # pure self-motion
+    assert 0.0 < speed < 0.05
+    assert 0.0 < solution.arm_angle_rate < 1e-4
     assert _psi_rate(arm, q, solution.qdot) == pytest.approx(solution.arm_angle_rate, abs=1e-7)
     np.testing.assert_allclose(arm.jacobian(q) @ solution.qdot, 0.0, atol=1e-12)
 
@@ -238,7 +246,7 @@ def _rk4_hold(backend: str, mode: str) -> tuple[float, float]:
     solver = SingularityConsistentSolver(arm, backend=backend)
     q = np.array([0.3, 0.8, -0.4, 1.2, 0.5, -0.7, 0.2])
     solver.start(q)
-    target = arm_angle(arm, q)
+    target, elbow = arm_angle(arm, q), arm.elbow_branch(q)
     start = arm.fk(q)[:3, 3]
     direction = np.array([0.6, -0.48, 0.64])
     twist = np.concatenate([0.1 * direction, np.zeros(3)])
@@ -246,7 +254,11 @@ def _rk4_hold(backend: str, mode: str) -> tuple[float, float]:
     def rates(q: np.ndarray) -> np.ndarray:
         if mode == "none":
             return solver.solve(q, twist).qdot
-        rate = arm_angle_feedback(arm, q, target, 5.0) if mode == "feedback" else 0.0
+        rate = (
+            arm_angle_feedback(arm, q, target, 5.0, target_elbow=elbow)
+            if mode == "feedback"
+            else 0.0
+        )
         return solver.solve(q, twist, arm_angle_rate=rate).qdot
 
     dt, drift, off_line = 0.005, 0.0, 0.0
@@ -302,3 +314,67 @@ def test_bad_self_motion_bound_is_refused(speed: object) -> None:
     with pytest.raises(InvalidParameterError) as caught:
         SingularityConsistentSolver(_iiwa_arm(), arm_angle_self_motion_speed=speed)  # type: ignore[arg-type]
     assert caught.value.parameter == "arm_angle_self_motion_speed"
+
+
+def _elbow_travel(arm, trajectory) -> float:
+    """Length of the elbow centre's path, m."""
+    points = np.array([arm.elbow(q) for q in trajectory.q])
+    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+
+
+def _held_run(arm, q0, twist, target, elbow, duration):
+    """simulate with the flange twist and the hold of psi at ``target`` (taken on ``elbow``)."""
+
+    def command(t, q):
+        rate = arm_angle_feedback(arm, q, target, 5.0, target_elbow=elbow)
+        return CommandSample(twist, arm_angle_rate=rate)
+
+    solver = SingularityConsistentSolver(arm)
+    return srsik.simulate(solver, q0, command, duration, 2e-3, progress=False)
+
+
+def test_near_the_joint_1_axis_line_an_arm_angle_request_fades_out() -> None:
+    """With the wrist centre near the joint-1 axis line the reference plane, and so psi, turns
+    with any motion: below ARM_ANGLE_AXIS_FADE's lower sine the request applies no self-motion
+    (the rates are the plain ones), and a hold of psi while the wrist passes 7.5 mm from the
+    line moves the elbow no more than the motion without it (it swept 0.37 m when psi was
+    held there)."""
+    arm = _iiwa_arm()
+
+    def across(q2: float) -> float:  # the wrist centre's offset from the axis, in one plane
+        wrist = arm.wrist_center(np.array([0.3, q2, 0.0, -1.2, 0.1, 0.8, 0.0]))
+        return wrist[0] * math.cos(0.3) + wrist[1] * math.sin(0.3)
+
+    on_axis = brentq(across, -1.5, 1.5)
+    near = np.array([0.3, on_axis + 0.01, 0.0, -1.2, 0.1, 0.8, 0.0])
+    assert reference_plane_sine(arm, near) < ARM_ANGLE_AXIS_FADE[0]
+    for backend in BACKENDS:
+        held = SingularityConsistentSolver(arm, limits=None, backend=backend)
+        twist = np.array([0.02, 0.01, 0.0, 0.0, 0.0, 0.05])
+        plain = held.solve(near, twist).qdot
+        np.testing.assert_allclose(held.solve(near, twist, arm_angle_rate=0.5).qdot, plain)
+    q0 = np.array([0.3, on_axis + 0.05, 0.02, -1.2, 0.1, 0.8, 0.0])
+    twist = arm.jacobian(q0) @ np.array([0.0, -0.05, 0.0, 0.0, 0.0, 0.0, 0.0])
+    free = srsik.simulate(SingularityConsistentSolver(arm), q0, lambda t, q: twist, 2.0, 2e-3)
+    held = _held_run(arm, q0, twist, arm_angle(arm, q0), arm.elbow_branch(q0), 2.0)
+    assert free.completed and held.completed
+    assert _elbow_travel(arm, held) <= 1.05 * _elbow_travel(arm, free)
+
+
+def test_a_hold_through_an_elbow_passage_keeps_the_elbow_plane() -> None:
+    """A radial flange motion straightens the elbow and bends it the other way (q4 changes
+    sign): psi jumps by pi, and the hold, told the branch its target was taken on, holds
+    target + pi after the passage: the elbow travels as without the hold (with an unadjusted
+    target it swung half a turn, 0.59 m against 0.32 m)."""
+    arm = _iiwa_arm()
+    q0 = np.array([0.3, 0.7, 0.4, -0.25, 0.3, 0.8, 0.2])
+    shoulder = np.array([0.0, 0.0, arm.d_bs])
+    wrist = arm.wrist_center(q0)
+    twist = np.concatenate([0.1 * (wrist - shoulder) / np.linalg.norm(wrist - shoulder), [0] * 3])
+    free = srsik.simulate(SingularityConsistentSolver(arm), q0, lambda t, q: twist, 2.0, 2e-3)
+    psi0 = arm_angle(arm, q0)
+    held = _held_run(arm, q0, twist, psi0, arm.elbow_branch(q0), 2.0)
+    assert np.sign(held.q[-1, 3]) != np.sign(held.q[0, 3])  # the elbow passed
+    assert _elbow_travel(arm, held) <= 1.02 * _elbow_travel(arm, free)
+    after = arm_angle(arm, held.q[-1])
+    assert abs(math.remainder(after - (psi0 + math.pi), 2 * math.pi)) < 0.05

@@ -25,12 +25,13 @@ joints 5-7 move neither point and joint 1 turns E, W and the reference plane tog
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from srsik._validation import as_vector, check_real
-from srsik.exceptions import InvalidInputError, UnreachableError
+from srsik.exceptions import InvalidInputError, InvalidParameterError, UnreachableError
 from srsik.model.arm import SRSArm, check_arm, triangle_legs
 from srsik.model.rotations import shoulder_rotation
 
@@ -101,6 +102,16 @@ def _frame_and_offset(
             "q", "the arm angle is undefined: the elbow is straight or folded (S4 = 0)"
         )
     return frame, r, upper
+
+
+def reference_plane_sine(arm: SRSArm, q: ArrayLike) -> float:
+    """|u x z|: the sine of the angle between the shoulder-wrist line and the joint-1 axis at
+    robot angles q (7,). Near 0 the reference plane of the arm angle turns fast under any
+    motion (psi is then a coordinate effect more than an elbow motion); 0 on the axis line."""
+    _, _, _, wrist = _model_points(arm, q)
+    relative = wrist - np.array([0.0, 0.0, arm.d_bs])
+    r = float(np.linalg.norm(relative))
+    return math.hypot(float(relative[0]), float(relative[1])) / r if r > 0.0 else 0.0
 
 
 def arm_angle(arm: SRSArm, q: ArrayLike) -> float:
@@ -185,17 +196,34 @@ def wrapped(angle: float) -> float:
     return math.pi if wrapped_angle == -math.pi else wrapped_angle
 
 
-def arm_angle_feedback(arm: SRSArm, q: ArrayLike, target: float, gain: float) -> float:
+def arm_angle_feedback(
+    arm: SRSArm, q: ArrayLike, target: float, gain: float, *, target_elbow: int
+) -> float:
     """The arm-angle rate (rad/s) that holds psi at ``target`` (rad): gain * (target - psi),
     the difference wrapped into (-pi, pi] (the short way round), for
     ``SingularityConsistentSolver.solve(q, twist, arm_angle_rate=...)``. With a step dt keep
     gain * dt well below 1 (explicit Euler overshoots at gain * dt > 1).
 
+    ``target_elbow`` is the elbow branch (``arm.elbow_branch``, +1 or -1) on which ``target``
+    was taken. When the elbow passes the boundary S4 = 0 the elbow point crosses the
+    shoulder-wrist line and psi jumps by pi (``docs/position_ik.md`` section 7): on the other
+    branch the same elbow plane is psi = target + pi, and that is what is held, so a hold
+    through a passage keeps the elbow where it was instead of swinging it half a turn.
+
     Raises:
         InvalidParameterError: ``target`` not a finite real number, ``gain`` not a finite
-            real number >= 0.
+            real number >= 0, ``target_elbow`` not +1 or -1.
         InvalidInputError: bad ``q``, or psi undefined there (as :func:`arm_angle`).
     """
     target = check_real(target, "target", minimum=-math.inf)
     gain = check_real(gain, "gain", minimum=0.0, allow_minimum=True, unit=" 1/s")
-    return gain * wrapped(target - arm_angle(arm, q))
+    if (
+        isinstance(target_elbow, bool)
+        or not isinstance(target_elbow, numbers.Integral)
+        or int(target_elbow) not in (1, -1)
+    ):
+        raise InvalidParameterError("target_elbow", target_elbow, "must be +1 or -1")
+    psi = arm_angle(arm, q)
+    if arm.elbow_branch(q) != target_elbow:
+        target += math.pi
+    return gain * wrapped(target - psi)

@@ -197,7 +197,7 @@ def ik_path(
             signs (argument ``"poses"``, the reason of :func:`srsik.position_ik.ik`).
     """
     check_arm(arm)
-    if convention not in CONVENTIONS:
+    if not isinstance(convention, str) or convention not in CONVENTIONS:
         raise InvalidParameterError("convention", convention, f"must be one of {CONVENTIONS}")
     bounds = _bounds(
         MAX_POSITION_STEP * arm.outer_reach if max_position_step is None else max_position_step,

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from srsik._validation import as_vector, check_real
-from srsik.exceptions import InvalidParameterError
+from srsik.exceptions import InvalidInputError, InvalidParameterError
 from srsik.model.arm import SRSArm, check_arm
 from srsik.model.arm_angle import arm_angle
 from srsik.paths.commands import Command, CommandSample
@@ -126,24 +126,33 @@ class ArmAngleInterval:
         q = as_vector(q, "q", (7,))
         return feasible_arm_angles(self.arm, self.arm.fk(q), branch(self.arm, q))
 
-    def rate(self, q: np.ndarray) -> float:
-        """The arm-angle rate (rad/s) to request at robot joint angles ``q`` ((7,), rad).
+    def rate(self, q: np.ndarray) -> float | None:
+        """The arm-angle rate (rad/s) to request at robot joint angles ``q`` ((7,), rad), or
+        None where the intervals give no request and the solver's own joint-limit policy acts.
 
         gain * (target - psi) with the step target - psi of :func:`arc_target` (the short way
-        round), clipped to +-``max_rate``; 0 when the feasible set is empty (no arm
-        angle of this branch keeps the joints inside, e.g. joint 4, which psi does not move, is
-        outside its limits) or is the whole circle.
+        round), clipped to +-``max_rate``; 0 (psi held) inside the interval and at least
+        ``margin`` from its ends. None where the feasible set is empty (no arm angle of this
+        branch keeps the joints inside, e.g. joint 4, which psi does not move, is outside its
+        limits) or is the whole circle, and where psi or the branch is undefined (the elbow
+        straight or folded, the wrist centre on the joint-1 axis line, joint 2 or 6 at
+        sin = 0 exactly, as at a home pose with q6 = 0).
 
         Raises:
-            InvalidInputError: a bad ``q``; psi undefined at q (the elbow straight or folded,
-                the wrist centre on the joint-1 axis line); the branch undefined (joint 2, 4 or
-                6 at sin = 0 exactly).
+            InvalidInputError: a bad ``q``.
         """
         q = as_vector(q, "q", (7,))
-        psi = arm_angle(self.arm, q)
-        step = arc_target(arcs(self.intervals(q)), psi, self.margin)
+        try:
+            psi = arm_angle(self.arm, q)
+            intervals = self.intervals(q)
+        except InvalidInputError:  # psi or the branch undefined: no request
+            return None
+        pieces = arcs(intervals)
+        if not pieces or any(length >= _TWO_PI for _, length in pieces):
+            return None  # empty, or the whole circle: nothing for the intervals to keep
+        step = arc_target(pieces, psi, self.margin)
         if step is None:
-            return 0.0
+            return None
         rate = self.gain * step
         if self.max_rate is not None:
             rate = max(-self.max_rate, min(self.max_rate, rate))

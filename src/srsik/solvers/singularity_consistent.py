@@ -56,10 +56,11 @@ from srsik.method.decomposition import (
     positioning_solution,
 )
 from srsik.method.limits import DEFAULT_LIMIT_POLICY, LimitPolicy, LimitStatus, apply_limits
+from srsik.method.linalg import filtered_reciprocal
 from srsik.method.scaling import check_region_order, region_threshold, sc_factors
 from srsik.method.singularity import SingularityMeasures
 from srsik.model.arm import SRSArm, check_arm
-from srsik.model.arm_angle import arm_angle_jacobian
+from srsik.model.arm_angle import arm_angle_jacobian, reference_plane_sine
 from srsik.model.state import ArmState, arm_state
 from srsik.solvers.base import CompiledPositioningSolution, CompiledSolution, Solution
 
@@ -67,6 +68,15 @@ RULES = ("singularity_consistent", "path_factor")
 #: Default largest joint-space speed (rad/s) of the self-motion chosen for an arm-angle rate
 #: (``SingularityConsistentSolver(arm_angle_self_motion_speed=...)``).
 ARM_ANGLE_SELF_MOTION_SPEED = 2.0
+#: Below this swivel gain J_psi . n (rad of arm angle per rad of unit self-motion; 0.5 to 1 in
+#: most of the workspace, 0 at S2 = 0 and S6 = 0) the self-motion of an arm-angle request is
+#: cut by the bounded reciprocal of :func:`srsik.method.linalg.filtered_reciprocal`: it fades
+#: to zero where no self-motion turns the elbow, instead of running at its bound for nothing.
+ARM_ANGLE_SWIVEL_THRESHOLD = 0.25
+#: Between these sines of the angle between the shoulder-wrist line and the joint-1 axis
+#: (|u x z|) an arm-angle request fades out (to no self-motion at the lower): near that line the
+#: reference plane, and so psi, turns with any motion, and holding psi would sweep the elbow.
+ARM_ANGLE_AXIS_FADE = (0.05, 0.2)
 
 
 _empty = np.empty
@@ -576,19 +586,25 @@ class SingularityConsistentSolver(_PaperSolver):
         return dataclasses.replace(self.limits, self_motion_gain=0.0)
 
     def _arm_angle_self_motion(
-        self, gradient: np.ndarray, task: np.ndarray, null: np.ndarray, rate: float
+        self, gradient: np.ndarray, task: np.ndarray, null: np.ndarray, rate: float, weight: float
     ) -> float:
         """The self-motion speed mu (rad/s) along the unit null vector ``null`` (robot
-        convention) that gives J_psi . (task + mu null) = ``rate``, bounded by
-        arm_angle_self_motion_speed (then of the sign that moves psi towards the request)."""
+        convention) that gives J_psi . (task + mu null) = ``rate`` where the swivel gain
+        J_psi . n is at least ARM_ANGLE_SWIVEL_THRESHOLD, faded by its bounded reciprocal
+        below it (zero at a zero gain), times ``weight`` (the fade near the joint-1 axis line),
+        and bounded by arm_angle_self_motion_speed."""
         gain = float(gradient @ null)  # d psi / d mu: the swivel rate, >= 0 (derivation)
         needed = rate - float(gradient @ task)
+        inverse, _ = filtered_reciprocal(gain, ARM_ANGLE_SWIVEL_THRESHOLD)
+        mu = weight * needed * inverse
         bound = self.arm_angle_self_motion_speed
-        if abs(needed) <= bound * abs(gain):
-            return needed / gain if needed else 0.0
-        if needed == 0.0:
-            return 0.0
-        return math.copysign(bound, needed) * (1.0 if gain >= 0.0 else -1.0)
+        return min(max(mu, -bound), bound)
+
+    def _arm_angle_weight(self, q: np.ndarray) -> float:
+        """1 away from the joint-1 axis line, 0 near it (ARM_ANGLE_AXIS_FADE), C1 between."""
+        low, high = ARM_ANGLE_AXIS_FADE
+        x = min(max((reference_plane_sine(self.arm, q) - low) / (high - low), 0.0), 1.0)
+        return x * x * (3.0 - 2.0 * x)
 
     def _arm_angle_checked(
         self, q: ArrayLike, twist: ArrayLike, rate: float, radial_velocity_over_s4: float | None
@@ -599,6 +615,7 @@ class SingularityConsistentSolver(_PaperSolver):
         else:
             ratio = None
         gradient = arm_angle_jacobian(self.arm, q)  # InvalidInputError where psi is undefined
+        weight = self._arm_angle_weight(q)
         if self.backend == "compiled":
             step = self._step or self._load_step()
             free, held = self._arm_angle_parameters("free"), self._arm_angle_parameters("held")
@@ -608,7 +625,7 @@ class SingularityConsistentSolver(_PaperSolver):
                 step(q, twist, 0.0, path_ratio, free, exact) == layout.OK
                 and step(q, np.zeros(6), 1.0, 0.0, free, null) == layout.OK
             ):
-                mu = self._arm_angle_self_motion(gradient, exact[:7], null[:7], rate)
+                mu = self._arm_angle_self_motion(gradient, exact[:7], null[:7], rate, weight)
                 results = np.empty(layout.OUTPUT_SIZE)
                 if step(q, twist, mu, path_ratio, held, results) == layout.OK:
                     solution = CompiledSolution(results, self)
@@ -616,7 +633,7 @@ class SingularityConsistentSolver(_PaperSolver):
                     return solution
             # An unsupported configuration or one outside the limits: the reference decides.
         return self._solve_reference(
-            q, twist, 0.0, radial_velocity_over_s4, arm_angle=(gradient, rate)
+            q, twist, 0.0, radial_velocity_over_s4, arm_angle=(gradient, rate, weight)
         )
 
     def _observed(self, solution: Solution) -> Solution:
@@ -802,7 +819,7 @@ class SingularityConsistentSolver(_PaperSolver):
         self_motion_rate: float,
         radial_velocity_over_s4: float | None,
         model_sign: int | None = None,
-        arm_angle: tuple[np.ndarray, float] | None = None,
+        arm_angle: tuple[np.ndarray, float, float] | None = None,
     ) -> Solution:
         """The numpy implementation of :meth:`solve` (the reference); ``model_sign`` replaces
         the followed branch's model sign of S4 (a batch row's own); ``arm_angle``: (J_psi (7,),
@@ -838,9 +855,9 @@ class SingularityConsistentSolver(_PaperSolver):
             return self._solution(
                 state, qdot, b, twist, rates.regularized, limits, rates.wrist_sigma_min
             )
-        gradient, rate = arm_angle
+        gradient, rate, weight = arm_angle
         null = self.arm.rates_from_model(rates.null_vector)
-        task = task + self._arm_angle_self_motion(gradient, task, null, rate) * null
+        task = task + self._arm_angle_self_motion(gradient, task, null, rate, weight) * null
         qdot, limits = self._limited(state, task, rates.null_vector, self._held_limits())
         solution = self._solution(
             state, qdot, b, twist, rates.regularized, limits, rates.wrist_sigma_min
