@@ -1,6 +1,6 @@
 """Compiled (numba) kernels of the position-level IK (``srsik.position_ik``): the closed form for
-one pose (one branch or all eight), the feasible arm-angle intervals, and the closed form over N
-poses.
+one pose (one branch or all eight) and the feasible arm-angle intervals, and the three of them
+over N poses (``ik_rows``, ``ik_all_rows``, ``feasible_rows``, rows in parallel).
 
 The NumPy implementation in :mod:`srsik.position_ik` is the reference (``docs/position_ik.md``
 sections 2 and 3); ``tests/position_ik/test_ik_compiled.py`` compares the two to 1e-12 on every
@@ -251,6 +251,8 @@ def wrap_into_limits(p: np.ndarray, joint: int, theta: float) -> float:
     lower, upper = p[LOWER_LIMITS + joint], p[UPPER_LIMITS + joint]
     if lower <= principal <= upper:
         return principal
+    if not math.isfinite(lower):  # no lowest shift (math.ceil of -inf is not a number here)
+        return principal
     shifted = principal + _TWO_PI * math.ceil((lower - principal) / _TWO_PI)
     if math.isfinite(shifted) and shifted <= upper:
         return shifted
@@ -338,22 +340,28 @@ def ik_one(pose: np.ndarray, psi: float, index: int, p: np.ndarray, out: np.ndar
     )
 
 
-@njit(cache=True)
-def ik_all_one(pose: np.ndarray, psi: float, p: np.ndarray, out: np.ndarray, ok: np.ndarray) -> int:
-    """``srsik.position_ik.ik_all``: the eight branches of one pose into out (8, 7), ok[i] whether
-    branch i is defined (joint 2 and 6 off sin = 0); the pose's status."""
+@njit(cache=True, inline="always")
+def _all_branches(
+    pose: np.ndarray,
+    psi: float,
+    p: np.ndarray,
+    angles: np.ndarray,
+    spans: np.ndarray,
+    work: np.ndarray,
+    terms: np.ndarray,
+    model: np.ndarray,
+) -> int:
+    """The model joint angles of the eight branches of one pose into angles (8, 7) and their
+    |sin q2|, |sin q6| into spans (8, 2); the pose's status (angles and spans unset unless OK)."""
     if not (pose_is_valid(pose, p[POSE_TOLERANCE]) and abs(psi) <= MAX_MAGNITUDE):
         return INVALID_INPUT
-    rotation, frame, turned = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
-    model = np.empty(7)
+    rotation, frame, turned = work[0], work[1], work[2]
     model_flange(pose, p, rotation, model)
     status, c4, s4, cos_a, sin_a = pose_geometry(rotation, model, p, frame)
     if status != OK:
         return status
-    shoulder, after = np.empty((3, 3, 3)), np.empty((3, 3, 3))
+    shoulder, after = terms[0], terms[1]
     sin, cos = math.sin(psi), math.cos(psi)
-    angles = np.empty((8, 7))
-    spans = np.empty((8, 2))
     for elbow_index in range(2):  # R_03 and R_47 depend on the elbow sign only
         _, elbow, _ = branch_signs(p, 2 * elbow_index)
         q4 = elbow * math.atan2(s4, c4)
@@ -377,6 +385,19 @@ def ik_all_one(pose: np.ndarray, psi: float, p: np.ndarray, out: np.ndarray, ok:
             spans[first + 4, 1] = spans[first, 1]
         for index in range(2 * elbow_index, 8, 4):
             angles[index, 3] = angles[index + 1, 3] = q4
+    return OK
+
+
+@njit(cache=True)
+def ik_all_one(pose: np.ndarray, psi: float, p: np.ndarray, out: np.ndarray, ok: np.ndarray) -> int:
+    """``srsik.position_ik.ik_all``: the eight branches of one pose into out (8, 7), ok[i] whether
+    branch i is defined (joint 2 and 6 off sin = 0); the pose's status."""
+    angles, spans = np.empty((8, 7)), np.empty((8, 2))
+    status = _all_branches(
+        pose, psi, p, angles, spans, np.empty((3, 3, 3)), np.empty((2, 3, 3, 3)), np.empty(7)
+    )
+    if status != OK:
+        return status
     for index in range(8):
         ok[index] = spans[index, 0] > DEGENERACY and spans[index, 1] > DEGENERACY
         robot_joints(p, angles[index], out, index)
@@ -462,33 +483,39 @@ def _feasible_middle(
     return defined and inside_limits(p, theta, 0)
 
 
-@njit(cache=True)
-def feasible_one(pose: np.ndarray, index: int, p: np.ndarray, out: np.ndarray) -> int:
-    """``srsik.position_ik.feasible_arm_angles`` of one pose on branch number ``index``: the
-    intervals into out (MAX_EDGES, 2); their count, or minus the status (the caller asks the
-    reference)."""
+@njit(cache=True, inline="always")
+def _feasible_row(
+    pose: np.ndarray,
+    index: int,
+    p: np.ndarray,
+    out: np.ndarray,
+    work: np.ndarray,
+    terms: np.ndarray,
+    model: np.ndarray,
+    theta: np.ndarray,
+    edges: np.ndarray,
+    singular: np.ndarray,
+) -> int:
+    """The feasible intervals of one pose on branch number ``index`` into out (MAX_EDGES, 2);
+    their count, or minus the status."""
     if not pose_is_valid(pose, p[POSE_TOLERANCE]):
         return -INVALID_INPUT
-    rotation, frame, turned = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
-    model = np.empty(7)
+    rotation, frame, turned = work[0], work[1], work[2]
     model_flange(pose, p, rotation, model)
     status, c4, s4, cos_a, sin_a = pose_geometry(rotation, model, p, frame)
     if status != OK:
         return -status
     signs = branch_signs(p, index)
     q4 = signs[1] * math.atan2(s4, c4)
-    theta = np.empty((1, 7))
     model[3] = q4
     robot_joints(p, model, theta, 0)  # joint 4 does not depend on psi
     if p[HAS_POSITION_LIMITS] != 0.0 and not (
         p[LOWER_LIMITS + 3] <= theta[0, 3] <= p[UPPER_LIMITS + 3]
     ):
         return 0
-    shoulder, after = np.empty((3, 3, 3)), np.empty((3, 3, 3))
+    shoulder, after = terms[0], terms[1]
     shoulder_terms(frame, signs[1], cos_a, sin_a, shoulder)
     wrist_terms(shoulder, rotation, q4, after)
-    edges = np.empty(MAX_EDGES)
-    singular = np.empty(4)
     count = singular_points(shoulder, singular, 0)
     count = singular_points(after, singular, count)
     edges[0], edges[1] = -math.pi, math.pi
@@ -512,6 +539,25 @@ def feasible_one(pose: np.ndarray, index: int, p: np.ndarray, out: np.ndarray) -
             out[intervals, 0], out[intervals, 1] = low, high
             intervals += 1
     return intervals
+
+
+@njit(cache=True)
+def feasible_one(pose: np.ndarray, index: int, p: np.ndarray, out: np.ndarray) -> int:
+    """``srsik.position_ik.feasible_arm_angles`` of one pose on branch number ``index``: the
+    intervals into out (MAX_EDGES, 2); their count, or minus the status (the caller asks the
+    reference)."""
+    return _feasible_row(
+        pose,
+        index,
+        p,
+        out,
+        np.empty((3, 3, 3)),
+        np.empty((2, 3, 3, 3)),
+        np.empty(7),
+        np.empty((1, 7)),
+        np.empty(MAX_EDGES),
+        np.empty(4),
+    )
 
 
 # ------------------------------------------------------------------ N poses
@@ -555,3 +601,94 @@ def ik_rows_serial(
 ):
     """:func:`ik_rows` on the calling thread only."""
     _ik_rows(0, poses.shape[0], poses, psi, index, p, q, status)
+
+
+@njit(cache=True, inline="always")
+def _ik_all_rows(
+    start: int,
+    stop: int,
+    poses: np.ndarray,
+    psi: np.ndarray,
+    p: np.ndarray,
+    q: np.ndarray,
+    status: np.ndarray,
+):
+    work, terms, model = np.empty((3, 3, 3)), np.empty((2, 3, 3, 3)), np.empty(7)
+    angles, spans = np.empty((8, 7)), np.empty((8, 2))
+    for row in range(start, stop):
+        code = _all_branches(poses[row], psi[row], p, angles, spans, work, terms, model)
+        for index in range(8):
+            branch_code = code
+            if code == OK:  # the order of the checks of one branch (_solve_row)
+                if not spans[index, 0] > DEGENERACY:
+                    branch_code = SHOULDER_SINGULAR
+                elif not spans[index, 1] > DEGENERACY:
+                    branch_code = WRIST_SINGULAR
+            status[row, index] = branch_code
+            if branch_code == OK:
+                robot_joints(p, angles[index], q[row], index)
+            else:
+                for j in range(7):
+                    q[row, index, j] = np.nan
+
+
+@njit(cache=True, parallel=True)
+def ik_all_rows(
+    poses: np.ndarray, psi: np.ndarray, p: np.ndarray, q: np.ndarray, status: np.ndarray
+):
+    """``srsik.position_ik.ik_all_batch`` of poses (N, 4, 4) at the arm angles psi (N,) into
+    q (N, 8, 7) and status (N, 8) (int8), the branches in the order of
+    ``srsik.position_ik.BRANCHES``, in tasks of :data:`ROWS_PER_TASK` rows on numba's threads."""
+    rows = poses.shape[0]
+    tasks = (rows + ROWS_PER_TASK - 1) // ROWS_PER_TASK
+    for task in prange(tasks):
+        start = task * ROWS_PER_TASK
+        _ik_all_rows(start, min(rows, start + ROWS_PER_TASK), poses, psi, p, q, status)
+
+
+@njit(cache=True)
+def ik_all_rows_serial(
+    poses: np.ndarray, psi: np.ndarray, p: np.ndarray, q: np.ndarray, status: np.ndarray
+):
+    """:func:`ik_all_rows` on the calling thread only."""
+    _ik_all_rows(0, poses.shape[0], poses, psi, p, q, status)
+
+
+@njit(cache=True, inline="always")
+def _feasible_rows(
+    start: int,
+    stop: int,
+    poses: np.ndarray,
+    index: int,
+    p: np.ndarray,
+    out: np.ndarray,
+    counts: np.ndarray,
+):
+    work, terms, model = np.empty((3, 3, 3)), np.empty((2, 3, 3, 3)), np.empty(7)
+    theta, edges, singular = np.empty((1, 7)), np.empty(MAX_EDGES), np.empty(4)
+    for row in range(start, stop):
+        counts[row] = _feasible_row(
+            poses[row], index, p, out[row], work, terms, model, theta, edges, singular
+        )
+
+
+@njit(cache=True, parallel=True)
+def feasible_rows(
+    poses: np.ndarray, index: int, p: np.ndarray, out: np.ndarray, counts: np.ndarray
+):
+    """``srsik.position_ik.feasible_arm_angles_batch`` of poses (N, 4, 4) on branch number
+    ``index``: row i's intervals into out[i] (MAX_EDGES, 2) and their count, or minus the
+    status, into counts[i] (int64), in tasks of :data:`ROWS_PER_TASK` rows on numba's threads."""
+    rows = poses.shape[0]
+    tasks = (rows + ROWS_PER_TASK - 1) // ROWS_PER_TASK
+    for task in prange(tasks):
+        start = task * ROWS_PER_TASK
+        _feasible_rows(start, min(rows, start + ROWS_PER_TASK), poses, index, p, out, counts)
+
+
+@njit(cache=True)
+def feasible_rows_serial(
+    poses: np.ndarray, index: int, p: np.ndarray, out: np.ndarray, counts: np.ndarray
+):
+    """:func:`feasible_rows` on the calling thread only."""
+    _feasible_rows(0, poses.shape[0], poses, index, p, out, counts)

@@ -7,7 +7,14 @@ srsik; a pose is what :meth:`srsik.SRSArm.fk` returns (the TCP with a tool).
 """
 
 from srsik.position_ik.arm_angle import arm_angle, branch
-from srsik.position_ik.batch import IKBatch, ik_batch
+from srsik.position_ik.batch import (
+    FeasibleBatch,
+    IKAllBatch,
+    IKBatch,
+    feasible_arm_angles_batch,
+    ik_all_batch,
+    ik_batch,
+)
 from srsik.position_ik.closed_form import BRANCHES, ik, ik_all
 from srsik.position_ik.intervals import feasible_arm_angles
 from srsik.position_ik.path import IKPath, ik_path
@@ -17,13 +24,17 @@ __all__ = [
     "BRANCHES",
     "ArmAngleCommand",
     "ArmAngleInterval",
+    "FeasibleBatch",
+    "IKAllBatch",
     "IKBatch",
     "IKPath",
     "arm_angle",
     "branch",
     "feasible_arm_angles",
+    "feasible_arm_angles_batch",
     "ik",
     "ik_all",
+    "ik_all_batch",
     "ik_batch",
     "ik_path",
 ]

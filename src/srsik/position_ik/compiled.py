@@ -129,26 +129,70 @@ def run_ik_rows(
     threads: object = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``ik_kernels.ik_rows`` on :func:`srsik._kernels.batch_threads` threads: (q (N, 7),
-    status (N,) int8). One thread runs on the calling thread only: under numba's OpenMP
-    layer the parallel kernel with a team of one (OpenMP runs it on the calling thread; the
-    same machine code, and faster than ``ik_rows_serial``, which the compiler optimises less),
-    under the other layers ``ik_rows_serial``."""
+    status (N,) int8) (:func:`run_rows`)."""
     rows = len(poses)
     q, status = np.empty((rows, 7)), np.empty(rows, dtype=np.int8)
+    run_rows("ik_rows", rows, threads, poses, psi, number, p, q, status)
+    return q, status
+
+
+def run_ik_all_rows(
+    poses: np.ndarray, psi: np.ndarray, p: np.ndarray, threads: object = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """``ik_kernels.ik_all_rows``: (q (N, 8, 7), status (N, 8) int8) (:func:`run_rows`)."""
+    rows = len(poses)
+    q, status = np.empty((rows, 8, 7)), np.empty((rows, 8), dtype=np.int8)
+    run_rows("ik_all_rows", rows, threads, poses, psi, p, q, status)
+    return q, status
+
+
+#: Rows of one call of ``ik_kernels.feasible_rows`` (its output holds MAX_EDGES intervals per
+#: row, 480 bytes; the rows are compacted after each call).
+FEASIBLE_CHUNK = 32768
+
+
+def run_feasible_rows(
+    poses: np.ndarray, number: int, p: np.ndarray, threads: object = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """``ik_kernels.feasible_rows`` in chunks of :data:`FEASIBLE_CHUNK` rows
+    (:func:`run_rows`, the threads chosen for the whole batch): the (M, 2) intervals of all
+    rows one after the other, and per row their count or minus the status (N,) int64."""
+    rows = len(poses)
+    count = batch_threads(rows, threads)
+    edges = kernels().MAX_EDGES
+    counts = np.empty(rows, dtype=np.int64)
+    pieces = []
+    for start in range(0, rows, FEASIBLE_CHUNK):
+        stop = min(rows, start + FEASIBLE_CHUNK)
+        out = np.empty((stop - start, edges, 2))
+        chunk = (poses[start:stop], number, p, out, counts[start:stop])
+        run_rows("feasible_rows", stop - start, count, *chunk)
+        kept = np.arange(edges)[None, :] < counts[start:stop, None]
+        pieces.append(out[kept])
+    intervals = np.concatenate(pieces) if pieces else np.empty((0, 2))
+    return intervals, counts
+
+
+def run_rows(name: str, rows: int, threads: object, *arguments: object) -> None:
+    """The kernel ``ik_kernels.<name>`` on ``arguments`` (its outputs among them) on
+    :func:`srsik._kernels.batch_threads` threads for ``rows`` rows. One thread runs on the
+    calling thread only: under numba's OpenMP layer the parallel kernel with a team of one
+    (OpenMP runs it on the calling thread; the same machine code, and faster than the
+    ``<name>_serial`` kernel, which the compiler optimises less), under the other layers
+    ``<name>_serial``."""
     count = batch_threads(rows, threads)
     module = kernels()
     if count == 1 and threading_layer() != "omp":
-        module.ik_rows_serial(poses, psi, number, p, q, status)
-        return q, status
+        getattr(module, name + "_serial")(*arguments)
+        return
     import numba
 
     previous = numba.get_num_threads()
     numba.set_num_threads(count)
     try:
-        module.ik_rows(poses, psi, number, p, q, status)
+        getattr(module, name)(*arguments)
     finally:
         numba.set_num_threads(previous)
-    return q, status
 
 
 @lru_cache(maxsize=1)
