@@ -5,7 +5,7 @@ in the same run, are the feasible arm-angle set found by sampling 73 and 2048 ar
 srsik's own ``ik`` (one call per sample, a sample kept when every joint is inside its limits).
 
     python benchmarks/bench_ik.py                  # the table
-    python benchmarks/bench_ik.py --poses 64 --blocks 200 --batch 100000
+    python benchmarks/bench_ik.py --poses 64 --blocks 200 --batch 100000 --feasible-batch 10000
 
 Each row is timed in blocks (a block calls the function once per pose of a cycle of poses, or
 once on the whole batch); the table gives the median and the 90th percentile of the time per
@@ -162,6 +162,32 @@ def rows(arm: srsik.SRSArm, cases: list, args: argparse.Namespace) -> list[tuple
         )
         how = backend if backend == "numpy" else f"{backend}, threads {threads or 'auto'}"
         table.append((f"ik_batch, per pose, N = {args.batch} ({how})", seconds / args.batch))
+    for backend, threads in settings:
+        if threads is None and backend == "compiled":
+            continue
+        options = {"backend": backend, "threads": threads}
+        how = backend if backend == "numpy" else f"{backend}, threads {threads}"
+        seconds = time_blocks(
+            lambda k, o=options: ik_module.ik_all_batch(arm, poses, psi, **o),
+            1,
+            max(5, args.blocks // 20),
+        )
+        table.append((f"ik_all_batch, per pose, N = {args.batch} ({how})", seconds / args.batch))
+    few = poses[: args.feasible_batch]
+    if len(few) < args.feasible_batch:
+        few = np.array([cases[k % n][0] for k in range(args.feasible_batch)])
+    for backend, threads in settings:
+        if threads is None and backend == "compiled":
+            continue
+        options = {"backend": backend, "threads": threads}
+        how = backend if backend == "numpy" else f"{backend}, threads {threads}"
+        seconds = time_blocks(
+            lambda k, o=options: ik_module.feasible_arm_angles_batch(arm, few, (1, 1, 1), **o),
+            1,
+            max(5, args.blocks // 20),
+        )
+        name = f"feasible_arm_angles_batch, per pose, N = {len(few)} ({how})"
+        table.append((name, seconds / len(few)))
     return table
 
 
@@ -170,6 +196,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--poses", type=int, default=64, help="random reachable poses")
     parser.add_argument("--blocks", type=int, default=200, help="timed blocks per row")
     parser.add_argument("--batch", type=int, default=100_000, help="poses of the batch rows")
+    parser.add_argument(
+        "--feasible-batch",
+        type=int,
+        default=10_000,
+        help="poses of the feasible_arm_angles_batch rows",
+    )
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args(argv)
     import numpy
@@ -197,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
         median, p90 = float(np.median(seconds)), float(np.percentile(seconds, 90))
         print(f"| {name} | {median * 1e6:.3g} | {p90 * 1e6:.3g} | {median / reference:.3g} |")
     for name, seconds in table:
-        if name.startswith("ik_batch"):
+        if "_batch" in name:
             print(f"{name}: {1.0 / float(np.median(seconds)) / 1e6:.3g} M poses/s")
     return 0
 
