@@ -3,6 +3,7 @@ wrapping into the limits, and an independent numerical IK that finds nothing it 
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 
@@ -13,7 +14,7 @@ from scipy.optimize import least_squares
 import srsik
 from conftest import MAPPED, random_configurations
 from srsik.model.rotations import exp_so3
-from srsik.position_ik import BRANCHES, arm_angle, branch, ik, ik_all
+from srsik.position_ik import BRANCHES, arm_angle, branch, feasible_arm_angles, ik, ik_all
 
 TOOL = np.eye(4)
 TOOL[:3, :3] = exp_so3(np.array([0.3, -0.5, 0.2]))
@@ -151,3 +152,19 @@ def test_numerical_ik_finds_nothing_missed(name):
         # and it reaches most of the eight from 60 seeds
         reached = {min(range(8), key=lambda i: angle_error(s, closed[i])) for s in found}
         assert len(reached) >= 6
+
+
+def test_a_joint_without_a_lower_limit_is_shifted_below_its_upper_one():
+    """Joint 7 limited only from above, at 1 rad: a principal value above it is moved down by
+    2 pi (inside), on both backends, and feasible_arm_angles counts it as inside."""
+    arm = dataclasses.replace(
+        srsik.SRSArm.kuka_iiwa14(),
+        position_limits=tuple([(-3.0, 3.0)] * 6 + [(-math.inf, 1.0)]),
+    )
+    q = np.array([0.3, 0.8, -0.4, 1.2, 0.5, -0.7, 2.5])
+    pose, psi, signs = arm.fk(q), arm_angle(arm, q), branch(arm, q)
+    for backend in ("numpy", "compiled"):
+        solution = ik(arm, pose, psi, signs, backend=backend)
+        assert solution[6] == pytest.approx(2.5 - 2 * math.pi, abs=1e-9)
+        intervals = feasible_arm_angles(arm, pose, signs, backend=backend)
+        assert any(low <= psi <= high for low, high in intervals)

@@ -251,10 +251,13 @@ def wrap_into_limits(p: np.ndarray, joint: int, theta: float) -> float:
     lower, upper = p[LOWER_LIMITS + joint], p[UPPER_LIMITS + joint]
     if lower <= principal <= upper:
         return principal
-    if not math.isfinite(lower):  # no lowest shift (math.ceil of -inf is not a number here)
+    if math.isfinite(lower):
+        shifted = principal + _TWO_PI * math.ceil((lower - principal) / _TWO_PI)
+    elif math.isfinite(upper):  # no lower limit: the highest shift below the upper one
+        shifted = principal - _TWO_PI * math.ceil((principal - upper) / _TWO_PI)
+    else:
         return principal
-    shifted = principal + _TWO_PI * math.ceil((lower - principal) / _TWO_PI)
-    if math.isfinite(shifted) and shifted <= upper:
+    if lower <= shifted <= upper:
         return shifted
     return principal
 

@@ -108,16 +108,19 @@ class SelfMotion:
 
 def wrap_into_limits(arm: SRSArm, theta: np.ndarray) -> np.ndarray:
     """Robot joint angles (..., 7), rad, each moved by a multiple of 2 pi: its principal value
-    in (-pi, pi] when that is inside the joint's limits, else the lowest shift inside them,
-    else (no shift fits) the principal value."""
+    in (-pi, pi] when that is inside the joint's limits, else the shift inside them nearest
+    the principal value (the lowest above the lower limit; with no lower limit, the highest
+    below the upper one), else (no shift fits) the principal value."""
     principal = math.pi - np.mod(math.pi - theta, _TWO_PI)
     if arm.position_limits is None:
         return principal
     lower, upper = np.asarray(arm.lower_limits), np.asarray(arm.upper_limits)
     with np.errstate(invalid="ignore"):  # inf - inf for an unlimited joint
-        shifted = principal + _TWO_PI * np.ceil((lower - principal) / _TWO_PI)
+        up = principal + _TWO_PI * np.ceil((lower - principal) / _TWO_PI)
+        down = principal - _TWO_PI * np.ceil((principal - upper) / _TWO_PI)
     inside = (principal >= lower) & (principal <= upper)
-    fits = np.isfinite(shifted) & (shifted <= upper)
+    shifted = np.where(np.isfinite(lower), up, down)
+    fits = np.isfinite(shifted) & (shifted >= lower) & (shifted <= upper)
     return np.where(inside, principal, np.where(fits, shifted, principal))
 
 
