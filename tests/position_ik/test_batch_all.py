@@ -5,6 +5,7 @@ random joint boxes: reachable and unreachable poses (the same reasons), the same
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -39,18 +40,8 @@ def boxed(base: srsik.SRSArm, seed: int) -> srsik.SRSArm:
     half = rng.choice([0.3, 1.0, 2.0, 2.9, 4.0], size=7)
     lower, upper = middle - half, middle + half
     lower[rng.uniform(size=7) < 0.1] = -math.inf
-    return srsik.SRSArm(
-        d_bs=base.d_bs,
-        d_se=base.d_se,
-        d_ew=base.d_ew,
-        d_wf=base.d_wf,
-        joint_signs=base.joint_signs,
-        joint_offsets=base.joint_offsets,
-        base_pose=base.base_pose,
-        tip_rotation=base.tip_rotation,
-        tool_pose=base.tool_pose,
-        position_limits=tuple(zip(lower, upper, strict=True)),
-    )
+    limits = tuple(zip(lower, upper, strict=True))
+    return dataclasses.replace(base, position_limits=limits, velocity_limits=None)
 
 
 PRESETS = {

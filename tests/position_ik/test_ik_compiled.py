@@ -4,6 +4,7 @@ answer with the same status, the refusals the same errors, the batch the same on
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -31,18 +32,8 @@ def boxed(base: srsik.SRSArm, rng: np.random.Generator) -> srsik.SRSArm:
     half = rng.choice([0.2, 1.0, 2.0, 2.9, 4.0], size=7)
     lower, upper = middle - half, middle + half
     lower[rng.uniform(size=7) < 0.1] = -math.inf
-    return srsik.SRSArm(
-        d_bs=base.d_bs,
-        d_se=base.d_se,
-        d_ew=base.d_ew,
-        d_wf=base.d_wf,
-        joint_signs=base.joint_signs,
-        joint_offsets=base.joint_offsets,
-        base_pose=base.base_pose,
-        tip_rotation=base.tip_rotation,
-        tool_pose=base.tool_pose,
-        position_limits=tuple(zip(lower, upper, strict=True)),
-    )
+    limits = tuple(zip(lower, upper, strict=True))
+    return dataclasses.replace(base, position_limits=limits, velocity_limits=None)
 
 
 _RNG = np.random.default_rng(71)

@@ -3,6 +3,7 @@ case, the undefined points and the wrap at +-pi."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -56,18 +57,8 @@ def random_box_arm(base: srsik.SRSArm, q: np.ndarray, rng) -> srsik.SRSArm:
     widths = rng.choice([0.05, 0.3, 1.0, 2.0, 3.0, 7.0], size=(7, 2))
     lower, upper = q - widths[:, 0] * rng.uniform(0, 1, 7), q + widths[:, 1] * rng.uniform(0, 1, 7)
     upper = np.maximum(upper, lower + 1e-3)
-    return srsik.SRSArm(
-        d_bs=base.d_bs,
-        d_se=base.d_se,
-        d_ew=base.d_ew,
-        d_wf=base.d_wf,
-        joint_signs=base.joint_signs,
-        joint_offsets=base.joint_offsets,
-        base_pose=base.base_pose,
-        tip_rotation=base.tip_rotation,
-        tool_pose=base.tool_pose,
-        position_limits=tuple(zip(lower, upper, strict=True)),
-    )
+    limits = tuple(zip(lower, upper, strict=True))
+    return dataclasses.replace(base, position_limits=limits, velocity_limits=None)
 
 
 @pytest.mark.parametrize("preset", ["kuka_iiwa14", "kuka_iiwa7", "kuka_lwr4"])
@@ -100,17 +91,8 @@ def test_random_boxes_against_dense_sampling(base):
 def test_narrow_box(base):
     """Limits q +- 1e-4 rad: a non-empty set containing q's arm angle, and tiny."""
     for q in random_configurations(30, seed=34):
-        arm = srsik.SRSArm(
-            d_bs=base.d_bs,
-            d_se=base.d_se,
-            d_ew=base.d_ew,
-            d_wf=base.d_wf,
-            joint_signs=base.joint_signs,
-            joint_offsets=base.joint_offsets,
-            base_pose=base.base_pose,
-            tip_rotation=base.tip_rotation,
-            position_limits=tuple((x - 1e-4, x + 1e-4) for x in q),
-        )
+        box = tuple((x - 1e-4, x + 1e-4) for x in q)
+        arm = dataclasses.replace(base, position_limits=box, velocity_limits=None)
         psi = arm_angle(arm, q)
         intervals = feasible_arm_angles(arm, arm.fk(q), branch(arm, q))
         assert len(intervals) in (1, 2)  # 2: split at +-pi
