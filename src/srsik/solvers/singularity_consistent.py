@@ -467,9 +467,11 @@ class SingularityConsistentSolver(_PaperSolver):
                 (``docs/derivation.md``, section "The arm angle at the velocity level"). It is
                 not multiplied by the SC scale b (a self-motion is not part of the flange
                 command), but the velocity limits' kappa slows it with the rest of the motion;
-                the self-motion is at most ``arm_angle_self_motion_speed``, the limits' avoidance
-                self-motion is off (the request owns the self-motion) and the position and rate
-                bounds win. :attr:`Solution.arm_angle_rate` is the rate achieved, J_psi . qdot.
+                the self-motion is at most ``arm_angle_self_motion_speed`` and fades out where
+                it cannot turn the elbow (S2, S6 -> 0) and near the joint-1 axis line (where
+                psi turns without the elbow); the limits' avoidance self-motion is off (the
+                request owns the self-motion) and the position and rate bounds win.
+                :attr:`Solution.arm_angle_rate` is the rate achieved, J_psi . qdot.
 
         Raises:
             InvalidParameterError: ``arm_angle_rate`` not a finite real number, or given
