@@ -13,7 +13,6 @@ import pytest
 
 import srsik
 from conftest import MAPPED, random_configurations
-from srsik._kernels import available
 from srsik._validation import POSE_TOLERANCE
 from srsik.exceptions import InvalidParameterError, SrsikError, UnreachableError
 from srsik.model.rotations import exp_so3
@@ -26,7 +25,7 @@ from srsik.position_ik.batch import (
     ik_batch,
 )
 
-BACKENDS = ["numpy", "compiled"] if available() else ["numpy"]
+BACKENDS = ["numpy", "compiled"]  # numba is a dependency: both always run
 
 TOOL = np.eye(4)
 TOOL[:3, :3] = exp_so3(np.array([0.3, -0.5, 0.6]))
@@ -227,7 +226,6 @@ def test_feasible_batch_without_limits_is_the_circle_split_at_undefined_points()
         assert len(batch.intervals(len(poses) + 5)) == 2, backend
 
 
-@pytest.mark.skipif(not available(), reason="numba is not installed")
 def test_threads_give_the_same_bits(monkeypatch):
     arm = srsik.SRSArm.kuka_iiwa14().with_tool(TOOL)
     poses, psi = cases(arm, 3000, seed=85)
@@ -256,7 +254,6 @@ def test_threads_give_the_same_bits(monkeypatch):
         assert np.array_equal(getattr(first, field), getattr(chunked, field))
 
 
-@pytest.mark.skipif(not available(), reason="numba is not installed")
 def test_poses_at_the_edge_of_the_tolerance_go_to_the_reference():
     arm = PRESETS["kuka_med14"]
     poses, psi = cases(arm, 12, seed=86)

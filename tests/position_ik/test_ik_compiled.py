@@ -12,14 +12,11 @@ import pytest
 
 import srsik
 from conftest import MAPPED, random_configurations
-from srsik._kernels import available
 from srsik._validation import POSE_TOLERANCE
 from srsik.exceptions import InvalidInputError, InvalidParameterError, SrsikError
 from srsik.model.rotations import exp_so3
 from srsik.position_ik import BRANCHES, arm_angle, feasible_arm_angles, ik, ik_all, ik_batch
 from srsik.position_ik.compiled import BRANCH_NUMBERS, TOLERANCE_MARGIN, kernels, parameters
-
-pytestmark = pytest.mark.skipif(not available(), reason="numba is not installed")
 
 TOOL = np.eye(4)
 TOOL[:3, :3] = exp_so3(np.array([-0.4, 0.2, 0.7]))

@@ -7,6 +7,11 @@ import math
 import numpy as np
 
 
+def wrap_angle(angle: np.ndarray) -> np.ndarray:
+    """Angles (rad, any shape) moved by multiples of 2 pi into (-pi, pi]."""
+    return math.pi - np.mod(math.pi - angle, 2.0 * math.pi)
+
+
 def rot_y(angle: float) -> np.ndarray:
     """Rotation by ``angle`` about the y axis, shape (3, 3)."""
     c, s = math.cos(angle), math.sin(angle)

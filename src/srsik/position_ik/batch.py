@@ -22,6 +22,7 @@ from srsik._kernels import check_threads
 from srsik._validation import POSE_TOLERANCE, as_array, as_values, check_finite_rows
 from srsik.exceptions import InvalidInputError, ShapeError
 from srsik.model.arm import SRSArm, check_arm
+from srsik.model.rotations import wrap_angle
 from srsik.position_ik.arm_angle import DEGENERACY, SIGN_JOINTS
 from srsik.position_ik.closed_form import (
     BRANCHES,
@@ -483,11 +484,6 @@ def feasible_arm_angles_batch(
     return _flat(intervals, counts, status)
 
 
-def _wrap(psi: np.ndarray) -> np.ndarray:
-    """Angles into (-pi, pi]."""
-    return np.pi - np.mod(np.pi - psi, 2.0 * np.pi)
-
-
 def _sinusoid_roots(coefficients: np.ndarray) -> np.ndarray:
     """Per row of (a, b, c) (N, 3), the psi in (-pi, pi] with a sin psi + b cos psi + c = 0:
     (N, 2), NaN where there is none."""
@@ -495,7 +491,7 @@ def _sinusoid_roots(coefficients: np.ndarray) -> np.ndarray:
     amplitude = np.hypot(a, b)
     phase = np.arctan2(a, b)
     spread = np.arccos(np.clip(-c / amplitude, -1.0, 1.0))
-    roots = _wrap(np.stack([phase - spread, phase + spread], axis=1))
+    roots = wrap_angle(np.stack([phase - spread, phase + spread], axis=1))
     roots[(amplitude == 0.0) | ~(np.abs(c) <= amplitude)] = np.nan
     return roots
 
@@ -507,7 +503,7 @@ def _singular_points(terms: np.ndarray) -> np.ndarray:
     psi = np.stack([phase, phase + np.pi], axis=1)
     value = a[:, None] * np.sin(psi) + b[:, None] * np.cos(psi) + c[:, None]
     singular = np.sqrt(np.maximum(0.0, 1.0 - value * value)) <= SINGULAR_SPAN
-    return np.where(singular, _wrap(psi), np.nan)
+    return np.where(singular, wrap_angle(psi), np.nan)
 
 
 def _crossings(arm: SRSArm, terms: np.ndarray, start: int) -> list[np.ndarray]:

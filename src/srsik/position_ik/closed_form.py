@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike
 from srsik._validation import as_scalar
 from srsik.exceptions import InvalidInputError, UnreachableError
 from srsik.model.arm import SRSArm, check_arm
+from srsik.model.rotations import wrap_angle
 from srsik.position_ik.arm_angle import DEGENERACY, SIGN_JOINTS, model_pose, shoulder_wrist_frame
 from srsik.position_ik.compiled import branch_number, kernels, plain_parameters
 
@@ -111,7 +112,7 @@ def wrap_into_limits(arm: SRSArm, theta: np.ndarray) -> np.ndarray:
     in (-pi, pi] when that is inside the joint's limits, else the shift inside them nearest
     the principal value (the lowest above the lower limit; with no lower limit, the highest
     below the upper one), else (no shift fits) the principal value."""
-    principal = math.pi - np.mod(math.pi - theta, _TWO_PI)
+    principal = wrap_angle(theta)
     if arm.position_limits is None:
         return principal
     lower, upper = np.asarray(arm.lower_limits), np.asarray(arm.upper_limits)

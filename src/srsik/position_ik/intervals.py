@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from srsik.model.arm import SRSArm, check_arm
+from srsik.model.rotations import wrap_angle
 from srsik.position_ik.closed_form import (
     Branch,
     SelfMotion,
@@ -43,11 +44,6 @@ SINGULAR_SPAN = 1e-7
 _TWO_PI = 2.0 * math.pi
 
 
-def _wrap(psi: np.ndarray) -> np.ndarray:
-    """Angles into (-pi, pi]."""
-    return math.pi - np.mod(math.pi - psi, _TWO_PI)
-
-
 def sinusoid_roots(a: float, b: float, c: float) -> list[float]:
     """The psi in (-pi, pi] with a sin psi + b cos psi + c = 0 (none, one or two)."""
     amplitude = math.hypot(a, b)
@@ -55,7 +51,7 @@ def sinusoid_roots(a: float, b: float, c: float) -> list[float]:
         return []
     phase = math.atan2(a, b)
     spread = math.acos(max(-1.0, min(1.0, -c / amplitude)))
-    return [float(x) for x in _wrap(np.array([phase - spread, phase + spread]))]
+    return [float(x) for x in wrap_angle(np.array([phase - spread, phase + spread]))]
 
 
 def _limit_values(arm: SRSArm, joint: int) -> list[float]:
@@ -97,7 +93,7 @@ def _singular_points(terms: np.ndarray) -> list[float]:
     for psi in (phase, phase + math.pi):
         value = a * math.sin(psi) + b * math.cos(psi) + c
         if math.sqrt(max(0.0, 1.0 - value * value)) <= SINGULAR_SPAN:
-            points.append(float(_wrap(np.array([psi]))[0]))
+            points.append(float(wrap_angle(np.array([psi]))[0]))
     return points
 
 

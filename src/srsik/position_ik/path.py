@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike
 from srsik._validation import as_array, as_scalar, as_values, as_vector
 from srsik.exceptions import InvalidInputError, InvalidParameterError, UnreachableError
 from srsik.model.arm import SRSArm, check_arm
+from srsik.model.rotations import wrap_angle
 from srsik.position_ik.arm_angle import branch as branch_of
 from srsik.position_ik.batch import STATUS, as_poses, ik_batch
 from srsik.position_ik.closed_form import Branch, check_branch
@@ -63,15 +64,10 @@ class IKPath:
     max_joint_step: float
 
 
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    """Angles moved by multiples of 2 pi into (-pi, pi]."""
-    return math.pi - np.mod(math.pi - angle, _TWO_PI)
-
-
 def _near(candidate: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """``candidate`` with each entry moved by a multiple of 2 pi to the nearest of
     ``reference``."""
-    return reference - _wrap(reference - candidate)
+    return reference - wrap_angle(reference - candidate)
 
 
 def _start(arm: SRSArm, start: ArrayLike) -> tuple[Branch, np.ndarray | None]:
@@ -225,9 +221,9 @@ def ik_path(
     # srsik's arm angle is the continued one plus pi off the start elbow branch.
     off_start = np.where(elbows != elbow0, math.pi, 0.0)
     if convention == "continued":
-        literal = _wrap(psi + off_start)
+        literal = wrap_angle(psi + off_start)
     else:
-        literal = _wrap(psi)
+        literal = wrap_angle(psi)
         _check_arm_angle_steps(psi, off_start, changes, bounds[2], convention)
     if q0 is None:
         q = _fit_limits(arm, q)
@@ -301,7 +297,7 @@ def _check_arm_angle_steps(
     srsik's convention the given one must step by pi where the elbow changes)."""
     if len(given) < 2:
         return
-    steps = np.abs(_wrap(np.diff(given + offset)))
+    steps = np.abs(wrap_angle(np.diff(given + offset)))
     k = int(np.argmax(steps))
     if steps[k] <= bound:
         return
@@ -309,7 +305,7 @@ def _check_arm_angle_steps(
         detail = f"the arm angle steps by {steps[k]:.6g} rad from sample {k} to {k + 1}"
     else:
         what = "changes" if (k + 1) in changes else "does not change"
-        step = float(_wrap(np.diff(given))[k])
+        step = float(wrap_angle(np.diff(given))[k])
         detail = (
             f"from sample {k} to {k + 1} the elbow branch {what} and the arm angle steps by "
             f"{step:.6g} rad, {steps[k]:.6g} rad away from what that needs (with srsik's "
