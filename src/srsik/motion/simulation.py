@@ -11,6 +11,7 @@ baseline); it never returns NaN.
 from __future__ import annotations
 
 import csv
+import functools
 import inspect
 import json
 import math
@@ -272,9 +273,16 @@ def _command_value(sample: CommandSample | ArrayLike) -> np.ndarray:
 
 
 def _takes_arm_angle_rate(solver: Solver) -> bool:
-    """Whether ``solver.solve`` has an ``arm_angle_rate`` keyword (or takes any keyword)."""
+    """Whether ``solver.solve`` has an ``arm_angle_rate`` keyword (or takes any keyword); read
+    once per solve function (every RK stage of a run that carries a rate asks)."""
+    solve = solver.solve
+    function = getattr(solve, "__func__", None)  # a method: its function, shared by instances
+    return _accepts_arm_angle_rate(solve) if function is None else _cached_accepts(function)
+
+
+def _accepts_arm_angle_rate(solve: Callable[..., object]) -> bool:
     try:
-        parameters = inspect.signature(solver.solve).parameters.values()
+        parameters = inspect.signature(solve).parameters.values()
     except (TypeError, ValueError):  # no signature to read (a builtin): assume not
         return False
     return any(
@@ -282,6 +290,9 @@ def _takes_arm_angle_rate(solver: Solver) -> bool:
         or (p.name == "arm_angle_rate" and p.kind is not inspect.Parameter.POSITIONAL_ONLY)
         for p in parameters
     )
+
+
+_cached_accepts = functools.cache(_accepts_arm_angle_rate)
 
 
 def _solve(solver: Solver, q: np.ndarray, sample: CommandSample | ArrayLike) -> Solution:
