@@ -38,6 +38,12 @@ MAPPED = srsik.SRSArm(
 )
 PLAIN = srsik.SRSArm(d_bs=0.3, d_se=0.4, d_ew=0.35, d_wf=0.1)
 
+#: The arm presets by their constructor's name.
+PRESETS = {
+    name: getattr(srsik.SRSArm, name)()
+    for name in ("paper", "kuka_iiwa7", "kuka_iiwa14", "kuka_med7", "kuka_med14", "kuka_lwr4")
+}
+
 
 @pytest.fixture(params=list(GEOMETRIES), ids=list(GEOMETRIES))
 def arm(request: pytest.FixtureRequest) -> srsik.SRSArm:

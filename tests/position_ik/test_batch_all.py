@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import srsik
-from conftest import MAPPED, random_configurations
+from conftest import MAPPED, PRESETS, random_configurations
 from srsik._validation import POSE_TOLERANCE
 from srsik.exceptions import InvalidParameterError, SrsikError, UnreachableError
 from srsik.model.rotations import exp_so3
@@ -44,12 +44,7 @@ def boxed(base: srsik.SRSArm, seed: int) -> srsik.SRSArm:
 
 
 PRESETS = {
-    "paper": srsik.SRSArm.paper(),
-    "kuka_iiwa7": srsik.SRSArm.kuka_iiwa7(),
-    "kuka_iiwa14": srsik.SRSArm.kuka_iiwa14(),
-    "kuka_med7": srsik.SRSArm.kuka_med7(),
-    "kuka_med14": srsik.SRSArm.kuka_med14(),
-    "kuka_lwr4": srsik.SRSArm.kuka_lwr4(),
+    **PRESETS,
     "mapped_tool": MAPPED.with_tool(TOOL),
 }
 BOXED = {

@@ -12,7 +12,7 @@ import pytest
 from scipy.optimize import least_squares
 
 import srsik
-from conftest import MAPPED, random_configurations
+from conftest import MAPPED, PRESETS, random_configurations
 from srsik.model.rotations import exp_so3
 from srsik.position_ik import BRANCHES, arm_angle, branch, feasible_arm_angles, ik, ik_all
 
@@ -21,12 +21,7 @@ TOOL[:3, :3] = exp_so3(np.array([0.3, -0.5, 0.2]))
 TOOL[:3, 3] = [0.03, -0.05, 0.12]
 
 ARMS = {
-    "paper": srsik.SRSArm.paper(),
-    "kuka_iiwa7": srsik.SRSArm.kuka_iiwa7(),
-    "kuka_iiwa14": srsik.SRSArm.kuka_iiwa14(),
-    "kuka_med7": srsik.SRSArm.kuka_med7(),
-    "kuka_med14": srsik.SRSArm.kuka_med14(),
-    "kuka_lwr4": srsik.SRSArm.kuka_lwr4(),
+    **PRESETS,
     "mapped": MAPPED,
     "iiwa14_tool": srsik.SRSArm.kuka_iiwa14().with_tool(TOOL),
     "mapped_tool": MAPPED.with_tool(TOOL),

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import srsik
-from conftest import MAPPED, random_configurations
+from conftest import MAPPED, PRESETS, random_configurations
 from srsik._validation import POSE_TOLERANCE
 from srsik.exceptions import InvalidInputError, InvalidParameterError, SrsikError
 from srsik.model.rotations import exp_so3
@@ -35,12 +35,7 @@ def boxed(base: srsik.SRSArm, rng: np.random.Generator) -> srsik.SRSArm:
 
 _RNG = np.random.default_rng(71)
 ARMS = {
-    "paper": srsik.SRSArm.paper(),
-    "kuka_iiwa7": srsik.SRSArm.kuka_iiwa7(),
-    "kuka_iiwa14": srsik.SRSArm.kuka_iiwa14(),
-    "kuka_med7": srsik.SRSArm.kuka_med7(),
-    "kuka_med14": srsik.SRSArm.kuka_med14(),
-    "kuka_lwr4": srsik.SRSArm.kuka_lwr4(),
+    **PRESETS,
     "iiwa14_tool": srsik.SRSArm.kuka_iiwa14().with_tool(TOOL),
     "mapped_tool": MAPPED.with_tool(TOOL),
     "mapped_boxed": boxed(MAPPED, _RNG),
