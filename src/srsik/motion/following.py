@@ -42,6 +42,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 from tqdm import tqdm
 
+from srsik import _kernels as compiled
+from srsik._kernels import follow_layout
+from srsik._kernels import layout as results_layout
 from srsik._validation import MAX_MAGNITUDE, as_vector, check_integer, check_real, check_step_count
 from srsik.exceptions import InvalidParameterError
 from srsik.method.limits import check_step
@@ -70,7 +73,7 @@ from srsik.paths.flange import (
     as_flange_path,
     check_pose,
 )
-from srsik.solvers.base import Solution
+from srsik.solvers.base import CompiledSolution, Solution
 from srsik.solvers.singularity_consistent import SingularityConsistentSolver
 
 __all__ = [
@@ -101,6 +104,11 @@ START_TOLERANCE = (0.05, 0.2)
 def _s4(arm: SRSArm, q: np.ndarray) -> float:
     """S4 = sin of the model's q4 at robot joints q."""
     return math.sin(float(arm.to_model(q)[3]))
+
+
+def _is_vector(q: object) -> bool:
+    """Whether q is a float64 array (7,) (what the compiled rates take as it is)."""
+    return isinstance(q, np.ndarray) and q.dtype == np.float64 and q.shape == (7,)
 
 
 def _with_s(x: np.ndarray, s: float) -> np.ndarray:
@@ -205,6 +213,110 @@ class _Record:
             self.rows[name].append(value)
 
 
+_COMPILED_SEGMENTS = (StraightPath, ArcPath, SplinePath)
+
+
+def _compiled_forms(path: FlangePath) -> tuple[list[dict[str, object]], np.ndarray] | None:
+    """The segments' ``compiled_form()`` and their offsets in s of a path the compiled
+    follower evaluates (the shipped segments, alone or in a CompositePath of them), or None."""
+    if type(path) in _COMPILED_SEGMENTS:
+        return [path.compiled_form()], np.array([path.s_start, path.s_end])  # type: ignore[attr-defined]
+    if type(path) is CompositePath and all(
+        type(segment) in _COMPILED_SEGMENTS for segment in path.segments
+    ):
+        offsets = np.concatenate([[0.0], path.corners, [path.s_end]])
+        return [segment.compiled_form() for segment in path.segments], offsets  # type: ignore[attr-defined]
+    return None
+
+
+class _CompiledRates:
+    """The follower's rates and RK4 step outside tangent windows, compiled
+    (:mod:`srsik._kernels.follow_kernels`): the twins of :meth:`PathFollower.rates` and of
+    :func:`srsik.motion.integrator.rk4_step` over it, for the shipped paths and a constant
+    speed. A call returns None where the Python path must take over (it reports or raises)."""
+
+    def __init__(self, follower: PathFollower, speed: float, forms: tuple[list, np.ndarray]) -> None:
+        arm, solver = follower.arm, follower.solver
+        self.kernels = compiled.load_follow()
+        self.rows, self.data, self.offsets = follow_layout.path_table(*forms)
+        st = np.zeros(follow_layout.SETTINGS_SIZE)
+        st[follow_layout.PATH_START] = follower._path.s_start
+        st[follow_layout.PATH_END] = follower._path.s_end
+        st[follow_layout.SPEED], st[follow_layout.GAIN] = speed, follower.gain
+        st[follow_layout.PASS_TOLERANCE] = follower.pass_tolerance
+        st[follow_layout.COMPOSITE] = 1.0 if type(follower._path) is CompositePath else 0.0
+        for flag, index, matrix in (
+            (follow_layout.HAS_TIP, follow_layout.TIP, arm.tip_rotation),
+            (follow_layout.HAS_TOOL, follow_layout.TOOL, arm.tool_pose),
+            (follow_layout.HAS_BASE, follow_layout.BASE, arm.base_pose),
+        ):
+            if matrix is not None:
+                values = np.array(matrix, dtype=float).ravel()
+                st[flag], st[index : index + values.size] = 1.0, values
+        st.flags.writeable = False
+        self.settings = st
+        self.parameters = {
+            sign: compiled.step_parameters(
+                arm,
+                rule="singularity_consistent",
+                n=solver.n,
+                elbow_sign=sign,
+                regularization=solver.regularization,
+                limits=solver.limits,
+            )
+            for sign in (1, -1)
+        }
+        self.turning = np.array(follower.turning, dtype=float)
+        self._unresolved: tuple[int, np.ndarray] = (0, self.turning)
+
+    def _mode(self, mode: FollowMode) -> tuple[np.ndarray, bool, int]:
+        """The mode's unresolved turning contacts, ``ends`` and segment (-1: none)."""
+        if self.turning.size and self._unresolved[0] != len(mode.passed):
+            left = [c for c in self.turning if c not in mode.passed]
+            self._unresolved = (len(mode.passed), np.array(left, dtype=float))
+        turning = self._unresolved[1] if self.turning.size else self.turning
+        return turning, mode.ends, -1 if mode.segment is None else mode.segment
+
+    def rates(
+        self, q: np.ndarray, s: float, mode: FollowMode
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """(d[q, s]/dt (8,), the solve's results) at q and s, or None (the Python path)."""
+        results, rates = np.empty(results_layout.OUTPUT_SIZE), np.empty(8)
+        status = self.kernels.follow_rates(
+            q,
+            s,
+            self.rows,
+            self.data,
+            self.offsets,
+            self.settings,
+            *self._mode(mode),
+            self.parameters[mode.branch],
+            results,
+            rates,
+        )
+        return None if status else (rates, results)
+
+    def rk4(
+        self, x: np.ndarray, h: float, k1: np.ndarray, mode: FollowMode
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """(the RK4 step's end state (8,), its last stage's results), or None (Python)."""
+        results, x_next = np.empty(results_layout.OUTPUT_SIZE), np.empty(8)
+        status = self.kernels.follow_rk4(
+            x,
+            h,
+            k1,
+            self.rows,
+            self.data,
+            self.offsets,
+            self.settings,
+            *self._mode(mode),
+            self.parameters[mode.branch],
+            results,
+            x_next,
+        )
+        return None if status else (x_next, results)
+
+
 class PathFollower:
     """Closed-loop following of a flange path through the elbow boundary (module docstring).
 
@@ -265,8 +377,34 @@ class PathFollower:
             self.contacts,
             self.turning,
             self.pass_tolerance,
-            lambda branch: self._sc[branch].after_passage(),
+            self._hand_over,
         )
+        self._compiled = self._compile(speed)
+        # The last compiled solve per branch, not yet seen by that branch's solver (whose
+        # reversal report reads the side of the boundary of its last solve).
+        self._unseen: dict[int, np.ndarray] = {}
+
+    def _compile(self, speed: object) -> _CompiledRates | None:
+        """The compiled rates and step, where they apply: the solver's backend is compiled,
+        the speed a number and the path made of the shipped segments (else None)."""
+        forms = _compiled_forms(self._path)
+        if self.solver.backend != "compiled" or callable(speed) or forms is None:
+            return None
+        return _CompiledRates(self, float(speed), forms)  # type: ignore[arg-type]
+
+    def _hand_over(self, branch: int) -> None:
+        """The SC solver of ``branch`` takes the motion over across the boundary."""
+        self._unseen.pop(branch, None)
+        self._sc[branch].after_passage()
+
+    def _show(self, branch: int) -> None:
+        """Let the solver of ``branch`` see the last compiled solve made for it (the same
+        solve again: its reversal report then reads the side of that configuration)."""
+        results = self._unseen.pop(branch, None)
+        if results is not None:
+            q = results[results_layout.Q_COPY : results_layout.Q_COPY + 7].copy()
+            twist = results[results_layout.COMMAND : results_layout.COMMAND + 6].copy()
+            self._sc[branch].solve(q, twist)
 
     def _build_solvers(self, solver: SingularityConsistentSolver) -> None:
         """The SC solver of each branch, the path-factor one, and what the rates read."""
@@ -362,6 +500,9 @@ class PathFollower:
     # ------------------------------------------------------------------ rates
     def rates(self, q: np.ndarray, s: float, mode: FollowMode) -> tuple[np.ndarray, float, float]:
         """(qdot (7,) rad/s, s-dot, applied scale) at joint angles q and path parameter s."""
+        found = self._compiled_rates(q, s, mode)
+        if found is not None:
+            return found[0][:7], float(found[0][7]), float(found[1][results_layout.SCALE])
         path = self._path
         s_eval = min(max(s, path.s_start), path.s_end)
         clamp = self._clamp(mode, s)
@@ -380,6 +521,19 @@ class PathFollower:
             return self._sc_rates(q, s, mode, (speed, tangent, error), clamp)
         return self._window_rates(q, s, s_eval, mode, (speed, tangent, error), (target, pose))
 
+    def _compiled_rates(
+        self, q: np.ndarray, s: float, mode: FollowMode
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """The compiled rates (d[q, s]/dt (8,), the solve's results) outside a window, or None
+        where the Python path computes them."""
+        if self._compiled is None or mode.window is not None or not _is_vector(q):
+            return None
+        found = self._compiled.rates(q, s, mode)
+        if found is not None:
+            self._unseen[mode.branch] = found[1]
+            self._solved = CompiledSolution(found[1], self._sc[mode.branch])
+        return found
+
     def _sc_rates(
         self,
         q: np.ndarray,
@@ -390,6 +544,7 @@ class PathFollower:
     ) -> tuple[np.ndarray, float, float]:
         """The SC rule: the path's tangent at the nominal speed plus the feedback of the pose
         error (``command``: speed, tangent, error), s-dot = b times the speed."""
+        self._show(mode.branch)
         speed, tangent, error = command
         path, solver = self._path, self._sc[mode.branch]
         b, _ = solver.scale(float(self.arm.to_model(q)[3]))
@@ -459,10 +614,21 @@ class PathFollower:
     # ------------------------------------------------------------------ integration
     def _derivative(self, x: np.ndarray, mode: FollowMode) -> np.ndarray:
         """d[q, s]/dt (8,) at the state x = [q, s]."""
+        found = self._compiled_rates(x[:7], float(x[7]), mode)
+        if found is not None:
+            return found[0]
         qdot, s_rate, _ = self.rates(x[:7], float(x[7]), mode)
         return np.append(qdot, s_rate)
 
     def _rk4(self, x: np.ndarray, h: float, k1: np.ndarray, mode: FollowMode) -> np.ndarray:
+        """:func:`srsik.motion.integrator.rk4_step` of x = [q, s] over h, compiled where the
+        rates are (:class:`_CompiledRates`)."""
+        if self._compiled is not None and mode.window is None:
+            found = self._compiled.rk4(x, h, k1, mode)
+            if found is not None:
+                self._unseen[mode.branch] = found[1]
+                self._solved = CompiledSolution(found[1], self._sc[mode.branch])
+                return found[0]
         return rk4_step(lambda t, y: self._derivative(y, mode), 0.0, x, h, k1)
 
     def _bounds(self, mode: FollowMode, s: float, s_rate: float) -> tuple[float, float]:
@@ -666,6 +832,7 @@ class PathFollower:
         S4 = 0); the solvers begin a new motion."""
         s4 = _s4(self.arm, q)
         tie = (self.solver.elbow_sign or 1) * self.arm.joint_signs[3]  # model sign at S4 = 0
+        self._unseen.clear()
         for solver in self._sc.values():
             solver.start()
         return FollowMode(branch=tie if s4 == 0.0 else (1 if s4 > 0.0 else -1))

@@ -187,6 +187,22 @@ class StraightPath(FlangePath):
     def tangent(self, s: float) -> np.ndarray:
         return self._tangent.copy()
 
+    def compiled_form(self) -> dict[str, object]:
+        """What :meth:`pose` and :meth:`tangent` evaluate, by name (the compiled follower's
+        copy of this segment): start rotation and position, unit direction, turn rate (rad/m)
+        and its two Rodrigues terms, the constant tangent."""
+        return {
+            "kind": "straight",
+            "s_start": self.s_start,
+            "rotation": self.start[:3, :3],
+            "position": self.start[:3, 3],
+            "direction": self.direction,
+            "rate": self._rate,
+            "turn_sine": self._turn_sine,
+            "turn_cosine": self._turn_cosine,
+            "tangent": self._tangent,
+        }
+
 
 class ArcPath(FlangePath):
     """A circular flange arc: the start position turned about ``axis`` through ``center`` by
@@ -243,6 +259,24 @@ class ArcPath(FlangePath):
         if self.rotate:
             tangent[3:] = self.axis / self.radius  # the arc's angular rate per metre
         return tangent
+
+    def compiled_form(self) -> dict[str, object]:
+        """What :meth:`pose` and :meth:`tangent` evaluate, by name (the compiled follower's
+        copy of this arc): the point on the axis, the lever and its turned copy (m), the
+        radius, whether the orientation turns, [axis]x and its square, the start rotation."""
+        return {
+            "kind": "arc",
+            "s_start": self.s_start,
+            "rotation": self.start[:3, :3],
+            "along": self._along,
+            "radial": self._radial,
+            "binormal": self._binormal,
+            "radius": self.radius,
+            "rotate": self.rotate,
+            "skew": self._skew,
+            "skew2": self._skew2,
+            "axis": self.axis,
+        }
 
 
 class CallablePath(FlangePath):
@@ -455,6 +489,21 @@ class SplinePath(FlangePath):
         if self._held:
             return np.concatenate([velocity, np.zeros(3)])
         return np.concatenate([velocity, left_jacobian_so3(self._turns(s)) @ self._turns(s, 1)])
+
+    def compiled_form(self) -> dict[str, object]:
+        """What :meth:`pose` and :meth:`tangent` evaluate, by name (the compiled follower's
+        copy of this spline): the knots (P + 1,), the cubic pieces of the positions and of the
+        rotation vectors (4, P, 3; highest power first), the first rotation, whether it is
+        held."""
+        return {
+            "kind": "spline",
+            "s_start": self.s_start,
+            "rotation": self._first,
+            "knots": self._positions.knots,
+            "positions": self._positions.coefficients,
+            "turns": self._turns.coefficients,
+            "held": self._held,
+        }
 
 
 #: Smallest distance between consecutive waypoints of a :class:`SplinePath`, m.
