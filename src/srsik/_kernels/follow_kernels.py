@@ -1,4 +1,4 @@
-"""Compiled (numba) rates and RK4 step of :class:`srsik.PathFollower` on the SC rule.
+"""Compiled (numba) rates and RK4 step of :class:`srsik.PathFollower`.
 
 The twins of the follower's Python path, stage for stage: :func:`path_point` of
 ``FlangePath.pose`` / ``tangent`` (and ``segment_pose`` / ``segment_tangent``) for the shipped
@@ -7,11 +7,13 @@ segments (``StraightPath``, ``ArcPath``, ``SplinePath``, chained by ``CompositeP
 ``SRSArm.fk`` (``srsik._kernels.flange_pose_function``), :func:`pose_error` of
 ``srsik.motion.following.pose_error`` (with :func:`log_so3`, :func:`exp_so3` and
 :func:`left_jacobian_so3` of ``srsik.model.rotations``), :func:`follow_rates` of
-``PathFollower.rates`` outside a tangent window (the command, the SC scale and
-``kernels.solve_step``), and :func:`follow_rk4` of ``srsik.motion.integrator.rk4_step`` over
-those rates (the same stages in the same order). Where the Python path would report or raise
-(a solve whose status is not OK, the arm on the other side of the boundary from the followed
-branch, a non-finite s) they return ``PYTHON`` and the follower takes that step in Python.
+``PathFollower.rates`` (the SC rule's command and scale, or inside a tangent window the
+path-factor rule with :func:`radial_velocity_over_s4` of
+``TangentFactor.radial_velocity_over_s4_at``; then ``kernels.solve_step``), and
+:func:`follow_rk4` of ``srsik.motion.integrator.rk4_step`` over those rates (the same
+stages in the same order). Where the Python path would report or raise (a solve whose status
+is not OK, the arm on the other side of the boundary from the followed branch, a non-finite s)
+they return ``PYTHON`` and the follower takes that step in Python.
 
 The solve is :func:`srsik._kernels.kernels.solve_step` itself. numba caches machine code
 against the caller's source file only, so the cache of this module is stamped with
@@ -33,36 +35,49 @@ from srsik._kernels.follow_layout import (
     ALONG,
     ARC,
     AXIS,
+    BAND,
     BASE,
     BINORMAL,
     COMPOSITE,
+    CONTACT,
     DIRECTION,
     GAIN,
     HAS_BASE,
     HAS_TIP,
     HAS_TOOL,
     HELD,
+    INNER_SQUARED,
     KIND,
     KNOTS,
+    NODE_COUNT,
+    NODES,
+    OUTER,
+    OUTER_SQUARED,
     PATH_END,
     PATH_START,
     PIECES,
     POSITION,
     POSITIONS,
+    PRODUCT,
     PYTHON,
     RADIAL,
     RADIUS,
     RATE,
     ROTATE,
     ROTATION,
+    S4_SIGN,
     S_START,
+    SHOULDER,
     SKEW,
     SKEW2,
+    SLOPES,
     SPEED,
     STRAIGHT,
     TANGENT,
+    THRESHOLD,
     TIP,
     TOOL,
+    TOOL_INVERSE,
     TURN_COSINE,
     TURN_SINE,
     TURNS,
@@ -71,6 +86,7 @@ from srsik._kernels.follow_layout import OK as FOLLOW_OK
 from srsik._kernels.follow_layout import PASS_TOLERANCE as PASS
 from srsik._kernels.kernels import _model_angle, model_flange_pose, sc_factors, solve_step
 from srsik._kernels.layout import (
+    D_WF,
     ELBOW_SIGN,
     HAS_JOINT_MAP,
     OK,
@@ -80,11 +96,6 @@ from srsik._kernels.layout import (
     S4,
     SCALE,
 )
-
-# Scratch space of one call (``work``): the path's pose and tangent, the flange pose, the
-# command, two stage states and rates.
-_TARGET, _TANGENT, _FLANGE, _TWIST, _STATE, _RATES = 0, 16, 22, 38, 44, 52
-WORK_SIZE = 60
 
 
 # ------------------------------------------------------------------ rotations
@@ -185,7 +196,13 @@ def _piece(knots: np.ndarray, s: float) -> int:
 
 @njit(cache=True)
 def _cubic(
-    data: np.ndarray, start: int, pieces: int, piece: int, x: float, value: np.ndarray, rate: np.ndarray
+    data: np.ndarray,
+    start: int,
+    pieces: int,
+    piece: int,
+    x: float,
+    value: np.ndarray,
+    rate: np.ndarray,
 ) -> None:
     """A cubic spline's value and first derivative (3,) on ``piece`` at x from its knot
     (coefficients (4, pieces, 3) at data[start:], highest power first; Horner, as _Cubic)."""
@@ -200,7 +217,11 @@ def _cubic(
 
 @njit(cache=True)
 def _spline_point(
-    row: np.ndarray, data: np.ndarray, s: float, rotation: np.ndarray, position: np.ndarray,
+    row: np.ndarray,
+    data: np.ndarray,
+    s: float,
+    rotation: np.ndarray,
+    position: np.ndarray,
     tangent: np.ndarray,
 ) -> None:
     """SplinePath.pose and .tangent at s."""
@@ -225,7 +246,11 @@ def _spline_point(
 
 @njit(cache=True)
 def _segment_point(
-    row: np.ndarray, data: np.ndarray, s: float, rotation: np.ndarray, position: np.ndarray,
+    row: np.ndarray,
+    data: np.ndarray,
+    s: float,
+    rotation: np.ndarray,
+    position: np.ndarray,
     tangent: np.ndarray,
 ) -> None:
     """One segment's pose (rotation (3, 3), position (3,)) and tangent (6,) at its own s."""
@@ -301,7 +326,9 @@ def flange_pose(q: np.ndarray, p: np.ndarray, st: np.ndarray, pose: np.ndarray) 
         for i in range(3):
             for j in range(3):
                 scratch[i, j] = (
-                    pose[i, 0] * st[TIP + j] + pose[i, 1] * st[TIP + 3 + j] + pose[i, 2] * st[TIP + 6 + j]
+                    pose[i, 0] * st[TIP + j]
+                    + pose[i, 1] * st[TIP + 3 + j]
+                    + pose[i, 2] * st[TIP + 6 + j]
                 )
         pose[:3, :3] = scratch[:3, :3]
     if st[HAS_TOOL] != 0.0:
@@ -332,7 +359,9 @@ def pose_error(
         out[i] = position[i] - pose[i, 3]
         for j in range(3):
             relative[i, j] = (
-                rotation[i, 0] * pose[j, 0] + rotation[i, 1] * pose[j, 1] + rotation[i, 2] * pose[j, 2]
+                rotation[i, 0] * pose[j, 0]
+                + rotation[i, 1] * pose[j, 1]
+                + rotation[i, 2] * pose[j, 2]
             )
     log_so3(relative, out[3:])
 
@@ -348,46 +377,161 @@ def _clamp(turning: np.ndarray, tolerance: float, s: float) -> float:
 
 
 @njit(cache=True)
-def _rates(
+def _wrist(pose: np.ndarray, st: np.ndarray, d_wf: float, out: np.ndarray) -> None:
+    """SRSArm.wrist_center_from_tcp of a TCP pose (4, 4) into out (3,): the flange pose
+    T_tcp T_tool^-1, then d_wf back along the last joint axis (the tip rotation undone)."""
+    flange = np.empty((4, 4))
+    flange[:, :] = pose
+    if st[HAS_TOOL] != 0.0:
+        for i in range(4):
+            for j in range(4):
+                total = 0.0
+                for m in range(4):
+                    total += pose[i, m] * st[TOOL_INVERSE + 4 * m + j]
+                flange[i, j] = total
+    for i in range(3):
+        axis = flange[i, 2]
+        if st[HAS_TIP] != 0.0:  # (R_f tip^T)[:, 2]
+            axis = (
+                flange[i, 0] * st[TIP + 6] + flange[i, 1] * st[TIP + 7] + flange[i, 2] * st[TIP + 8]
+            )
+        out[i] = flange[i, 3] - d_wf * axis
+
+
+@njit(cache=True)
+def _lagrange(window: np.ndarray, s: float) -> float:
+    """boundary._lagrange: the polynomial through the window's nodes and slopes at s."""
+    count, total = int(window[NODE_COUNT]), 0.0
+    for i in range(count):
+        weight = 1.0
+        for j in range(count):
+            if j != i:
+                weight *= (s - window[NODES + j]) / (window[NODES + i] - window[NODES + j])
+        total += window[SLOPES + i] * weight
+    return total
+
+
+@njit(cache=True)
+def radial_velocity_over_s4(
+    window: np.ndarray,
+    st: np.ndarray,
+    s: float,
+    point: np.ndarray,
+    velocity: np.ndarray,
+    s_rate: float,
+) -> float:
+    """TangentFactor.radial_velocity_over_s4_at: r-dot / S4 at s from the wrist path's point
+    (3,) and dp/ds (3,) there at path speed s_rate (before the window's sigma)."""
+    product = st[PRODUCT]
+    r0, r1, r2_ = point[0] - st[SHOULDER], point[1] - st[SHOULDER + 1], point[2] - st[SHOULDER + 2]
+    r2 = r0 * r0 + r1 * r1 + r2_ * r2_
+    outer_g = (st[OUTER_SQUARED] - r2) / product
+    inner_g = (r2 - st[INNER_SQUARED]) / product
+    outer = window[OUTER] != 0.0
+    g, other = (outer_g, inner_g) if outer else (inner_g, outer_g)
+    offset = s - window[CONTACT]
+    if abs(offset) < window[BAND]:
+        slope = _lagrange(window, s)
+    else:
+        along = r0 * velocity[0] + r1 * velocity[1] + r2_ * velocity[2]
+        g_slope = 2.0 * along / product * (-1.0 if outer else 1.0)
+        slope = g_slope / (2.0 * math.copysign(math.sqrt(max(g, 0.0)), offset))
+    half_cosine = math.sqrt(max(other, 0.0) / 4.0)
+    sign = -1.0 if outer else 1.0
+    return sign * window[S4_SIGN] * product * slope * s_rate / (math.sqrt(r2) * half_cosine)
+
+
+@njit(cache=True)
+def _window_rates(
     q: np.ndarray,
     s: float,
-    path: tuple[np.ndarray, np.ndarray, np.ndarray],
+    s_eval: float,
+    command: tuple[float, np.ndarray, np.ndarray],
+    poses: tuple[np.ndarray, np.ndarray, np.ndarray],
     st: np.ndarray,
-    mode: tuple[np.ndarray, bool, int],
+    window: tuple[np.ndarray, float, float, bool],
     p: np.ndarray,
     out: np.ndarray,
     rates: np.ndarray,
 ) -> int:
-    """PathFollower.rates outside a window (the SC rule): qdot and s-dot into rates (8,), the
-    solve's results into out; FOLLOW_OK or PYTHON."""
-    rows, data, offsets = path
-    turning, ends, segment = mode
-    start, end = st[PATH_START], st[PATH_END]
-    if not abs(s) <= 1e100:
+    """PathFollower._window_rates: the path-factor rule at full speed in the window's
+    direction, with the window's ratio and the feedback's radial part."""
+    speed, tangent, error = command
+    rotation, position, pose = poses
+    row, sigma, direction, ends = window
+    if ends and ((s <= st[PATH_START] and direction < 0) or (s >= st[PATH_END] and direction > 0)):
+        speed = 0.0
+    s_rate = direction * speed
+    target, wrist = np.empty((4, 4)), np.empty(3)
+    target[:3, :3], target[:3, 3] = rotation, position
+    target[3, :3], target[3, 3] = 0.0, 1.0
+    d_wf = p[D_WF]
+    _wrist(target, st, d_wf, wrist)
+    lever, velocity = np.empty(3), np.empty(3)
+    for i in range(3):
+        lever[i] = position[i] - wrist[i]
+    _minus_cross(tangent[:3], tangent[3:], lever, velocity)
+    ratio = sigma * radial_velocity_over_s4(row, st, s_eval, wrist, velocity, s_rate)
+    feedback, twist = np.empty(6), np.empty(6)
+    for i in range(6):
+        feedback[i] = st[GAIN] * error[i]
+    # PathFollower._radial_feedback_over_s4
+    _wrist(pose, st, d_wf, wrist)
+    for i in range(3):
+        lever[i] = pose[i, 3] - wrist[i]
+    _minus_cross(feedback[:3], feedback[3:], lever, velocity)
+    d0, d1, d2 = wrist[0] - st[SHOULDER], wrist[1] - st[SHOULDER + 1], wrist[2] - st[SHOULDER + 2]
+    norm = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    radial = (d0 / norm) * velocity[0] + (d1 / norm) * velocity[1] + (d2 / norm) * velocity[2]
+    s4 = math.sin(_model_angle(q, p, 3, p[HAS_JOINT_MAP] != 0.0))
+    threshold = st[THRESHOLD]
+    ratio += radial * s4 / threshold**2 if abs(s4) < threshold else radial / s4
+    for i in range(6):
+        twist[i] = s_rate * tangent[i] + feedback[i]
+    if solve_step(q, twist, 0.0, ratio, p, out) != OK:
         return PYTHON
-    s_eval = min(max(s, start), end)
-    clamp = _clamp(turning, st[PASS], s)
-    waiting = clamp == clamp  # a turning contact ahead: s waits at it
-    if waiting and s_eval >= clamp:
-        s_eval = np.nextafter(clamp, -np.inf)  # the incoming tangent of the corner
-    if segment >= 0:
-        s_eval = s
-    rotation, position, tangent = np.empty((3, 3)), np.empty(3), np.empty(6)
-    path_point(rows, data, offsets, st[COMPOSITE] != 0.0, segment, s_eval, rotation, position, tangent)
-    pose, error, twist = np.empty((4, 4)), np.empty(6), np.empty(6)
-    flange_pose(q, p, st, pose)
-    pose_error(rotation, position, pose, error)
-    speed = st[SPEED]
+    for i in range(7):
+        rates[i] = out[QDOT + i]
+    rates[7] = out[SCALE] * s_rate
+    return FOLLOW_OK
+
+
+@njit(cache=True, inline="always")
+def _minus_cross(v: np.ndarray, w: np.ndarray, lever: np.ndarray, out: np.ndarray) -> None:
+    """out = v - w x lever (3,): the velocity of the point at ``lever`` of a twist [v; w]."""
+    out[0] = v[0] - (w[1] * lever[2] - w[2] * lever[1])
+    out[1] = v[1] - (w[2] * lever[0] - w[0] * lever[2])
+    out[2] = v[2] - (w[0] * lever[1] - w[1] * lever[0])
+
+
+@njit(cache=True)
+def _sc_rates(
+    q: np.ndarray,
+    s: float,
+    command: tuple[float, np.ndarray, np.ndarray],
+    st: np.ndarray,
+    corner: tuple[bool, float, bool],
+    p: np.ndarray,
+    out: np.ndarray,
+    rates: np.ndarray,
+) -> int:
+    """PathFollower._sc_rates: the path's tangent at the nominal speed plus the feedback of the
+    pose error, s-dot = b times the speed; PYTHON where the arm is on the other side of the
+    boundary from the followed branch (the solver's reversal report) or the solve fails."""
+    speed, tangent, error = command
+    ends, clamp, waiting = corner
+    start, end = st[PATH_START], st[PATH_END]
     q4 = _model_angle(q, p, 3, p[HAS_JOINT_MAP] != 0.0)
     b_z, _ = sc_factors(math.sin(q4), math.cos(q4), int(p[REGION_ORDER]), p[REGION_THRESHOLD])
     b = p[ELBOW_SIGN] * b_z
     if ends and ((s <= start and b < 0.0) or (s >= end and b > 0.0)):
         speed = 0.0  # at an end of the path, moving out of it: stop there
     gain = st[GAIN] * (1.0 if b >= 0.0 else -1.0)
+    twist = np.empty(6)
     for i in range(6):
         twist[i] = speed * tangent[i] + gain * error[i]
     if solve_step(q, twist, 0.0, 0.0, p, out) != OK or out[S4] * p[ELBOW_SIGN] < 0.0:
-        return PYTHON  # the Python solve raises, or reports a motion against the command
+        return PYTHON
     s_rate = out[SCALE] * speed
     if ends and waiting and s >= clamp and s_rate > 0.0:
         s_rate = 0.0  # at the corner: wait there until the elbow has crossed
@@ -398,33 +542,80 @@ def _rates(
 
 
 @njit(cache=True)
-def follow_rates(
+def _rates(
     q: np.ndarray,
     s: float,
-    rows: np.ndarray,
-    data: np.ndarray,
-    offsets: np.ndarray,
+    path: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     st: np.ndarray,
-    turning: np.ndarray,
-    ends: bool,
-    segment: int,
-    p: np.ndarray,
+    mode: tuple[np.ndarray, bool, int, int, float, float],
+    p: tuple[np.ndarray, np.ndarray],
     out: np.ndarray,
     rates: np.ndarray,
 ) -> int:
-    """PathFollower.rates(q (7,), s, mode) outside a tangent window into rates (8,): qdot
-    (rad/s) and s-dot; out: the solve's results (``srsik._kernels.layout``).
+    """PathFollower.rates: qdot and s-dot into rates (8,), the solve's results into out;
+    FOLLOW_OK or PYTHON."""
+    rows, data, offsets, windows = path
+    turning, ends, segment, window, sigma, direction = mode
+    start, end = st[PATH_START], st[PATH_END]
+    if not abs(s) <= 1e100:
+        return PYTHON
+    s_eval = min(max(s, start), end)
+    clamp = _clamp(turning, st[PASS], s)
+    waiting = clamp == clamp  # a turning contact ahead: s waits at it
+    if waiting and s_eval >= clamp and window < 0:
+        s_eval = np.nextafter(clamp, -np.inf)  # the incoming tangent of the corner
+    if segment >= 0:
+        s_eval = s
+    rotation, position, tangent = np.empty((3, 3)), np.empty(3), np.empty(6)
+    composite = st[COMPOSITE] != 0.0
+    path_point(rows, data, offsets, composite, segment, s_eval, rotation, position, tangent)
+    pose, error = np.empty((4, 4)), np.empty(6)
+    flange_pose(q, p[0], st, pose)
+    pose_error(rotation, position, pose, error)
+    command = (st[SPEED], tangent, error)
+    if window < 0:
+        return _sc_rates(q, s, command, st, (ends, clamp, waiting), p[0], out, rates)
+    return _window_rates(
+        q,
+        s,
+        s_eval,
+        command,
+        (rotation, position, pose),
+        st,
+        (windows[window], sigma, direction, ends),
+        p[1],
+        out,
+        rates,
+    )
+
+
+@njit(cache=True)
+def follow_rates(
+    q: np.ndarray,
+    s: float,
+    path: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    st: np.ndarray,
+    mode: tuple[np.ndarray, bool, int, int, float, float],
+    p: tuple[np.ndarray, np.ndarray],
+    out: np.ndarray,
+    rates: np.ndarray,
+) -> int:
+    """PathFollower.rates(q (7,), s, mode) into rates (8,): qdot (rad/s) and s-dot; out: the
+    solve's results (``srsik._kernels.layout``).
 
     Args:
-        rows, data, offsets: the path (:func:`srsik._kernels.follow_layout.path_table`).
-        st: the follower's settings (``follow_layout``); turning: the turning contacts not yet
-            resolved, sorted; ends, segment: the mode's (segment -1: none).
-        p: the followed branch's solver parameters (``srsik._kernels.step_parameters``).
+        path: (rows, data, offsets) of :func:`srsik._kernels.follow_layout.path_table` and the
+            tangent windows' rows (``window_table``).
+        st: the follower's settings (``follow_layout``).
+        mode: (the turning contacts not yet resolved, sorted; ends; segment, -1 for none;
+            window, -1 for none; sigma; direction).
+        p: the solver parameters (``srsik._kernels.step_parameters``) of the followed
+            branch's SC rule and of the path-factor rule.
 
     Returns:
         FOLLOW_OK, or PYTHON where the Python follower must decide.
     """
-    return _rates(q, s, (rows, data, offsets), st, (turning, ends, segment), p, out, rates)
+    return _rates(q, s, path, st, mode, p, out, rates)
 
 
 @njit(cache=True)
@@ -432,21 +623,16 @@ def follow_rk4(
     x: np.ndarray,
     h: float,
     k1: np.ndarray,
-    rows: np.ndarray,
-    data: np.ndarray,
-    offsets: np.ndarray,
+    path: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     st: np.ndarray,
-    turning: np.ndarray,
-    ends: bool,
-    segment: int,
-    p: np.ndarray,
+    mode: tuple[np.ndarray, bool, int, int, float, float],
+    p: tuple[np.ndarray, np.ndarray],
     out: np.ndarray,
     x_next: np.ndarray,
 ) -> int:
     """srsik.motion.integrator.rk4_step of x = [q, s] (8,) over h (s) with k1 given, on the
     rates of :func:`follow_rates` (same arguments); the state at the step's end into x_next,
     the last stage's solve into out. FOLLOW_OK, or PYTHON if a stage returned it."""
-    path, mode = (rows, data, offsets), (turning, ends, segment)
     stage, k2, k3, k4 = np.empty(8), np.empty(8), np.empty(8), np.empty(8)
     half = 0.5 * h
     for i in range(8):

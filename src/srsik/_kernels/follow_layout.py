@@ -31,7 +31,15 @@ PATH_START, PATH_END, SPEED, GAIN, PASS_TOLERANCE, COMPOSITE = 0, 1, 2, 3, 4, 5
 HAS_TIP, TIP = 6, 7  # 9 entries, row-major SRSArm.tip_rotation
 HAS_TOOL, TOOL = 16, 17  # 16 entries, row-major SRSArm.tool_pose
 HAS_BASE, BASE = 33, 34  # 16 entries, row-major SRSArm.base_pose
-SETTINGS_SIZE = 50
+TOOL_INVERSE = 50  # 16 entries, row-major T_tool^-1
+SHOULDER = 66  # 3 entries: SRSArm.shoulder, world frame
+PRODUCT, OUTER_SQUARED, INNER_SQUARED = 69, 70, 71  # d3 d5, (d3 + d5)^2, (d3 - d5)^2
+THRESHOLD = 72  # the SC region's eps (PathFollower.threshold)
+SETTINGS_SIZE = 73
+
+# ------------------------------------------------------------------ a tangent window's row
+CONTACT, OUTER, BAND, NODE_COUNT, NODES, SLOPES, S4_SIGN = 0, 1, 2, 3, 4, 8, 12
+WINDOW_SIZE = 13
 
 # ------------------------------------------------------------------ status codes
 OK = 0
@@ -60,6 +68,22 @@ _ENTRIES: dict[str, tuple[tuple[str, int], ...]] = {
 _KINDS = {"straight": STRAIGHT, "arc": ARC, "spline": SPLINE}
 
 
+def window_table(forms: Sequence[Mapping[str, object]]) -> np.ndarray:
+    """The rows (W, WINDOW_SIZE) of tangent windows' factors (``TangentFactor.compiled_form()``,
+    at most four nodes each), read-only (one unused row when there are none)."""
+    rows = np.zeros((max(1, len(forms)), WINDOW_SIZE))
+    for row, form in zip(rows, forms, strict=False):
+        nodes = np.asarray(form["nodes"], dtype=float)
+        row[CONTACT], row[BAND] = float(form["contact"]), float(form["band"])  # type: ignore[arg-type]
+        row[OUTER] = 1.0 if form["outer"] else 0.0
+        row[NODE_COUNT] = nodes.size
+        row[NODES : NODES + nodes.size] = nodes
+        row[SLOPES : SLOPES + nodes.size] = np.asarray(form["slopes"], dtype=float)
+        row[S4_SIGN] = float(form["s4_sign"])  # type: ignore[arg-type]
+    rows.flags.writeable = False
+    return rows
+
+
 def path_table(
     forms: Sequence[Mapping[str, object]], offsets: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -75,7 +99,9 @@ def path_table(
         row[ROTATION : ROTATION + 9] = np.asarray(form["rotation"], dtype=float).ravel()
         if kind == "spline":
             knots = np.asarray(form["knots"], dtype=float)
-            pieces = [np.asarray(form[name], dtype=float).ravel() for name in ("positions", "turns")]
+            pieces = [
+                np.asarray(form[name], dtype=float).ravel() for name in ("positions", "turns")
+            ]
             row[HELD] = 1.0 if form["held"] else 0.0
             row[PIECES] = len(knots) - 1
             row[KNOTS], row[POSITIONS] = used, used + len(knots)

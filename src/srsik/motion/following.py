@@ -230,52 +230,47 @@ def _compiled_forms(path: FlangePath) -> tuple[list[dict[str, object]], np.ndarr
 
 
 class _CompiledRates:
-    """The follower's rates and RK4 step outside tangent windows, compiled
-    (:mod:`srsik._kernels.follow_kernels`): the twins of :meth:`PathFollower.rates` and of
-    :func:`srsik.motion.integrator.rk4_step` over it, for the shipped paths and a constant
-    speed. A call returns None where the Python path must take over (it reports or raises)."""
+    """The follower's rates and RK4 step, compiled (:mod:`srsik._kernels.follow_kernels`): the
+    twins of :meth:`PathFollower.rates` and of :func:`srsik.motion.integrator.rk4_step` over
+    it, for the shipped paths and a constant speed. A call returns None where the Python path
+    must take over (it reports or raises there)."""
 
-    def __init__(self, follower: PathFollower, speed: float, forms: tuple[list, np.ndarray]) -> None:
+    def __init__(
+        self, follower: PathFollower, speed: float, forms: tuple[list, np.ndarray]
+    ) -> None:
         arm, solver = follower.arm, follower.solver
         self.kernels = compiled.load_follow()
-        self.rows, self.data, self.offsets = follow_layout.path_table(*forms)
-        st = np.zeros(follow_layout.SETTINGS_SIZE)
-        st[follow_layout.PATH_START] = follower._path.s_start
-        st[follow_layout.PATH_END] = follower._path.s_end
-        st[follow_layout.SPEED], st[follow_layout.GAIN] = speed, follower.gain
-        st[follow_layout.PASS_TOLERANCE] = follower.pass_tolerance
-        st[follow_layout.COMPOSITE] = 1.0 if type(follower._path) is CompositePath else 0.0
-        for flag, index, matrix in (
-            (follow_layout.HAS_TIP, follow_layout.TIP, arm.tip_rotation),
-            (follow_layout.HAS_TOOL, follow_layout.TOOL, arm.tool_pose),
-            (follow_layout.HAS_BASE, follow_layout.BASE, arm.base_pose),
-        ):
-            if matrix is not None:
-                values = np.array(matrix, dtype=float).ravel()
-                st[flag], st[index : index + values.size] = 1.0, values
-        st.flags.writeable = False
-        self.settings = st
-        self.parameters = {
-            sign: compiled.step_parameters(
+        windows = [window.factor.compiled_form() for window in follower.windows]
+        self.windows = {id(window): k for k, window in enumerate(follower.windows)}
+        self.path = (*follow_layout.path_table(*forms), follow_layout.window_table(windows))
+        self.settings = _settings(follower, speed)
+
+        def parameters(rule: str, sign: int) -> np.ndarray:
+            return compiled.step_parameters(
                 arm,
-                rule="singularity_consistent",
+                rule=rule,
                 n=solver.n,
                 elbow_sign=sign,
                 regularization=solver.regularization,
                 limits=solver.limits,
             )
-            for sign in (1, -1)
+
+        path_factor = parameters("path_factor", 1)
+        self.parameters = {
+            sign: (parameters("singularity_consistent", sign), path_factor) for sign in (1, -1)
         }
         self.turning = np.array(follower.turning, dtype=float)
         self._unresolved: tuple[int, np.ndarray] = (0, self.turning)
 
-    def _mode(self, mode: FollowMode) -> tuple[np.ndarray, bool, int]:
-        """The mode's unresolved turning contacts, ``ends`` and segment (-1: none)."""
+    def _mode(self, mode: FollowMode) -> tuple[np.ndarray, bool, int, int, float, float]:
+        """The mode as the kernels read it (``follow_kernels.follow_rates``)."""
         if self.turning.size and self._unresolved[0] != len(mode.passed):
             left = [c for c in self.turning if c not in mode.passed]
             self._unresolved = (len(mode.passed), np.array(left, dtype=float))
         turning = self._unresolved[1] if self.turning.size else self.turning
-        return turning, mode.ends, -1 if mode.segment is None else mode.segment
+        segment = -1 if mode.segment is None else mode.segment
+        window = -1 if mode.window is None else self.windows[id(mode.window)]
+        return turning, mode.ends, segment, window, float(mode.sigma), float(mode.direction)
 
     def rates(
         self, q: np.ndarray, s: float, mode: FollowMode
@@ -285,11 +280,9 @@ class _CompiledRates:
         status = self.kernels.follow_rates(
             q,
             s,
-            self.rows,
-            self.data,
-            self.offsets,
+            self.path,
             self.settings,
-            *self._mode(mode),
+            self._mode(mode),
             self.parameters[mode.branch],
             results,
             rates,
@@ -305,16 +298,45 @@ class _CompiledRates:
             x,
             h,
             k1,
-            self.rows,
-            self.data,
-            self.offsets,
+            self.path,
             self.settings,
-            *self._mode(mode),
+            self._mode(mode),
             self.parameters[mode.branch],
             results,
             x_next,
         )
         return None if status else (x_next, results)
+
+
+def _settings(follower: PathFollower, speed: float) -> np.ndarray:
+    """The follower's settings array (``srsik._kernels.follow_layout``)."""
+    arm, path = follower.arm, follower._path
+    st = np.zeros(follow_layout.SETTINGS_SIZE)
+    st[follow_layout.PATH_START], st[follow_layout.PATH_END] = path.s_start, path.s_end
+    st[follow_layout.SPEED], st[follow_layout.GAIN] = speed, follower.gain
+    st[follow_layout.PASS_TOLERANCE] = follower.pass_tolerance
+    st[follow_layout.COMPOSITE] = 1.0 if type(path) is CompositePath else 0.0
+    tool = None if arm.tool_pose is None else np.array(arm.tool_pose, dtype=float)
+    for flag, index, matrix in (
+        (follow_layout.HAS_TIP, follow_layout.TIP, arm.tip_rotation),
+        (follow_layout.HAS_TOOL, follow_layout.TOOL, tool),
+        (follow_layout.HAS_BASE, follow_layout.BASE, arm.base_pose),
+    ):
+        if matrix is not None:
+            values = np.array(matrix, dtype=float).ravel()
+            st[flag], st[index : index + values.size] = 1.0, values
+    if tool is not None:
+        inverse = np.eye(4)
+        inverse[:3, :3] = tool[:3, :3].T
+        inverse[:3, 3] = -tool[:3, :3].T @ tool[:3, 3]
+        st[follow_layout.TOOL_INVERSE : follow_layout.TOOL_INVERSE + 16] = inverse.ravel()
+    st[follow_layout.SHOULDER : follow_layout.SHOULDER + 3] = arm.shoulder
+    st[follow_layout.PRODUCT] = arm.d_se * arm.d_ew
+    st[follow_layout.OUTER_SQUARED] = arm.outer_reach**2
+    st[follow_layout.INNER_SQUARED] = arm.inner_reach**2
+    st[follow_layout.THRESHOLD] = follower.threshold
+    st.flags.writeable = False
+    return st
 
 
 class PathFollower:
@@ -389,6 +411,8 @@ class PathFollower:
         the speed a number and the path made of the shipped segments (else None)."""
         forms = _compiled_forms(self._path)
         if self.solver.backend != "compiled" or callable(speed) or forms is None:
+            return None
+        if any(len(window.factor.compiled_form()["nodes"]) > 4 for window in self.windows):  # type: ignore[arg-type]
             return None
         return _CompiledRates(self, float(speed), forms)  # type: ignore[arg-type]
 
@@ -526,13 +550,20 @@ class PathFollower:
     ) -> tuple[np.ndarray, np.ndarray] | None:
         """The compiled rates (d[q, s]/dt (8,), the solve's results) outside a window, or None
         where the Python path computes them."""
-        if self._compiled is None or mode.window is not None or not _is_vector(q):
+        if self._compiled is None or not _is_vector(q):
             return None
         found = self._compiled.rates(q, s, mode)
         if found is not None:
-            self._unseen[mode.branch] = found[1]
-            self._solved = CompiledSolution(found[1], self._sc[mode.branch])
+            self._solved = self._compiled_solution(found[1], mode)
         return found
+
+    def _compiled_solution(self, results: np.ndarray, mode: FollowMode) -> CompiledSolution:
+        """The Solution of a compiled solve in ``mode`` (an SC one is kept for its solver to
+        see, :meth:`_show`)."""
+        if mode.window is not None:
+            return CompiledSolution(results, self._path_factor)
+        self._unseen[mode.branch] = results
+        return CompiledSolution(results, self._sc[mode.branch])
 
     def _sc_rates(
         self,
@@ -623,11 +654,10 @@ class PathFollower:
     def _rk4(self, x: np.ndarray, h: float, k1: np.ndarray, mode: FollowMode) -> np.ndarray:
         """:func:`srsik.motion.integrator.rk4_step` of x = [q, s] over h, compiled where the
         rates are (:class:`_CompiledRates`)."""
-        if self._compiled is not None and mode.window is None:
+        if self._compiled is not None:
             found = self._compiled.rk4(x, h, k1, mode)
             if found is not None:
-                self._unseen[mode.branch] = found[1]
-                self._solved = CompiledSolution(found[1], self._sc[mode.branch])
+                self._solved = self._compiled_solution(found[1], mode)
                 return found[0]
         return rk4_step(lambda t, y: self._derivative(y, mode), 0.0, x, h, k1)
 

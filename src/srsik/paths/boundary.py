@@ -495,6 +495,19 @@ class TangentFactor:
             / (r * self._half_cosine(points))
         )
 
+    def compiled_form(self) -> dict[str, object]:
+        """What :meth:`radial_velocity_over_s4_at` reads besides the arm, by name (the compiled
+        follower's copy): the contact's s, whether it is on the outer boundary, the band, the
+        band's interpolation nodes and slopes (4,), the sign of S4."""
+        return {
+            "contact": self.contact.s,
+            "outer": self.contact.boundary == "outer",
+            "band": self.band,
+            "nodes": self._edge_nodes,
+            "slopes": self._edge_slopes,
+            "s4_sign": self.s4_sign,
+        }
+
     def radial_velocity_over_s4_at(
         self, s: float, point: np.ndarray, velocity: np.ndarray, s_rate: float
     ) -> float:
