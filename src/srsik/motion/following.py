@@ -526,7 +526,10 @@ class PathFollower:
         """(qdot (7,) rad/s, s-dot, applied scale) at joint angles q and path parameter s."""
         found = self._compiled_rates(q, s, mode)
         if found is not None:
-            return found[0][:7], float(found[0][7]), float(found[1][results_layout.SCALE])
+            scale = float(found[1][results_layout.SCALE])  # the solution's
+            if mode.window is not None:
+                scale = mode.direction * scale
+            return found[0][:7], float(found[0][7]), scale
         path = self._path
         s_eval = min(max(s, path.s_start), path.s_end)
         clamp = self._clamp(mode, s)
