@@ -21,3 +21,11 @@ def test_bench_ik_prints_its_table(capsys):
     table = capsys.readouterr().out
     assert "baseline: 73-sample arm-angle scan" in table
     assert "ik_batch, per pose" in table and "M poses/s" in table
+
+
+def test_bench_follow_prints_its_table(capsys):
+    arguments = ["--states", "3", "--repeats", "1", "--duration", "0.01"]
+    assert load("bench_follow").main(arguments) == 0
+    table = capsys.readouterr().out
+    assert "load average (1, 5, 15 min) before" in table and "after" in table
+    assert table.count("one RK4 step") >= 7 and table.count("whole run, per sample") == 4
