@@ -66,6 +66,8 @@ def _assert_same_runs(a: srsik.FollowRun, b: srsik.FollowRun, bound: float = 1e-
     assert a.time.shape == b.time.shape
     for name in ("q", "qdot", "s", "s_rate", "scale", "elbow_index"):
         assert np.abs(getattr(a, name) - getattr(b, name)).max() <= bound, name
+    for name in ("position_error", "orientation_error"):  # through FK and the path's pose
+        assert np.abs(getattr(a, name) - getattr(b, name)).max() <= bound, name
     assert np.array_equal(a.path_factor, b.path_factor)
     assert [(e.kind, e.branch) for e in a.events] == [(e.kind, e.branch) for e in b.events]
     assert np.allclose([e.time for e in a.events], [e.time for e in b.events], atol=1e-12)

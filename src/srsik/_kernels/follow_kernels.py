@@ -653,6 +653,28 @@ def follow_rk4(
     return FOLLOW_OK
 
 
+@njit(cache=True)
+def pose_errors(
+    qs: np.ndarray,
+    ss: np.ndarray,
+    path: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    st: np.ndarray,
+    p: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """PathFollower's pose errors of samples: pose_error(path.pose(s), fk(q)) (6,) per row of
+    qs (N, 7) and ss (N,) into out (N, 6), s clamped to the path."""
+    rows, data, offsets, _ = path
+    rotation, position, tangent = np.empty((3, 3)), np.empty(3), np.empty(6)
+    pose = np.empty((4, 4))
+    composite = st[COMPOSITE] != 0.0
+    for k in range(qs.shape[0]):
+        s = min(max(ss[k], st[PATH_START]), st[PATH_END])
+        path_point(rows, data, offsets, composite, -1, s, rotation, position, tangent)
+        flange_pose(qs[k], p, st, pose)
+        pose_error(rotation, position, pose, out[k])
+
+
 def _stamp_caches() -> None:
     """Stamp the on-disk caches of this module's kernels with kernels.py as well as this file
     (numba checks only the caller's file): an edit of the solve recompiles the follower's

@@ -289,6 +289,12 @@ class _CompiledRates:
         )
         return None if status else (rates, results)
 
+    def pose_errors(self, qs: np.ndarray, ss: np.ndarray) -> np.ndarray:
+        """:func:`pose_error` of the path's pose at each s against the flange at each q, (N, 6)."""
+        errors = np.empty((len(qs), 6))
+        self.kernels.pose_errors(qs, ss, self.path, self.settings, self.parameters[1][0], errors)
+        return errors
+
     def rk4(
         self, x: np.ndarray, h: float, k1: np.ndarray, mode: FollowMode
     ) -> tuple[np.ndarray, np.ndarray] | None:
@@ -672,6 +678,8 @@ class PathFollower:
         clamp = self._clamp(mode, s)
         if clamp is not None:
             high = min(high, clamp)
+        if not self._corner_set:
+            return low, high
         if s_rate > 0.0:
             ahead = self._corners[self._corners > s]
             if ahead.size:
@@ -919,13 +927,16 @@ class PathFollower:
         """The FollowRun of the recorded samples, with the pose errors along the path."""
         rows, path = record.rows, self._path
         qs, ss = np.array(rows["q"]), np.array(rows["s"])
-        poses = self.arm.fk_batch(qs)
-        errors = np.array(
-            [
-                pose_error(path.pose(min(max(x, path.s_start), path.s_end)), pose)
-                for pose, x in zip(poses, ss, strict=True)
-            ]
-        )
+        if self._compiled is not None:
+            errors = self._compiled.pose_errors(qs, ss)
+        else:
+            poses = self.arm.fk_batch(qs)
+            errors = np.array(
+                [
+                    pose_error(path.pose(min(max(x, path.s_start), path.s_end)), pose)
+                    for pose, x in zip(poses, ss, strict=True)
+                ]
+            )
         held = [e.time for e in events if e.kind == "hold"]
         return FollowRun(
             time=np.array(rows["time"]),
