@@ -13,7 +13,9 @@ path-factor rule with :func:`radial_velocity_over_s4` of
 :func:`follow_rk4` of ``srsik.motion.integrator.rk4_step`` over those rates (the same
 stages in the same order). Where the Python path would report or raise (a solve whose status
 is not OK, the arm on the other side of the boundary from the followed branch, a non-finite s)
-they return ``PYTHON`` and the follower takes that step in Python.
+they return ``PYTHON`` and the follower takes that step in Python; where the arm is on the
+other side of the boundary from the followed branch (a reflected motion) the command is
+computed here and the solver solves it (``SOLVER``), so that its reversal report sees it.
 
 The solve is :func:`srsik._kernels.kernels.solve_step` itself. numba caches machine code
 against the caller's source file only, so the cache of this module is stamped with
@@ -66,11 +68,14 @@ from srsik._kernels.follow_layout import (
     ROTATE,
     ROTATION,
     S4_SIGN,
+    S_SPEED,
     S_START,
+    S_WAITS,
     SHOULDER,
     SKEW,
     SKEW2,
     SLOPES,
+    SOLVER,
     SPEED,
     STRAIGHT,
     TANGENT,
@@ -516,8 +521,9 @@ def _sc_rates(
     rates: np.ndarray,
 ) -> int:
     """PathFollower._sc_rates: the path's tangent at the nominal speed plus the feedback of the
-    pose error, s-dot = b times the speed; PYTHON where the arm is on the other side of the
-    boundary from the followed branch (the solver's reversal report) or the solve fails."""
+    pose error, s-dot = b times the speed; SOLVER where the arm is on the other side of the
+    boundary from the followed branch (the solver's reversal report decides), PYTHON where the
+    solve fails."""
     speed, tangent, error = command
     ends, clamp, waiting = corner
     start, end = st[PATH_START], st[PATH_END]
@@ -530,10 +536,14 @@ def _sc_rates(
     twist = np.empty(6)
     for i in range(6):
         twist[i] = speed * tangent[i] + gain * error[i]
-    if solve_step(q, twist, 0.0, 0.0, p, out) != OK or out[S4] * p[ELBOW_SIGN] < 0.0:
+    if solve_step(q, twist, 0.0, 0.0, p, out) != OK:
         return PYTHON
+    waits = ends and waiting and s >= clamp
+    if out[S4] * p[ELBOW_SIGN] < 0.0:  # the solver's reversal report decides
+        rates[S_SPEED], rates[S_WAITS] = speed, 1.0 if waits else 0.0
+        return SOLVER
     s_rate = out[SCALE] * speed
-    if ends and waiting and s >= clamp and s_rate > 0.0:
+    if waits and s_rate > 0.0:
         s_rate = 0.0  # at the corner: wait there until the elbow has crossed
     for i in range(7):
         rates[i] = out[QDOT + i]
@@ -613,7 +623,8 @@ def follow_rates(
             branch's SC rule and of the path-factor rule.
 
     Returns:
-        FOLLOW_OK, or PYTHON where the Python follower must decide.
+        FOLLOW_OK; SOLVER where the followed branch's solver must solve the command itself
+        (``follow_layout.SOLVER``); PYTHON where the Python follower must decide.
     """
     return _rates(q, s, path, st, mode, p, out, rates)
 
@@ -632,7 +643,8 @@ def follow_rk4(
 ) -> int:
     """srsik.motion.integrator.rk4_step of x = [q, s] (8,) over h (s) with k1 given, on the
     rates of :func:`follow_rates` (same arguments); the state at the step's end into x_next,
-    the last stage's solve into out. FOLLOW_OK, or PYTHON if a stage returned it."""
+    the last stage's solve into out. FOLLOW_OK, or PYTHON if a stage did not return FOLLOW_OK
+    (the follower then takes the step stage by stage)."""
     stage, k2, k3, k4 = np.empty(8), np.empty(8), np.empty(8), np.empty(8)
     half = 0.5 * h
     for i in range(8):

@@ -44,6 +44,12 @@ WINDOW_SIZE = 13
 # ------------------------------------------------------------------ status codes
 OK = 0
 PYTHON = 1  # the step must be taken by the Python follower (it reports or raises there)
+# The arm is on the other side of the boundary from the followed branch: the solver itself
+# solves the command (its reversal report reads every such solve). The results hold the
+# command (COMMAND) and q (Q_COPY); the rates hold the speed at S_SPEED and whether s waits at
+# a corner at S_WAITS (1.0 / 0.0).
+SOLVER = 2
+S_SPEED, S_WAITS = 7, 0
 
 _ENTRIES: dict[str, tuple[tuple[str, int], ...]] = {
     "straight": (

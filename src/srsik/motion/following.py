@@ -274,10 +274,12 @@ class _CompiledRates:
 
     def rates(
         self, q: np.ndarray, s: float, mode: FollowMode
-    ) -> tuple[np.ndarray, np.ndarray] | None:
-        """(d[q, s]/dt (8,), the solve's results) at q and s, or None (the Python path)."""
+    ) -> tuple[int, np.ndarray, np.ndarray] | None:
+        """(status, d[q, s]/dt (8,), the solve's results) at q and s, or None (the Python
+        path); status SOLVER: the rates are for the solver to finish
+        (``follow_layout.SOLVER``)."""
         results, rates = np.empty(results_layout.OUTPUT_SIZE), np.empty(8)
-        status = self.kernels.follow_rates(
+        status: int = self.kernels.follow_rates(
             q,
             s,
             self.path,
@@ -287,7 +289,7 @@ class _CompiledRates:
             results,
             rates,
         )
-        return None if status else (rates, results)
+        return None if status == follow_layout.PYTHON else (status, rates, results)
 
     def pose_errors(self, qs: np.ndarray, ss: np.ndarray) -> np.ndarray:
         """:func:`pose_error` of the path's pose at each s against the flange at each q, (N, 6)."""
@@ -532,10 +534,7 @@ class PathFollower:
         """(qdot (7,) rad/s, s-dot, applied scale) at joint angles q and path parameter s."""
         found = self._compiled_rates(q, s, mode)
         if found is not None:
-            scale = float(found[1][results_layout.SCALE])  # the solution's
-            if mode.window is not None:
-                scale = mode.direction * scale
-            return found[0][:7], float(found[0][7]), scale
+            return found[0][:7], float(found[0][7]), found[1]
         path = self._path
         s_eval = min(max(s, path.s_start), path.s_end)
         clamp = self._clamp(mode, s)
@@ -556,15 +555,35 @@ class PathFollower:
 
     def _compiled_rates(
         self, q: np.ndarray, s: float, mode: FollowMode
-    ) -> tuple[np.ndarray, np.ndarray] | None:
-        """The compiled rates (d[q, s]/dt (8,), the solve's results) outside a window, or None
-        where the Python path computes them."""
+    ) -> tuple[np.ndarray, float] | None:
+        """The compiled rates (d[q, s]/dt (8,), the applied scale), or None where the Python
+        path computes them."""
         if self._compiled is None or not _is_vector(q):
             return None
         found = self._compiled.rates(q, s, mode)
-        if found is not None:
-            self._solved = self._compiled_solution(found[1], mode)
-        return found
+        if found is None:
+            return None
+        status, rates, results = found
+        if status == follow_layout.SOLVER:
+            return self._solved_by_the_solver(q, mode, rates, results)
+        self._solved = self._compiled_solution(results, mode)
+        scale = float(results[results_layout.SCALE])
+        return rates, scale if mode.window is None else mode.direction * scale
+
+    def _solved_by_the_solver(
+        self, q: np.ndarray, mode: FollowMode, rates: np.ndarray, results: np.ndarray
+    ) -> tuple[np.ndarray, float]:
+        """The rates where the arm is on the other side of the boundary from the followed
+        branch: the kernel's command, solved by the branch's solver (its reversal report reads
+        the solve), then s-dot as :meth:`_sc_rates` sets it."""
+        self._show(mode.branch)
+        twist = results[results_layout.COMMAND : results_layout.COMMAND + 6].copy()
+        solution = self._sc[mode.branch].solve(q, twist)
+        self._solved = solution
+        s_rate = solution.scale * float(rates[follow_layout.S_SPEED])
+        if rates[follow_layout.S_WAITS] and s_rate > 0.0:
+            s_rate = 0.0  # at the corner: wait there until the elbow has crossed
+        return np.append(solution.qdot, s_rate), solution.scale
 
     def _compiled_solution(self, results: np.ndarray, mode: FollowMode) -> CompiledSolution:
         """The Solution of a compiled solve in ``mode`` (an SC one is kept for its solver to
