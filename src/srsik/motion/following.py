@@ -29,6 +29,14 @@ find_boundary_contacts`):
 
 The modes and the policies are :mod:`srsik.motion.modes`; the steps, and their splits at the
 events inside them, are :mod:`srsik.motion.integrator`'s.
+
+With the solver's compiled backend, a constant speed and a path of the shipped segments
+(:class:`StraightPath`, :class:`ArcPath`, :class:`SplinePath`, a :class:`CompositePath` of
+them), :meth:`PathFollower.rates` and the RK4 step run compiled
+(:mod:`srsik._kernels.follow_kernels`, ~10 us per step of four stages instead of 30-60 us per
+stage): the twins of this module's rates and of :func:`srsik.motion.integrator.rk4_step`, the
+same results to ~1e-13. The events, the splits and the mode changes stay here; a solve that
+reports or raises (and any other path or speed profile) takes the Python path.
 """
 
 from __future__ import annotations
