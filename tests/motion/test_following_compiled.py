@@ -8,9 +8,10 @@ base pose, a tip rotation and a tool, and with the joint limits switching inside
 
 from __future__ import annotations
 
+import hashlib
 import math
-import os
 from contextlib import contextmanager
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -296,16 +297,27 @@ def test_other_paths_speed_profiles_and_the_numpy_backend_keep_the_python_path()
     _assert_same_runs(*runs, bound=1e-12)
 
 
+def _stamps(module) -> dict[str, object]:
+    """The on-disk cache stamps of the numba functions defined in ``module``."""
+    found = {}
+    for name, dispatcher in vars(module).items():
+        if getattr(getattr(dispatcher, "py_func", None), "__module__", None) != module.__name__:
+            continue
+        cache = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+        if cache is not None:
+            found[name] = cache._source_stamp
+    return found
+
+
 def test_the_follower_kernels_caches_are_stamped_with_the_solve():
     """numba checks a cache against its own file only: the follower's kernels, which call
-    kernels.solve_step, are stamped with kernels.py too, so an edit of it recompiles them."""
+    kernels.solve_step, are stamped with kernels.py too, so an edit of it recompiles them;
+    kernels.py's functions keep their own stamp (the solvers' caches stay valid)."""
     kernels = load_follow()
     files = (kernels.__file__, kernels.kernels.__file__)
-    stamps = [os.stat(name) for name in files]
-    expected = (max(s.st_mtime for s in stamps), sum(s.st_size for s in stamps))
-    stamped = [
-        cache._source_stamp
-        for dispatcher in vars(kernels).values()
-        if (cache := getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)) is not None
-    ]
-    assert len(stamped) >= 10 and set(stamped) == {expected}
+    both = b"".join(Path(name).read_bytes() for name in files)
+    own = _stamps(kernels)
+    assert {"follow_rates", "follow_rk4", "pose_errors", "path_point"} <= set(own)
+    assert set(own.values()) == {hashlib.sha256(both).digest()}
+    solve = hashlib.sha256(Path(kernels.kernels.__file__).read_bytes()).digest()
+    assert set(_stamps(kernels.kernels).values()) == {solve}

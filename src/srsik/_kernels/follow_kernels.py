@@ -26,8 +26,8 @@ Importing this module imports numba; ``srsik._kernels.load_follow`` does so on f
 
 from __future__ import annotations
 
+import hashlib
 import math
-import os
 
 import numpy as np
 from numba import njit
@@ -687,14 +687,23 @@ def pose_errors(
         pose_error(rotation, position, pose, out[k])
 
 
+def source_stamp() -> bytes:
+    """SHA-256 of this file and kernels.py together: the stamp of this module's caches."""
+    digest = hashlib.sha256()
+    for name in (__file__, kernels.__file__):
+        with open(name, "rb") as source:
+            digest.update(source.read())
+    return digest.digest()
+
+
 def _stamp_caches() -> None:
     """Stamp the on-disk caches of this module's kernels with kernels.py as well as this file
     (numba checks only the caller's file): an edit of the solve recompiles the follower's
     kernels. Where numba keeps its stamp elsewhere (another version) nothing is changed."""
-    files = (__file__, kernels.__file__)
-    stamps = [os.stat(name) for name in files]
-    stamp = (max(s.st_mtime for s in stamps), sum(s.st_size for s in stamps))
+    stamp = source_stamp()
     for dispatcher in list(globals().values()):
+        if getattr(getattr(dispatcher, "py_func", None), "__module__", None) != __name__:
+            continue  # kernels.py's own functions keep their own stamp
         cache = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
         if cache is not None and hasattr(cache, "_source_stamp"):
             cache._source_stamp = stamp
