@@ -321,3 +321,17 @@ def test_the_follower_kernels_caches_are_stamped_with_the_solve():
     assert set(own.values()) == {hashlib.sha256(both).digest()}
     solve = hashlib.sha256(Path(kernels.kernels.__file__).read_bytes()).digest()
     assert set(_stamps(kernels.kernels).values()) == {solve}
+
+
+def test_a_gain_changed_between_runs_is_read_by_both_paths():
+    case = {c.key: c for c in following_cases.report_cases()}["corner_pass"]
+    follower = case.follower()
+    follower.run(case.q0, 0.05, case.dt, progress=False)
+    follower.gain = 3.0
+    q0 = case.q0 + 1e-3  # a small start error, which the gain removes
+    compiled = follower.run(q0, 0.3, case.dt, progress=False)
+    with python_path(follower):
+        reference = follower.run(q0, 0.3, case.dt, progress=False)
+    _assert_same_runs(compiled, reference)
+    ratio = compiled.position_error[50] / compiled.position_error[0]
+    assert ratio == pytest.approx(math.exp(-3.0 * 50 * case.dt), rel=1e-3)

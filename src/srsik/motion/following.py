@@ -115,8 +115,15 @@ def _s4(arm: SRSArm, q: np.ndarray) -> float:
 
 
 def _is_vector(q: object) -> bool:
-    """Whether q is a float64 array (7,) (what the compiled rates take as it is)."""
-    return isinstance(q, np.ndarray) and q.dtype == np.float64 and q.shape == (7,)
+    """Whether q is a writable, contiguous float64 array (7,): what the compiled rates are
+    compiled for (another layout would compile them again)."""
+    return (
+        isinstance(q, np.ndarray)
+        and q.dtype == np.float64
+        and q.shape == (7,)
+        and q.flags.c_contiguous
+        and q.flags.writeable
+    )
 
 
 def _with_s(x: np.ndarray, s: float) -> np.ndarray:
@@ -268,14 +275,20 @@ class _CompiledRates:
             sign: (parameters("singularity_consistent", sign), path_factor) for sign in (1, -1)
         }
         self.turning = np.array(follower.turning, dtype=float)
-        self._unresolved: tuple[int, np.ndarray] = (0, self.turning)
+        self._unresolved: tuple[frozenset[float], np.ndarray] = (frozenset(), self.turning)
+
+    def refresh(self, follower: PathFollower) -> None:
+        """Read the follower's gain and pass tolerance again (at the start of a run)."""
+        self.settings = _settings(follower, float(self.settings[follow_layout.SPEED]))
 
     def _mode(self, mode: FollowMode) -> tuple[np.ndarray, bool, int, int, float, float]:
         """The mode as the kernels read it (``follow_kernels.follow_rates``)."""
-        if self.turning.size and self._unresolved[0] != len(mode.passed):
-            left = [c for c in self.turning if c not in mode.passed]
-            self._unresolved = (len(mode.passed), np.array(left, dtype=float))
-        turning = self._unresolved[1] if self.turning.size else self.turning
+        turning = self.turning
+        if turning.size:
+            if self._unresolved[0] != mode.passed:
+                left = [c for c in self.turning if c not in mode.passed]
+                self._unresolved = (frozenset(mode.passed), np.array(left, dtype=float))
+            turning = self._unresolved[1]
         segment = -1 if mode.segment is None else mode.segment
         window = -1 if mode.window is None else self.windows[id(mode.window)]
         return turning, mode.ends, segment, window, float(mode.sigma), float(mode.direction)
@@ -901,6 +914,8 @@ class PathFollower:
         s4 = _s4(self.arm, q)
         tie = (self.solver.elbow_sign or 1) * self.arm.joint_signs[3]  # model sign at S4 = 0
         self._unseen.clear()
+        if self._compiled is not None:
+            self._compiled.refresh(self)
         for solver in self._sc.values():
             solver.start()
         return FollowMode(branch=tie if s4 == 0.0 else (1 if s4 > 0.0 else -1))
