@@ -879,8 +879,16 @@ class PathFollower:
         progress bar (tqdm, on stderr) for runs longer than about a second.
 
         ``start_tolerance`` (m, rad): how far the flange at q0 may be from the path's pose at
-        s0; the feedback closes a larger gap at the joints' rate limits, which on a robot is
-        a lunge, so it is refused (None: no check)."""
+        s0, in position and in orientation (default :data:`START_TOLERANCE`, 5 cm and
+        0.2 rad); the feedback closes a larger gap at the joints' rate limits, which on a
+        robot is a lunge, so it is refused rather than warned about (None: no check, for a
+        start that is meant to be off the path).
+
+        Raises:
+            InvalidParameterError: q0 farther from the path's pose at s0 than
+                ``start_tolerance`` (the message gives both distances), a bad
+                ``start_tolerance``, duration, dt or s0.
+            InvalidInputError: a bad q0."""
         q = as_vector(q0, "q0", (7,)).copy()
         duration = check_real(duration, "duration", minimum=0.0)
         dt = check_real(dt, "dt", minimum=0.0, maximum=max(duration, 1e-300))
