@@ -197,8 +197,7 @@ def test_each_stage_and_step_is_the_python_one(name):
             assert np.abs(compiled_step - step).max() <= 1e-13
             compared += 1
     assert compared >= 10
-    if follower.windows:
-        assert any(m.window is not None for m in _modes(follower, 1))
+    assert len(follower.windows) == (0 if "corner" in name else 1)  # the window rule is read
 
 
 def _configuration(arm: srsik.SRSArm, pose: np.ndarray, rng: np.random.Generator):

@@ -235,17 +235,21 @@ def _spline_point(
     piece = _piece(knots, s)
     x = s - knots[piece]
     _cubic(data, int(row[POSITIONS]), pieces, piece, x, position, tangent[:3])
-    start = np.empty((3, 3))
-    for i in range(9):
-        start[i // 3, i % 3] = row[ROTATION + i]
     if row[HELD] != 0.0:
-        rotation[:, :] = start
+        for i in range(9):
+            rotation[i // 3, i % 3] = row[ROTATION + i]
         tangent[3:] = 0.0
         return
     phi, phi_rate, turn = np.empty(3), np.empty(3), np.empty((3, 3))
     _cubic(data, int(row[TURNS]), pieces, piece, x, phi, phi_rate)
     exp_so3(phi, turn)
-    _matmul3(turn, start, rotation)
+    for i in range(3):  # turn @ the first rotation
+        for j in range(3):
+            rotation[i, j] = (
+                turn[i, 0] * row[ROTATION + j]
+                + turn[i, 1] * row[ROTATION + 3 + j]
+                + turn[i, 2] * row[ROTATION + 6 + j]
+            )
     left_jacobian_so3(phi, phi_rate, tangent[3:])
 
 
@@ -382,25 +386,33 @@ def _clamp(turning: np.ndarray, tolerance: float, s: float) -> float:
 
 
 @njit(cache=True)
-def _wrist(pose: np.ndarray, st: np.ndarray, d_wf: float, out: np.ndarray) -> None:
-    """SRSArm.wrist_center_from_tcp of a TCP pose (4, 4) into out (3,): the flange pose
-    T_tcp T_tool^-1, then d_wf back along the last joint axis (the tip rotation undone)."""
-    flange = np.empty((4, 4))
-    flange[:, :] = pose
-    if st[HAS_TOOL] != 0.0:
-        for i in range(4):
-            for j in range(4):
-                total = 0.0
-                for m in range(4):
-                    total += pose[i, m] * st[TOOL_INVERSE + 4 * m + j]
-                flange[i, j] = total
+def _wrist(
+    rotation: np.ndarray, position: np.ndarray, st: np.ndarray, d_wf: float, out: np.ndarray
+) -> None:
+    """SRSArm.wrist_center_from_tcp of a TCP pose (rotation (3, 3), position (3,)) into out
+    (3,): the flange pose T_tcp T_tool^-1, then d_wf back along the last joint axis (the tip
+    rotation undone)."""
+    tool = st[HAS_TOOL] != 0.0
+    tip = st[HAS_TIP] != 0.0
     for i in range(3):
-        axis = flange[i, 2]
-        if st[HAS_TIP] != 0.0:  # (R_f tip^T)[:, 2]
-            axis = (
-                flange[i, 0] * st[TIP + 6] + flange[i, 1] * st[TIP + 7] + flange[i, 2] * st[TIP + 8]
+        r0, r1, r2 = rotation[i, 0], rotation[i, 1], rotation[i, 2]
+        point = position[i]
+        if tool:  # row i of R T_inv[:3, :3] and of R T_inv[:3, 3] + p
+            t = TOOL_INVERSE
+            point = r0 * st[t + 3] + r1 * st[t + 7] + r2 * st[t + 11] + point
+            r0, r1, r2 = (
+                rotation[i, 0] * st[t] + rotation[i, 1] * st[t + 4] + rotation[i, 2] * st[t + 8],
+                rotation[i, 0] * st[t + 1]
+                + rotation[i, 1] * st[t + 5]
+                + rotation[i, 2] * st[t + 9],
+                rotation[i, 0] * st[t + 2]
+                + rotation[i, 1] * st[t + 6]
+                + rotation[i, 2] * st[t + 10],
             )
-        out[i] = flange[i, 3] - d_wf * axis
+        axis = (
+            r0 * st[TIP + 6] + r1 * st[TIP + 7] + r2 * st[TIP + 8] if tip else r2
+        )  # (R tip^T)[:, 2]
+        out[i] = point - d_wf * axis
 
 
 @njit(cache=True)
@@ -467,11 +479,9 @@ def _window_rates(
     if ends and ((s <= st[PATH_START] and direction < 0) or (s >= st[PATH_END] and direction > 0)):
         speed = 0.0
     s_rate = direction * speed
-    target, wrist = np.empty((4, 4)), np.empty(3)
-    target[:3, :3], target[:3, 3] = rotation, position
-    target[3, :3], target[3, 3] = 0.0, 1.0
+    wrist = np.empty(3)
     d_wf = p[D_WF]
-    _wrist(target, st, d_wf, wrist)
+    _wrist(rotation, position, st, d_wf, wrist)
     lever, velocity = np.empty(3), np.empty(3)
     for i in range(3):
         lever[i] = position[i] - wrist[i]
@@ -481,7 +491,7 @@ def _window_rates(
     for i in range(6):
         feedback[i] = st[GAIN] * error[i]
     # PathFollower._radial_feedback_over_s4
-    _wrist(pose, st, d_wf, wrist)
+    _wrist(pose[:3, :3], pose[:3, 3], st, d_wf, wrist)
     for i in range(3):
         lever[i] = pose[i, 3] - wrist[i]
     _minus_cross(feedback[:3], feedback[3:], lever, velocity)
