@@ -31,7 +31,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("viewer", ("srsik.viewer",)),
     ("package", ("srsik", "srsik._compat")),
     ("reproduce", ("srsik.reproduce",)),
-    ("application", ("srsik.bench", "srsik.cli", "srsik.__main__")),
+    ("application", ("srsik.bench", "srsik.cli", "srsik.view_cli", "srsik.__main__")),
 )
 #: The library: what ``import srsik`` may load.
 LIBRARY = ("base", "model", "method", "kernels", "solvers", "paths", "motion", "ik", "package")

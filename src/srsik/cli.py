@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+from srsik import view_cli
 from srsik._validation import check_integer
 from srsik.bench import PEER_NAMES  # numpy and srsik only: the peers load when a bench runs
 from srsik.exceptions import SrsikError
@@ -100,6 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(default: 0 3; none: skip the table)",
     )
     bench.set_defaults(func=_cmd_bench)
+    view_cli.register(sub)  # `srsik view`: srsik.view_cli, which loads srsik.viewer on use
     return parser
 
 

@@ -1,0 +1,75 @@
+"""``srsik view``: open a recorded run (``RUN.npz``) live in the browser viewer, export it as
+one self-contained HTML file, or drive a model arm with the mouse.
+
+``srsik view RUN.npz`` serves the run on http://127.0.0.1:8080 (``--port``); ``--export
+FILE.html`` writes the file and exits; ``--drive`` adds the TCP gizmo and the arm-angle slider
+(without a run file: the ``--arm`` preset at a bent start). ``--host`` serves another
+interface, with a warning. The viewer only draws: nothing is sent to a robot.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+#: Presets ``--arm`` accepts (classmethods of SRSArm).
+PRESETS = ("kuka_iiwa14", "kuka_iiwa7", "kuka_med7", "kuka_med14", "kuka_lwr4", "paper")
+
+
+def register(sub: Any) -> None:
+    """Add the ``view`` subcommand to the subparsers ``sub`` of the ``srsik`` parser."""
+    view = sub.add_parser(
+        "view", help="open a run (RUN.npz) in the browser viewer, or export it as HTML"
+    )
+    view.add_argument("run", nargs="?", type=Path, help="a run file written by save_run")
+    view.add_argument("--export", type=Path, metavar="FILE.html", help="write one HTML file")
+    view.add_argument("--drive", action="store_true", help="drive the model arm with the mouse")
+    view.add_argument("--arm", choices=PRESETS, default="kuka_iiwa14", help="arm for --drive")
+    view.add_argument(
+        "--host",
+        default=None,
+        help="serve on this interface instead of 127.0.0.1 (warns: others can reach it)",
+    )
+    view.add_argument("--port", type=int, default=8080, help="port (the next free one is used)")
+    view.add_argument("--fps", type=float, default=20.0, help="frames per second of an export")
+    view.set_defaults(func=run)
+
+
+def _timeline(args: argparse.Namespace) -> Any:
+    import numpy as np
+
+    from srsik.model.arm import SRSArm
+    from srsik.viewer import Timeline, load_run
+
+    if args.run is not None:
+        return load_run(args.run)
+    arm = getattr(SRSArm, args.arm)()
+    q = np.radians([0.0, 30.0, 0.0, 60.0, 0.0, -60.0, 0.0])
+    zeros = np.zeros((1, 7))
+    return Timeline(arm, np.zeros(1), q[None], zeros, np.ones(1), np.zeros((0, 3)), args.arm)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Carry out ``srsik view``; returns the exit status."""
+    from srsik.exceptions import InvalidParameterError
+    from srsik.viewer import Drive, LiveViewer, export_html
+
+    if args.run is None and not args.drive:
+        raise InvalidParameterError("run", None, "is needed (a RUN.npz file) unless --drive")
+    timeline = _timeline(args)
+    if args.export is not None:
+        path = export_html(timeline, args.export, fps=args.fps)
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+        return 0
+    drive = Drive(timeline.arm) if args.drive else None
+    host = "127.0.0.1" if args.host is None else args.host
+    viewer = LiveViewer(
+        timeline, host=host, port=args.port, drive=drive, allow_remote=args.host is not None
+    )
+    shown = f"[{host}]" if ":" in host else host
+    print(f"srsik view: http://{shown}:{viewer.port} (Ctrl-C to stop)")
+    if drive is not None:
+        print("drive: tick 'drive the arm with the gizmo', then drag the gizmo (model only)")
+    viewer.run()
+    return 0

@@ -1,0 +1,153 @@
+"""Live drive: move a model arm towards a target TCP pose through a velocity-level IK step.
+
+The viewer's draggable gizmo and arm-angle slider set a :class:`Drive`'s target; each tick
+:meth:`Drive.update` turns the pose error into a TCP twist (proportional, speed-capped) and
+hands it to a step function ``step(q, twist) -> q_next`` (robot angles, rad; base-frame twist
+[v (m/s); omega (rad/s)]). Any object of that shape plugs in, for example a streaming servo
+through :func:`servo_step`. The default, :class:`SolverStep`, is one explicit Euler step of
+the singularity-consistent solver's joint rates (``srsik.motion.integrator.euler_step``),
+so a target beyond the elbow boundary pushes the arm through S4 = 0 as the solver does.
+
+Nothing here talks to a robot: the drive only returns joint angles to draw.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from collections.abc import Callable
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from srsik._validation import as_pose, as_vector, check_real
+from srsik.exceptions import InvalidParameterError, SrsikError
+from srsik.model.arm import SRSArm, check_arm
+from srsik.model.arm_angle import arm_angle_feedback
+from srsik.model.rotations import log_so3
+from srsik.motion.integrator import euler_step
+from srsik.solvers.singularity_consistent import SingularityConsistentSolver
+
+
+class StepFunction(Protocol):
+    """``step(q, twist) -> q_next``: robot joint angles (7,) rad after one control period for
+    the TCP twist (6,) [v m/s; omega rad/s], world frame."""
+
+    def __call__(self, q: np.ndarray, twist: np.ndarray) -> np.ndarray: ...
+
+
+class SolverStep:
+    """One Euler step of ``dt`` (s) of ``solver.solve(q, twist).qdot``; an optional arm-angle
+    rate (rad/s) is passed to solvers that take ``arm_angle_rate``."""
+
+    def __init__(self, solver: Any, dt: float) -> None:
+        if not callable(getattr(solver, "solve", None)):
+            raise InvalidParameterError("solver", solver, "must have a solve(q, twist) method")
+        self.solver = solver
+        self.dt = check_real(dt, "dt", minimum=0.0, maximum=1.0, unit=" s")
+        parameters = inspect.signature(solver.solve).parameters
+        self.takes_arm_angle_rate = "arm_angle_rate" in parameters
+
+    def __call__(
+        self, q: np.ndarray, twist: np.ndarray, arm_angle_rate: float | None = None
+    ) -> np.ndarray:
+        if arm_angle_rate is not None and self.takes_arm_angle_rate:
+            solution = self.solver.solve(q, twist, arm_angle_rate=arm_angle_rate)
+        else:
+            solution = self.solver.solve(q, twist)
+        return euler_step(np.asarray(q, dtype=float), self.dt, solution.qdot)
+
+
+def servo_step(servo: Any) -> StepFunction:
+    """A step function of a streaming servo whose ``step(q, twist)`` returns an object with
+    ``q_next`` (rad, (7,))."""
+    if not callable(getattr(servo, "step", None)):
+        raise InvalidParameterError("servo", servo, "must have a step(q, twist) method")
+
+    def step(q: np.ndarray, twist: np.ndarray) -> np.ndarray:
+        return np.asarray(servo.step(q, twist).q_next, dtype=float)
+
+    return step
+
+
+def pose_twist(
+    current: ArrayLike, target: ArrayLike, gain: float, max_speed: float, max_turn: float
+) -> np.ndarray:
+    """The TCP twist (6,), world frame, that closes the pose error from ``current`` to
+    ``target`` ((4, 4) each, m) at the rate ``gain`` (1/s), its linear part capped at
+    ``max_speed`` (m/s) and its angular part at ``max_turn`` (rad/s)."""
+    current, target = as_pose(current, "current"), as_pose(target, "target")
+    linear = gain * (target[:3, 3] - current[:3, 3])
+    angular = gain * (current[:3, :3] @ log_so3(current[:3, :3].T @ target[:3, :3]))
+    for part, cap in ((linear, max_speed), (angular, max_turn)):
+        norm = float(np.linalg.norm(part))
+        if norm > cap:
+            part *= cap / norm
+    return np.concatenate([linear, angular])
+
+
+class Drive:
+    """The arm ``arm`` driven towards a target TCP pose and, where the step function takes
+    it, a target arm angle.
+
+    Args:
+        step: a :class:`StepFunction` (default: :class:`SolverStep` of a
+            :class:`SingularityConsistentSolver` with ``dt``).
+        dt: the control period, s (the default step's Euler step).
+        gain: pose-error gain, 1/s; max_speed: m/s; max_turn: rad/s.
+    """
+
+    def __init__(
+        self,
+        arm: SRSArm,
+        step: StepFunction | Callable[..., np.ndarray] | None = None,
+        *,
+        dt: float = 0.01,
+        gain: float = 4.0,
+        max_speed: float = 0.3,
+        max_turn: float = 1.0,
+    ) -> None:
+        check_arm(arm)
+        self.arm = arm
+        self.dt = check_real(dt, "dt", minimum=0.0, maximum=1.0, unit=" s")
+        self.gain = check_real(gain, "gain", minimum=0.0, unit=" 1/s")
+        self.max_speed = check_real(max_speed, "max_speed", minimum=0.0, unit=" m/s")
+        self.max_turn = check_real(max_turn, "max_turn", minimum=0.0, unit=" rad/s")
+        if step is None:
+            step = SolverStep(SingularityConsistentSolver(arm, n=2), self.dt)
+        if not callable(step):
+            raise InvalidParameterError("step", step, "must be callable as step(q, twist)")
+        self.step: Callable[..., np.ndarray] = step
+        self.target: np.ndarray | None = None
+        self.arm_angle_target: float | None = None
+        self.arm_angle_elbow = 1
+
+    def set_target(self, pose: ArrayLike) -> None:
+        """The TCP pose (4, 4), world, m, to move to."""
+        self.target = as_pose(pose, "pose")
+
+    def set_arm_angle(self, psi: float | None, elbow: int = 1) -> None:
+        """The arm angle (rad) to hold, taken on elbow branch ``elbow``; None: no hold."""
+        self.arm_angle_target = None if psi is None else check_real(psi, "psi", minimum=-math.inf)
+        self.arm_angle_elbow = elbow
+
+    @property
+    def steers_arm_angle(self) -> bool:
+        """Whether the step function takes an arm-angle rate."""
+        return bool(getattr(self.step, "takes_arm_angle_rate", False))
+
+    def update(self, q: ArrayLike) -> np.ndarray:
+        """The joint angles (7,), rad, one control period after ``q`` (rad, (7,))."""
+        q = as_vector(q, "q", (7,))
+        target = self.arm.fk(q) if self.target is None else self.target
+        twist = pose_twist(self.arm.fk(q), target, self.gain, self.max_speed, self.max_turn)
+        if self.arm_angle_target is not None and self.steers_arm_angle:
+            try:
+                rate = arm_angle_feedback(
+                    self.arm, q, self.arm_angle_target, 2.0, target_elbow=self.arm_angle_elbow
+                )
+            except SrsikError:  # psi undefined here (elbow straight): no arm-angle request
+                rate = 0.0
+            return np.asarray(self.step(q, twist, arm_angle_rate=rate), dtype=float)
+        return np.asarray(self.step(q, twist), dtype=float)

@@ -1,0 +1,208 @@
+"""The live viewer: a viser server that plays a run and, on request, drives the arm.
+
+:class:`LiveViewer` serves the scene of :class:`srsik.viewer.stage.RunStage` with a GUI:
+play / pause, a time slider (scrub), the playback speed, the readouts, uPlot plots of S4, the
+scale b, the arm angle and sigma_min over the run, and one bar per joint of its rate against
+its limit. With ``drive`` it adds a draggable TCP gizmo and an arm-angle slider that move the
+arm live through a :class:`srsik.viewer.drive.Drive` (off unless asked for; it only draws).
+
+It serves on 127.0.0.1; another ``host`` is refused unless ``allow_remote`` is set, and then
+warns (:class:`ExposedServerWarning`): the viewer is meant to run next to a robot.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+import warnings
+from typing import Any
+
+import numpy as np
+
+from srsik.exceptions import InvalidParameterError
+from srsik.viewer.drive import Drive
+from srsik.viewer.export import start_server, stop_server
+from srsik.viewer.scene import matrix_from_wxyz, wxyz_from_matrix
+from srsik.viewer.stage import RunStage, readout
+from srsik.viewer.timeline import Timeline
+
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+
+
+class ExposedServerWarning(UserWarning):
+    """The viewer serves on an interface other than the loopback one."""
+
+
+def check_host(host: str, allow_remote: bool) -> str:
+    """``host`` if it is a loopback address, or if ``allow_remote`` (then with a warning)."""
+    if not isinstance(host, str) or not host:
+        raise InvalidParameterError("host", host, "must be a non-empty str")
+    if host not in LOOPBACK:
+        if not allow_remote:
+            raise InvalidParameterError(
+                "host",
+                host,
+                "is not a loopback address; pass allow_remote=True (--host) to serve it",
+            )
+        warnings.warn(
+            f"the viewer serves on {host}: anyone who reaches this machine can watch it"
+            " (and, with --drive, move the drawn arm)",
+            ExposedServerWarning,
+            stacklevel=2,
+        )
+    return host
+
+
+def _plot_data(timeline: Timeline) -> dict[str, np.ndarray]:
+    psi = np.degrees(timeline.arm_angle)
+    return {
+        "S4": timeline.s4,
+        "scale b": timeline.scale,
+        "arm angle (deg)": np.where(np.isnan(psi), 0.0, psi),
+        "sigma_min": timeline.sigma_min,
+    }
+
+
+class LiveViewer:
+    """A run (``timeline``) in a live viser server; :meth:`tick` advances it once,
+    :meth:`run` ticks until interrupted, :meth:`close` stops the server."""
+
+    def __init__(
+        self,
+        timeline: Timeline,
+        *,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        drive: Drive | None = None,
+        allow_remote: bool = False,
+    ) -> None:
+        check_host(host, allow_remote)
+        self.timeline, self.drive = timeline, drive
+        self.server = start_server(host, port)
+        self.lock = threading.Lock()
+        self.stage = RunStage(self.server, timeline)
+        self.index, self.clock = 0, float(timeline.time[0])
+        self.q = timeline.q[0].copy()
+        self._add_playback()
+        self._add_readouts()
+        self.gizmo: Any = None
+        if drive is not None:
+            self._add_drive(drive)
+        self.stage.show(0)
+
+    @property
+    def port(self) -> int:
+        """The port the server is bound to."""
+        return int(self.server.get_port())
+
+    def _add_playback(self) -> None:
+        gui, time_ = self.server.gui, self.timeline.time
+        with gui.add_folder("Timeline"):
+            self.playing = gui.add_checkbox("play", initial_value=False)
+            step = float(np.min(np.diff(time_))) if len(time_) > 1 else 1.0
+            self.slider = gui.add_slider(
+                "time (s)",
+                float(time_[0]),
+                float(max(time_[-1], time_[0] + step)),
+                step,
+                float(time_[0]),
+            )
+            self.speed = gui.add_slider("speed", 0.1, 4.0, 0.1, 1.0)
+            self.show_ghosts = gui.add_checkbox("ghost arms (other IK branches)", True)
+
+        @self.slider.on_update
+        def _(_: Any) -> None:
+            if not self.playing.value:
+                with self.lock:
+                    self.clock = float(self.slider.value)
+
+    def _add_readouts(self) -> None:
+        gui, timeline = self.server.gui, self.timeline
+        with gui.add_folder("Readouts"):
+            self.text = gui.add_markdown("")
+            for name, values in _plot_data(timeline).items():
+                gui.add_uplot(
+                    (timeline.time, values),
+                    ({"label": "t (s)"}, {"label": name, "stroke": "#e0701f", "width": 2}),
+                    title=name,
+                    aspect=2.5,
+                )
+        with gui.add_folder("Joint rate / limit"):
+            self.bars = [gui.add_progress_bar(0.0, color="orange") for _ in range(7)]
+
+    def _add_drive(self, drive: Drive) -> None:
+        gui = self.server.gui
+        pose = self.timeline.arm.fk(self.q)
+        self.gizmo = self.server.scene.add_transform_controls(
+            "/srsik/drive/target",
+            scale=0.2 * self.timeline.arm.outer_reach,
+            position=pose[:3, 3],
+            wxyz=wxyz_from_matrix(pose[:3, :3]),
+        )
+        with gui.add_folder("Drive (model only)"):
+            self.driving = gui.add_checkbox("drive the arm with the gizmo", False)
+            self.psi = gui.add_slider(
+                "arm angle (deg)", -180.0, 180.0, 1.0, 0.0, disabled=not drive.steers_arm_angle
+            )
+            self.hold_psi = gui.add_checkbox("hold the arm angle", False)
+
+    def _drive_tick(self) -> None:
+        drive = self.drive
+        assert drive is not None and self.gizmo is not None
+        target = np.eye(4)
+        target[:3, :3] = matrix_from_wxyz(np.asarray(self.gizmo.wxyz))
+        target[:3, 3] = self.gizmo.position
+        drive.set_target(target)
+        arm = self.timeline.arm
+        elbow = arm.elbow_branch(self.q) or 1
+        drive.set_arm_angle(math.radians(self.psi.value) if self.hold_psi.value else None, elbow)
+        self.q = drive.update(self.q)
+
+    def tick(self, elapsed: float) -> None:
+        """Advance by ``elapsed`` seconds of wall time and redraw."""
+        timeline = self.timeline
+        with self.lock:
+            if self.drive is not None and self.driving.value:
+                self._drive_tick()
+                self.stage.show_configuration(self.q, _drive_text(timeline, self.q))
+                return
+            if self.playing.value:
+                self.clock += elapsed * float(self.speed.value)
+                if self.clock > timeline.time[-1]:
+                    self.clock = float(timeline.time[0])
+                self.slider.value = self.clock
+            index = int(np.clip(np.searchsorted(timeline.time, self.clock), 0, len(timeline) - 1))
+        self.stage.ghosts = bool(self.show_ghosts.value)
+        if index != self.stage.index:
+            self.stage.show(index)
+            self.q = timeline.q[index].copy()
+            self.text.content = "```\n" + readout(timeline, index) + "\n```"
+            ratio = timeline.rate_ratio[index]
+            for bar, value in zip(self.bars, ratio, strict=True):
+                bar.value = float(np.clip(100.0 * value, 0.0, 100.0))
+
+    def run(self, period: float = 1 / 30) -> None:
+        """Tick every ``period`` seconds until Ctrl-C, then stop the server."""
+        last = time.perf_counter()
+        try:
+            while True:
+                time.sleep(period)
+                now = time.perf_counter()
+                self.tick(now - last)
+                last = now
+        except KeyboardInterrupt:
+            pass
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """Stop the server."""
+        stop_server(self.server)
+
+
+def _drive_text(timeline: Timeline, q: np.ndarray) -> str:
+    arm = timeline.arm
+    s4 = math.sin(arm.joint_signs[3] * q[3] + arm.joint_offsets[3])
+    sigma = np.linalg.svd(arm.jacobian(q), compute_uv=False)[-1]
+    return f"driving (model only)\nS4 = {s4:+.4f}   sigma_min = {sigma:.4f}"

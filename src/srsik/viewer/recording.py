@@ -1,0 +1,153 @@
+"""A run as a file, ``RUN.npz``, the input of ``srsik view``.
+
+:func:`save_run` writes a NumPy ``.npz`` archive (``numpy.savez_compressed``, no pickles):
+
+=============  ========  ===============================================================
+entry          shape     content
+=============  ========  ===============================================================
+``format``     ()        the string ``"srsik-run/1"``
+``arm``        ()        JSON of the :class:`srsik.SRSArm` fields (lengths in m, angles
+                         in rad, limits with ``Infinity`` for none, base, tip and tool)
+``label``      ()        the run's title
+``time``       (N,)      s, increasing
+``q``          (N, 7)    robot joint angles, rad
+``qdot``       (N, 7)    joint rates, rad/s
+``scale``      (N,)      the scale b the solver applied
+``commanded``  (M, 3)    TCP positions of the commanded path, world, m (M may be 0)
+=============  ========  ===============================================================
+
+Everything else the viewer shows (TCP trail, S4, arm angle, sigma_min, rate ratios, the other
+IK branches) is computed again from these, so the file stays small and cannot disagree with
+the arm.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from srsik.exceptions import InvalidParameterError, SrsikError
+from srsik.model.arm import SRSArm
+from srsik.motion.following import FollowRun
+from srsik.motion.simulation import Trajectory
+from srsik.viewer.timeline import Timeline
+
+#: The value of the ``format`` entry this version writes and reads.
+FORMAT = "srsik-run/1"
+_ENTRIES = ("format", "arm", "label", "time", "q", "qdot", "scale", "commanded")
+
+
+def arm_to_json(arm: SRSArm) -> str:
+    """The fields of ``arm`` as a JSON object (``Infinity`` for unbounded limits)."""
+    fields = {f.name: getattr(arm, f.name) for f in dataclasses.fields(arm) if f.init}
+    return json.dumps(fields)
+
+
+def arm_from_json(text: str) -> SRSArm:
+    """The :class:`SRSArm` of :func:`arm_to_json`."""
+    fields = json.loads(text)
+    for key in ("base_pose", "tip_rotation", "tool_pose", "position_limits"):
+        if fields.get(key) is not None:
+            fields[key] = tuple(tuple(row) for row in fields[key])
+    for key in ("joint_signs", "joint_offsets", "velocity_limits"):
+        if fields.get(key) is not None:
+            fields[key] = tuple(fields[key])
+    return SRSArm(**fields)
+
+
+def as_timeline(
+    run: Timeline | Trajectory | FollowRun,
+    arm: SRSArm | None = None,
+    commanded: ArrayLike | None = None,
+) -> Timeline:
+    """``run`` as a :class:`Timeline`: itself, or a Trajectory / FollowRun of ``arm`` (needed
+    then: neither keeps its arm) with the ``commanded`` path ((M, 3), m) if given."""
+    if isinstance(run, Timeline):
+        return run
+    if arm is None:
+        raise InvalidParameterError(
+            "arm", None, f"is needed with a {type(run).__name__} (it does not keep its arm)"
+        )
+    return Timeline.from_run(run, arm, commanded)
+
+
+def save_run(
+    path: str | Path,
+    run: Timeline | Trajectory | FollowRun,
+    arm: SRSArm | None = None,
+    *,
+    commanded: ArrayLike | None = None,
+) -> Path:
+    """Write ``run`` (a :class:`Timeline`, or a Trajectory / FollowRun with its ``arm``) as
+    ``RUN.npz`` (module docstring); returns the path written (``.npz`` added if missing)."""
+    if not isinstance(path, (str, Path)):
+        raise InvalidParameterError("path", path, "must be a str or pathlib.Path")
+    timeline = as_timeline(run, arm, commanded)
+    path = Path(path)
+    if path.suffix != ".npz":
+        path = path.with_suffix(path.suffix + ".npz")
+    np.savez_compressed(
+        path,
+        format=np.array(FORMAT),
+        arm=np.array(arm_to_json(timeline.arm)),
+        label=np.array(timeline.label),
+        time=timeline.time,
+        q=timeline.q,
+        qdot=timeline.qdot,
+        scale=timeline.scale,
+        commanded=timeline.commanded,
+    )
+    return path
+
+
+def load_run(path: str | Path) -> Timeline:
+    """Read a file written by :func:`save_run`.
+
+    Raises:
+        InvalidParameterError: ``path`` is not a str or Path, or the file is not a run file
+            (not an ``.npz`` archive, another format, entries missing or inconsistent).
+        OSError: the file cannot be read.
+    """
+    if not isinstance(path, (str, Path)):
+        raise InvalidParameterError("path", path, "must be a str or pathlib.Path")
+    with Path(path).open("rb") as handle:
+        try:
+            data = np.load(handle, allow_pickle=False)
+        except (ValueError, EOFError, OSError, zipfile.BadZipFile) as error:
+            raise _not_a_run(path, f"not an .npz archive ({error})") from None
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise _not_a_run(path, "a single .npy array, not an .npz archive")
+        with data:
+            missing = [name for name in _ENTRIES if name not in data.files]
+            if missing:
+                raise _not_a_run(path, f"missing {missing}")
+            if str(data["format"][()]) != FORMAT:
+                raise _not_a_run(path, f"format {str(data['format'][()])!r}, not {FORMAT!r}")
+            return _timeline(path, {name: data[name] for name in _ENTRIES})
+
+
+def _timeline(path: str | Path, entries: dict[str, Any]) -> Timeline:
+    try:
+        return Timeline(
+            arm=arm_from_json(str(entries["arm"][()])),
+            time=entries["time"],
+            q=entries["q"],
+            qdot=entries["qdot"],
+            scale=entries["scale"],
+            commanded=entries["commanded"],
+            label=str(entries["label"][()]),
+        )
+    except (SrsikError, ValueError, TypeError) as error:
+        raise _not_a_run(path, f"unreadable ({error})") from None
+
+
+def _not_a_run(path: str | Path, reason: str) -> InvalidParameterError:
+    return InvalidParameterError(
+        "path", str(path), f"is not a run file written by srsik.viewer.save_run: {reason}"
+    )
