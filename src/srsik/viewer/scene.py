@@ -114,22 +114,28 @@ def capsule_mesh(
     length: float, radius: float, segments: int = 16, rings: int = 4
 ) -> tuple[np.ndarray, np.ndarray]:
     """A closed capsule mesh along +z from 0 to ``length`` (m) of ``radius`` (m): vertices
-    (V, 3) float32 and triangles (F, 3) uint32, counter-clockwise seen from outside."""
+    (V, 3) float32 and triangles (F, 3) uint32, counter-clockwise seen from outside.
+    ``segments`` around, ``rings`` per hemisphere from its pole to the cylinder."""
     length = check_real(length, "length", minimum=0.0, allow_minimum=True, unit=" m")
     radius = check_real(radius, "radius", minimum=0.0, unit=" m")
-    # Profile: (r, z) from the bottom pole to the top pole, hemispheres around the segment.
-    bottom = [(math.pi / 2) * (i / rings) for i in range(rings + 1)]
-    profile = [(radius * math.sin(a), -radius * math.cos(a)) for a in bottom]
-    profile += [(radius * math.cos(a), length + radius * math.sin(a)) for a in bottom]
-    angles = np.linspace(0.0, 2.0 * math.pi, segments, endpoint=False)
-    vertices = [
-        (r * math.cos(phi), r * math.sin(phi), z) for r, z in profile for phi in angles.tolist()
-    ]
+    # Profile (r, z) from the bottom pole to the top pole, without the poles themselves.
+    steps = [(math.pi / 2) * (i / rings) for i in range(1, rings + 1)]
+    profile = [(radius * math.sin(a), -radius * math.cos(a)) for a in steps]
+    profile += [(radius * math.cos(a), length + radius * math.sin(a)) for a in steps[:-1]]
+    profile.insert(rings, (radius, length))  # the top rim of the cylinder
+    angles = np.linspace(0.0, 2.0 * math.pi, segments, endpoint=False).tolist()
+    vertices = [(0.0, 0.0, -radius)]
+    vertices += [(r * math.cos(phi), r * math.sin(phi), z) for r, z in profile for phi in angles]
+    vertices.append((0.0, 0.0, length + radius))
+    top = len(vertices) - 1
+    ring = [[1 + j * segments + k for k in range(segments)] for j in range(len(profile))]
     faces = []
-    for ring in range(len(profile) - 1):
-        for k in range(segments):
-            a, b = ring * segments + k, ring * segments + (k + 1) % segments
-            c, d = a + segments, b + segments
+    for k in range(segments):
+        faces.append((0, ring[0][(k + 1) % segments], ring[0][k]))
+        faces.append((top, ring[-1][k], ring[-1][(k + 1) % segments]))
+        for j in range(len(profile) - 1):
+            a, b = ring[j][k], ring[j][(k + 1) % segments]
+            c, d = ring[j + 1][k], ring[j + 1][(k + 1) % segments]
             faces += [(a, b, d), (a, d, c)]
     return np.array(vertices, dtype=np.float32), np.array(faces, dtype=np.uint32)
 
