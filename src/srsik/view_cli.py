@@ -36,7 +36,8 @@ def register(sub: Any) -> None:
     view.set_defaults(func=run)
 
 
-def _timeline(args: argparse.Namespace) -> Any:
+def timeline_of(args: argparse.Namespace) -> Any:
+    """The run file's timeline, or (no run) the ``--arm`` preset at a bent start."""
     import numpy as np
 
     from srsik.model.arm import SRSArm
@@ -57,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.run is None and not args.drive:
         raise InvalidParameterError("run", None, "is needed (a RUN.npz file) unless --drive")
-    timeline = _timeline(args)
+    timeline = timeline_of(args)
     if args.export is not None:
         path = export_html(timeline, args.export, fps=args.fps)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")

@@ -109,6 +109,14 @@ def test_a_streaming_servo_plugs_in_through_its_step(arm) -> None:
         servo_step(object())
 
 
+def _position_error(pose: np.ndarray, target: np.ndarray) -> float:
+    return float(np.linalg.norm(target[:3, 3] - pose[:3, 3]))
+
+
+def _rotation_error(pose: np.ndarray, target: np.ndarray) -> float:
+    return float(np.linalg.norm(log_so3(pose[:3, :3].T @ target[:3, :3])))
+
+
 def test_pose_twist_closes_the_error_at_the_gain_and_respects_the_caps() -> None:
     rng = np.random.default_rng(2)
     for _ in range(20):
@@ -123,11 +131,9 @@ def test_pose_twist_closes_the_error_at_the_gain_and_respects_the_caps() -> None
         moved = current.copy()
         moved[:3, 3] += h * twist[:3]
         moved[:3, :3] = exp_so3(h * twist[3:]) @ current[:3, :3]
-        for pose_error in (
-            lambda pose: np.linalg.norm(target[:3, 3] - pose[:3, 3]),
-            lambda pose: np.linalg.norm(log_so3(pose[:3, :3].T @ target[:3, :3])),
-        ):
-            assert pose_error(moved) == pytest.approx((1 - 2.0 * h) * pose_error(current), rel=1e-6)
+        for errors in (_position_error, _rotation_error):
+            before, after = errors(current, target), errors(moved, target)
+            assert after == pytest.approx((1 - 2.0 * h) * before, rel=1e-6)
         capped = pose_twist(current, target, 1e3, 0.1, 0.2)
         assert np.linalg.norm(capped[:3]) == pytest.approx(0.1)
         assert np.linalg.norm(capped[3:]) == pytest.approx(0.2)

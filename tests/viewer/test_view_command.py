@@ -1,0 +1,103 @@
+"""`srsik view`: export from a run file, the refusals, the loopback default, and the lazy
+imports (``import srsik`` and ``import srsik.viewer`` load no viser)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import srsik
+from srsik.cli import main
+from srsik.exceptions import InvalidParameterError
+from srsik.viewer import ExposedServerWarning, LiveViewer, Timeline, save_run
+from srsik.viewer.live import check_host
+
+pytest.importorskip("viser", reason="viser (srsik[view]) is missing")
+
+
+@pytest.fixture(scope="module")
+def run_file(tmp_path_factory):
+    arm = srsik.SRSArm.kuka_iiwa14()
+    q = np.radians([10, 40, -20, 70, 10, -50, 30])
+    twist = np.array([0.05, 0.0, 0.05, 0.0, 0.0, 0.2])
+    solver = srsik.SingularityConsistentSolver(arm, backend="numpy")
+    trajectory = srsik.simulate(solver, q, srsik.ConstantTwist(twist), 0.5, 0.01, progress=False)
+    return save_run(tmp_path_factory.mktemp("run") / "run.npz", trajectory, arm)
+
+
+def test_view_export_writes_one_html_file_with_the_recording(tmp_path, run_file, capsys) -> None:
+    out = tmp_path / "run.html"
+    assert main(["view", str(run_file), "--export", str(out), "--fps", "10"]) == 0
+    html = out.read_text()
+    assert html.startswith("<!doctype html>") and "window.__VISER_EMBED_DATA__=" in html
+    assert "http://" not in html.split("__VISER_EMBED_DATA__")[1][:100]
+    assert f"wrote {out}" in capsys.readouterr().out
+
+
+def test_view_refuses_a_missing_run_and_a_bad_file(tmp_path, capsys) -> None:
+    assert main(["view"]) == 2
+    assert "run" in capsys.readouterr().err
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"nothing")
+    assert main(["view", str(bad), "--export", str(tmp_path / "x.html")]) == 2
+    assert "not a run file" in capsys.readouterr().err
+
+
+def test_the_viewer_serves_loopback_only_unless_asked_and_then_warns(run_file) -> None:
+    assert check_host("127.0.0.1", False) == "127.0.0.1"
+    with pytest.raises(InvalidParameterError, match="host"):
+        check_host("0.0.0.0", False)
+    with pytest.warns(ExposedServerWarning, match="0.0.0.0"):
+        check_host("0.0.0.0", True)
+    from srsik.viewer import load_run
+
+    timeline = load_run(run_file)
+    with pytest.raises(InvalidParameterError, match="host"):
+        LiveViewer(timeline, host="0.0.0.0", port=0)
+    viewer = LiveViewer(timeline, port=0)
+    try:
+        assert viewer.server.get_host() == "127.0.0.1"
+        assert viewer.drive is None and viewer.gizmo is None  # no drive unless asked for
+        viewer.playing.value = True
+        viewer.tick(0.25)
+        assert viewer.stage.index > 0  # playing advances the arm along the run
+        assert np.array_equal(viewer.q, timeline.q[viewer.stage.index])
+    finally:
+        viewer.close()
+
+
+def test_the_drive_moves_the_drawn_arm_to_the_gizmo(run_file) -> None:
+    from srsik.viewer import Drive, load_run
+
+    timeline = load_run(run_file)
+    viewer = LiveViewer(timeline, port=0, drive=Drive(timeline.arm))
+    try:
+        target = timeline.arm.fk(timeline.q[0])[:3, 3] + np.array([0.0, 0.03, -0.02])
+        viewer.gizmo.position = target
+        viewer.driving.value = True
+        for _ in range(300):
+            viewer.tick(0.01)
+        assert np.linalg.norm(timeline.arm.fk(viewer.q)[:3, 3] - target) < 1e-5
+    finally:
+        viewer.close()
+
+
+@pytest.mark.parametrize("module", ["srsik", "srsik.viewer"])
+def test_importing_loads_no_viser(module: str) -> None:
+    code = f"import sys, {module}; print('viser' in sys.modules)"
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert result.stdout.strip() == "False"
+
+
+def test_a_drive_only_view_needs_no_run_file() -> None:
+    from srsik.cli import build_parser
+    from srsik.view_cli import timeline_of
+
+    timeline = timeline_of(build_parser().parse_args(["view", "--drive", "--arm", "paper"]))
+    assert isinstance(timeline, Timeline) and len(timeline) == 1
+    assert timeline.arm == srsik.SRSArm.paper()
