@@ -4,6 +4,7 @@ divergence theorem for the capsule mesh."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 
@@ -16,7 +17,9 @@ from srsik.exceptions import InvalidParameterError
 from srsik.viewer.scene import (
     arm_capsules,
     arm_points,
+    branch_fins,
     capsule_mesh,
+    joint_frames,
     matrix_from_wxyz,
     rotate,
     segment_pose,
@@ -144,3 +147,38 @@ def test_the_elbow_circle_is_where_the_closed_form_ik_puts_the_elbow() -> None:
     for psi, point in zip(angles, circle, strict=True):
         joints = srsik.ik(arm, pose, float(psi), own)
         assert np.allclose(arm.elbow(joints), point, atol=1e-9)
+
+
+def test_joint_frames_turn_about_the_jacobians_axes() -> None:
+    base = np.eye(4)
+    base[:3, :3] = Rotation.from_rotvec([0.3, -0.2, 0.5]).as_matrix()
+    arm = dataclasses.replace(srsik.SRSArm.kuka_iiwa14(), base_pose=base)
+    for q in _random_q(arm, 10, seed=8):
+        frames = joint_frames(arm, q)
+        axes = arm.jacobian(q)[3:]  # world axis of each joint (robot sign included)
+        previous = [base[:3, :3], *frames[:-1]]
+        for i in range(7):
+            column = previous[i][:, 2] if i % 2 == 0 else previous[i][:, 1]
+            assert np.allclose(arm.joint_signs[i] * column, axes[:, i], atol=1e-12)
+        tip = arm.flange_pose(q)[:3, :3]
+        assert np.allclose(frames[6][:, 2], tip[:, 2], atol=1e-12)  # the flange's z axis
+
+
+def test_all_eight_branches_share_the_links_and_differ_in_their_fins() -> None:
+    arm = srsik.SRSArm.kuka_iiwa14()
+    q = np.radians([20, 40, -30, 70, 10, -50, 30])
+    branches = srsik.ik_all(arm, arm.fk(q), srsik.arm_angle(arm, q))
+    assert len(branches) == 8
+    points = [arm_points(arm, joints) for _, joints in branches]
+    for other in points[1:]:
+        assert all(np.allclose(other[name], points[0][name], atol=1e-9) for name in other)
+    fins = [branch_fins(arm, joints) for _, joints in branches]
+    directions = {tuple(np.round(f[:, 1] - f[:, 0], 6).ravel()) for f in fins}
+    assert len(directions) == 8  # each branch has its own fins
+    # A shoulder or wrist flip (the other Euler decomposition) turns its fin half a turn.
+    by_signs = {signs: fin for (signs, _), fin in zip(branches, fins, strict=True)}
+    for signs, fin in by_signs.items():
+        for k in (0, 2):
+            flipped = tuple(-s if j == k else s for j, s in enumerate(signs))
+            other = by_signs[flipped]
+            assert np.allclose(fin[k, 1] - fin[k, 0], -(other[k, 1] - other[k, 0]), atol=1e-9)

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 from srsik._validation import as_vector, check_real
 from srsik.exceptions import InvalidParameterError
 from srsik.model.arm import SRSArm, check_arm
+from srsik.model.rotations import rot_y, rot_z
 
 #: Link names in order from the base, each the segment between two :func:`arm_points`.
 LINKS = (
@@ -86,6 +87,38 @@ def arm_capsules(arm: SRSArm, q: ArrayLike, radius: float | None = None) -> tupl
             width = radius * widths.get(name, 1.0)
             capsules.append(Capsule(name, points[start], points[end], width))
     return tuple(capsules)
+
+
+def joint_frames(arm: SRSArm, q: ArrayLike) -> np.ndarray:
+    """World rotations (7, 3, 3) of the frames after joints 1..7 at the robot's angles ``q``
+    ((7,), rad): joint i + 1 turns about the z (odd joints) or y (even joints) column of
+    frame i, the base frame for joint 1."""
+    check_arm(arm)
+    model = arm.to_model(as_vector(q, "q", (7,)))
+    base = np.eye(3) if arm.base_pose is None else np.array(arm.base_pose)[:3, :3]
+    frames = np.empty((7, 3, 3))
+    rotation = base
+    for i, angle in enumerate(model.tolist()):
+        rotation = rotation @ (rot_z(angle) if i % 2 == 0 else rot_y(angle))
+        frames[i] = rotation
+    return frames
+
+
+def branch_fins(arm: SRSArm, q: ArrayLike, length: float | None = None) -> np.ndarray:
+    """(3, 2, 3) short segments, world, m, from the shoulder, elbow and wrist centres along
+    the x axes of the frames after joints 2, 4 and 6. The eight IK branches of one pose and arm
+    angle put every link on the same segment (the arm angle fixes the elbow) and differ in
+    these frames only: a shoulder, elbow or wrist flip turns its fin half a turn."""
+    points = arm_points(arm, q)
+    frames = joint_frames(arm, q)
+    length = 0.15 * arm.outer_reach if length is None else length
+    starts = [points["shoulder"], points["elbow"], points["wrist"]]
+    return np.array(
+        [
+            [start, start + length * frames[k][:, 0]]
+            for start, k in zip(starts, (1, 3, 5), strict=True)
+        ]
+    )
 
 
 def segment_pose(start: ArrayLike, end: ArrayLike) -> tuple[np.ndarray, np.ndarray]:

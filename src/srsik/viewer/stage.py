@@ -4,8 +4,10 @@
 them to one configuration. The same stage feeds the live viewer and the recorded HTML export.
 Drawn: the arm as capsules (:mod:`srsik.viewer.scene`), the commanded TCP path (blue) and the
 achieved TCP trail up to now (orange), the wrist centre and the wrist's workspace boundaries
-(spheres about the shoulder of radius d_se + d_ew and |d_se - d_ew|, where S4 = 0), the arms
-of the other IK branches at the current pose and arm angle (grey lines, :func:`ik_all`), the
+(spheres about the shoulder of radius d_se + d_ew and |d_se - d_ew|, where S4 = 0), the other
+IK branches at the current pose and arm angle (:func:`ik_all`; they share every link segment,
+so each is drawn by its grey fins, :func:`srsik.viewer.scene.branch_fins`, beside the arm's
+dark ones, and the readout counts the branches inside the joint limits), the
 elbow circle of the current branch (the elbow's positions over all arm angles: green where
 :func:`feasible_arm_angles` keeps every joint in its limits, red elsewhere) and a text readout.
 """
@@ -21,9 +23,16 @@ from srsik.exceptions import SrsikError
 from srsik.model.arm import SRSArm
 from srsik.model.arm_angle import arm_angle
 from srsik.position_ik.arm_angle import branch
-from srsik.position_ik.closed_form import ik_all
+from srsik.position_ik.closed_form import ik_all, inside_limits
 from srsik.position_ik.intervals import feasible_arm_angles
-from srsik.viewer.scene import JOINTS, arm_capsules, arm_points, capsule_mesh, segment_pose
+from srsik.viewer.scene import (
+    JOINTS,
+    arm_capsules,
+    arm_points,
+    branch_fins,
+    capsule_mesh,
+    segment_pose,
+)
 from srsik.viewer.timeline import Timeline
 
 ARM_COLOR = (235, 120, 40)
@@ -37,8 +46,8 @@ INFEASIBLE_COLOR = (210, 40, 40)
 CIRCLE_POINTS = 72
 #: Samples of the achieved trail (the node keeps its size; later points sit at the TCP).
 TRAIL_POINTS = 300
-#: Line segments of the ghost arms: seven other branches, four links each.
-GHOST_SEGMENTS = 28
+#: Line segments of the ghost branches: seven other branches, three fins each.
+GHOST_SEGMENTS = 21
 
 
 def _segments(points: np.ndarray) -> np.ndarray:
@@ -110,6 +119,14 @@ class RunStage:
             thickness_units="screen",
             visible=ghosts,
         )
+        self.fins = scene.add_line_segments(
+            "/srsik/arm/fins",
+            np.zeros((3, 2, 3)),
+            JOINT_COLOR,
+            thickness=4.0,
+            thickness_units="screen",
+        )
+        self.branch_text = ""
         self.band = scene.add_line_segments(
             "/srsik/arm_angle_band",
             np.zeros((CIRCLE_POINTS, 2, 3)),
@@ -120,7 +137,7 @@ class RunStage:
         self.label = scene.add_label("/srsik/readout", "", position=self._label_position())
         self.index = -1
         reach, shoulder = arm.outer_reach, arm.shoulder
-        server.initial_camera.position = shoulder + reach * np.array([1.5, -2.4, 1.0])
+        server.initial_camera.position = shoulder + reach * np.array([1.3, -1.9, 0.55])
         server.initial_camera.look_at = shoulder - np.array([0.0, 0.0, 0.45 * reach])
 
     def _add_static(self, scene: Any, arm: SRSArm, timeline: Timeline) -> None:
@@ -141,13 +158,13 @@ class RunStage:
                     color=(120, 160, 220) if name == "outer" else (220, 140, 120),
                     subdivisions=3,
                     wireframe=True,
-                    opacity=0.25,
+                    opacity=0.12,
                     position=arm.shoulder,
                 )
 
     def _label_position(self) -> np.ndarray:
         arm = self.timeline.arm
-        return arm.shoulder + arm.outer_reach * np.array([-0.9, 0.0, 0.9])
+        return arm.shoulder + arm.outer_reach * np.array([0.75, -0.75, -0.55])
 
     def show(self, index: int) -> None:
         """Put every moving node at sample ``index`` of the timeline."""
@@ -169,8 +186,8 @@ class RunStage:
             handle.wxyz, handle.position = wxyz, position
         for name, handle in self.joints.items():
             handle.position = points[name]
-        self.label.text = text
         self._show_arm_angles(np.asarray(q, dtype=float))
+        self.label.text = f"{text}\n{self.branch_text}"
 
     def _show_arm_angles(self, q: np.ndarray) -> None:
         """The ghosts of the other branches and the feasible band, where psi is defined."""
@@ -179,21 +196,26 @@ class RunStage:
             psi = arm_angle(arm, q)
             pose = arm.fk(q)
             own = branch(arm, q)
-            others = [joints for b, joints in ik_all(arm, pose, psi) if b != own]
+            branches = ik_all(arm, pose, psi)
+            others = [joints for b, joints in branches if b != own]
             intervals = feasible_arm_angles(arm, pose, own)
         except SrsikError:  # psi undefined here (the elbow straight or folded)
             self.ghost_lines.visible = False
             self.band.visible = False
+            self.branch_text = "arm angle undefined: no IK branches shown"
             return
+        self.fins.points = branch_fins(arm, q).astype(np.float32)
         if self.ghosts and others:
-            order = ("base", "shoulder", "elbow", "wrist", "flange")
-            chains = [np.array([arm_points(arm, j)[n] for n in order]) for j in others]
             segments = np.zeros((GHOST_SEGMENTS, 2, 3))
-            segments[:] = arm_points(arm, q)["base"]
-            found = np.concatenate([_segments(c) for c in chains])[:GHOST_SEGMENTS]
-            segments[: found.shape[0]] = found
+            segments[:] = arm.shoulder
+            found = np.concatenate([branch_fins(arm, joints) for joints in others])
+            segments[: found.shape[0]] = found[:GHOST_SEGMENTS]
             self.ghost_lines.points = segments.astype(np.float32)
             self.ghost_lines.visible = True
+        else:
+            self.ghost_lines.visible = False
+        inside = inside_limits(arm, np.array([joints for _, joints in branches]))
+        self.branch_text = f"IK branches inside the limits: {int(inside.sum())} of {len(branches)}"
         angles = np.linspace(-math.pi, math.pi, CIRCLE_POINTS + 1)
         circle = elbow_circle(arm, q, angles)
         middles = 0.5 * (angles[:-1] + angles[1:])
