@@ -126,6 +126,7 @@ class LiveViewer:
                     (timeline.time, values),
                     ({"label": "t (s)"}, {"label": name, "stroke": "#e0701f", "width": 2}),
                     title=name,
+                    scales={"x": {"time": False}},
                     aspect=2.5,
                 )
         with gui.add_folder("Joint rate / limit"):
@@ -171,13 +172,15 @@ class LiveViewer:
                 self.clock += elapsed * float(self.speed.value)
                 if self.clock > timeline.time[-1]:
                     self.clock = float(timeline.time[0])
-                self.slider.value = self.clock
             index = int(np.clip(np.searchsorted(timeline.time, self.clock), 0, len(timeline) - 1))
         self.stage.ghosts = bool(self.show_ghosts.value)
         if index != self.stage.index:
+            if self.playing.value or abs(self.slider.value - self.clock) > 1e-9:
+                self.slider.value = float(timeline.time[index])
             self.stage.show(index)
             self.q = timeline.q[index].copy()
-            self.text.content = "```\n" + readout(timeline, index) + "\n```"
+            text = f"{readout(timeline, index)}\n{self.stage.branch_text}"
+            self.text.content = "```\n" + text + "\n```"
             ratio = timeline.rate_ratio[index]
             for bar, value in zip(self.bars, ratio, strict=True):
                 bar.value = float(np.clip(100.0 * value, 0.0, 100.0))

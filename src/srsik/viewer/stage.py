@@ -138,7 +138,7 @@ class RunStage:
         self.index = -1
         reach, shoulder = arm.outer_reach, arm.shoulder
         server.initial_camera.position = shoulder + reach * np.array([1.3, -1.9, 0.55])
-        server.initial_camera.look_at = shoulder - np.array([0.0, 0.0, 0.45 * reach])
+        server.initial_camera.look_at = shoulder - np.array([0.0, 0.0, 0.2 * reach])
 
     def _add_static(self, scene: Any, arm: SRSArm, timeline: Timeline) -> None:
         scene.add_grid("/srsik/floor", width=2.0, height=2.0, cell_size=0.1)
