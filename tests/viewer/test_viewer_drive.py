@@ -109,6 +109,25 @@ def test_a_streaming_servo_plugs_in_through_its_step(arm) -> None:
         servo_step(object())
 
 
+def test_a_servo_that_takes_an_arm_angle_rate_gets_the_slider(arm) -> None:
+    seen = []
+
+    class Result:
+        q_next = START
+
+    class FakeServo:
+        def step(self, q, twist, *, arm_angle_rate=None):
+            seen.append(arm_angle_rate)
+            return Result()
+
+    q = np.radians([10, 40, -20, 70, 10, -50, 30])
+    drive = Drive(arm, servo_step(FakeServo()))
+    assert drive.steers_arm_angle
+    drive.set_arm_angle(arm_angle(arm, q) + 0.1, arm.elbow_branch(q))
+    drive.update(q)
+    assert seen == [pytest.approx(2.0 * 0.1)]  # arm_angle_feedback's gain 2 1/s
+
+
 def _position_error(pose: np.ndarray, target: np.ndarray) -> float:
     return float(np.linalg.norm(target[:3, 3] - pose[:3, 3]))
 

@@ -59,16 +59,31 @@ class SolverStep:
         return euler_step(np.asarray(q, dtype=float), self.dt, solution.qdot)
 
 
+class _ServoStep:
+    """:func:`servo_step`'s step function."""
+
+    def __init__(self, servo: Any) -> None:
+        self.servo = servo
+        parameters = inspect.signature(servo.step).parameters
+        self.takes_arm_angle_rate = "arm_angle_rate" in parameters
+
+    def __call__(
+        self, q: np.ndarray, twist: np.ndarray, arm_angle_rate: float | None = None
+    ) -> np.ndarray:
+        if arm_angle_rate is not None and self.takes_arm_angle_rate:
+            result = self.servo.step(q, twist, arm_angle_rate=arm_angle_rate)
+        else:
+            result = self.servo.step(q, twist)
+        return np.asarray(result.q_next, dtype=float)
+
+
 def servo_step(servo: Any) -> StepFunction:
     """A step function of a streaming servo whose ``step(q, twist)`` returns an object with
-    ``q_next`` (rad, (7,))."""
+    ``q_next`` (rad, (7,)); an arm-angle rate is passed on where its ``step`` takes
+    ``arm_angle_rate``."""
     if not callable(getattr(servo, "step", None)):
         raise InvalidParameterError("servo", servo, "must have a step(q, twist) method")
-
-    def step(q: np.ndarray, twist: np.ndarray) -> np.ndarray:
-        return np.asarray(servo.step(q, twist).q_next, dtype=float)
-
-    return step
+    return _ServoStep(servo)
 
 
 def pose_twist(

@@ -131,6 +131,14 @@ class LiveViewer:
                 )
         with gui.add_folder("Joint rate / limit"):
             self.bars = [gui.add_progress_bar(0.0, color="orange") for _ in range(7)]
+            ratio = timeline.rate_ratio
+            gui.add_uplot(
+                (timeline.time, *ratio.T),
+                ({"label": "t (s)"}, *({"label": f"joint {k + 1}"} for k in range(7))),
+                title="|qdot| / limit" if timeline.arm.max_joint_rates is not None else "|qdot|",
+                scales={"x": {"time": False}},
+                aspect=2.0,
+            )
 
     def _add_drive(self, drive: Drive) -> None:
         gui = self.server.gui
@@ -165,7 +173,8 @@ class LiveViewer:
         timeline = self.timeline
         with self.lock:
             if self.drive is not None and self.driving.value:
-                self._drive_tick()
+                for _ in range(int(np.clip(round(elapsed / self.drive.dt), 1, 10))):
+                    self._drive_tick()  # the drive's steps of dt for the wall time passed
                 self.stage.show_configuration(self.q, _drive_text(timeline, self.q))
                 return
             if self.playing.value:
