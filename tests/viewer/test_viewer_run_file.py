@@ -38,7 +38,7 @@ def follow():
     solver = srsik.SingularityConsistentSolver(arm, backend="numpy")
     run = srsik.PathFollower(solver, path, 0.2).run(q0, 0.2, dt=0.01, progress=False)
     samples = np.array([path.pose(s)[:3, 3] for s in np.linspace(path.s_start, path.s_end, 20)])
-    return arm, run, samples
+    return arm, run, samples, path
 
 
 def test_a_trajectory_round_trips_with_its_arm(tmp_path, crossing) -> None:
@@ -63,11 +63,18 @@ def test_a_trajectory_round_trips_with_its_arm(tmp_path, crossing) -> None:
 
 
 def test_a_follow_run_round_trips_with_its_path(tmp_path, follow) -> None:
-    arm, run, samples = follow
+    arm, run, samples, path = follow
     loaded = load_run(save_run(tmp_path / "follow.npz", run, arm, commanded=samples))
     assert np.array_equal(loaded.q, run.q) and np.array_equal(loaded.scale, run.scale)
     assert np.array_equal(loaded.commanded, samples)
     assert loaded.label == "path follower"
+    # The path itself: samples of its origin, from its start to its end.
+    sampled = Timeline.from_run(run, arm, commanded=path).commanded
+    assert sampled.shape == (200, 3)
+    assert np.allclose(sampled[[0, -1]], samples[[0, -1]], atol=1e-12)
+    line = samples[-1] - samples[0]
+    off_line = np.cross(sampled - samples[0], line / np.linalg.norm(line))
+    assert np.abs(off_line).max() < 1e-12
 
 
 def test_the_readouts_agree_with_the_solver_and_the_jacobian(crossing) -> None:

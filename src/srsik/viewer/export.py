@@ -64,7 +64,8 @@ def export_html(
 
     Args:
         run: a :class:`Timeline` (e.g. :func:`srsik.viewer.load_run`), or a Trajectory or
-            FollowRun with its ``arm`` and, optionally, its ``commanded`` TCP path ((M, 3), m).
+            FollowRun with its ``arm`` and, optionally, its ``commanded`` TCP path ((M, 3), m,
+            or the flange path a FollowRun followed: :meth:`Timeline.from_run`).
         fps: frames per second of run time (more frames, larger file).
         max_frames: at most this many frames (spread evenly over the run).
         ghosts: draw the other IK branches' arms.

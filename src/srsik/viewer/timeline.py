@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -140,10 +141,11 @@ class Timeline:
         label: str | None = None,
     ) -> Timeline:
         """The timeline of a ``run`` of ``arm``. ``commanded``: (M, 3) TCP positions of the
-        commanded path (world, m), e.g. a flange path's ``pose(s)`` sampled; by default, for
-        a :class:`Trajectory` with a 6-vector command, the TCP path the command would draw
-        from the start (the twist's linear part integrated by the trapezoid rule), else none.
-        """
+        commanded path (world, m), or a flange path (an object with ``pose(s)``, ``s_start``
+        and ``s_end``, e.g. the one a :class:`PathFollower` followed: 200 samples of its
+        origin); by default, for a :class:`Trajectory` with a 6-vector command, the TCP path
+        the command would draw from the start (the twist's linear part integrated by the
+        trapezoid rule), else none."""
         if isinstance(run, Trajectory):
             scale = run.scale
             name = run.solver_name
@@ -157,6 +159,10 @@ class Timeline:
         check_arm(arm)
         if commanded is None:
             commanded = _integrated_command(run, arm)
+        elif all(hasattr(commanded, name) for name in ("pose", "s_start", "s_end")):
+            path: Any = commanded
+            samples = np.linspace(float(path.s_start), float(path.s_end), 200)
+            commanded = np.array([np.asarray(path.pose(s))[:3, 3] for s in samples])
         return cls(
             arm=arm,
             time=run.time,
