@@ -75,12 +75,18 @@ def test_the_drive_moves_the_drawn_arm_to_the_gizmo(run_file) -> None:
     timeline = load_run(run_file)
     viewer = LiveViewer(timeline, port=0, drive=Drive(timeline.arm))
     try:
-        target = timeline.arm.fk(timeline.q[0])[:3, 3] + np.array([0.0, 0.03, -0.02])
+        viewer.clock = float(timeline.time[20])
+        viewer.tick(0.0)  # the run shown at its 21st sample
+        viewer.driving.value = True  # the gizmo jumps to the shown TCP
+        assert np.allclose(viewer.gizmo.position, timeline.arm.fk(timeline.q[20])[:3, 3])
+        target = timeline.arm.fk(timeline.q[20])[:3, 3] + np.array([0.0, 0.03, -0.02])
         viewer.gizmo.position = target
-        viewer.driving.value = True
         for _ in range(300):
             viewer.tick(0.01)
         assert np.linalg.norm(timeline.arm.fk(viewer.q)[:3, 3] - target) < 1e-5
+        viewer.driving.value = False
+        viewer.tick(0.0)  # drive off: the run's sample again
+        assert np.array_equal(viewer.q, timeline.q[20])
     finally:
         viewer.close()
 

@@ -17,7 +17,7 @@ from typing import Any
 
 from numpy.typing import ArrayLike
 
-from srsik._validation import check_real
+from srsik._validation import check_integer, check_real
 from srsik.exceptions import InvalidParameterError
 from srsik.model.arm import SRSArm
 from srsik.motion.following import FollowRun
@@ -77,8 +77,7 @@ def export_html(
     if not isinstance(path, (str, Path)):
         raise InvalidParameterError("path", path, "must be a str or pathlib.Path")
     fps = check_real(fps, "fps", minimum=0.0, maximum=1000.0, unit=" 1/s")
-    if isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 2:
-        raise InvalidParameterError("max_frames", max_frames, "must be an integer >= 2")
+    max_frames = check_integer(max_frames, "max_frames", 2, 100_000)
     duration = float(timeline.time[-1] - timeline.time[0])
     frames = timeline.frames(max(2, min(max_frames, int(duration * fps) + 1)))
     from srsik.viewer.stage import RunStage

@@ -80,7 +80,7 @@ class LiveViewer:
         check_host(host, allow_remote)
         self.timeline, self.drive = timeline, drive
         self.server = start_server(host, port)
-        self.lock = threading.Lock()
+        self.lock = threading.RLock()
         self.stage = RunStage(self.server, timeline)
         self.index, self.clock = 0, float(timeline.time[0])
         self.q = timeline.q[0].copy()
@@ -156,6 +156,15 @@ class LiveViewer:
             )
             self.hold_psi = gui.add_checkbox("hold the arm angle", False)
 
+        @self.driving.on_update
+        def _(_: Any) -> None:
+            if self.driving.value:  # start from the arm as shown: the gizmo at its TCP
+                with self.lock:
+                    tcp = self.timeline.arm.fk(self.q)
+                    assert self.gizmo is not None
+                    self.gizmo.position = tcp[:3, 3]
+                    self.gizmo.wxyz = wxyz_from_matrix(tcp[:3, :3])
+
     def _drive_tick(self) -> None:
         drive = self.drive
         assert drive is not None and self.gizmo is not None
@@ -176,6 +185,7 @@ class LiveViewer:
                 for _ in range(int(np.clip(round(elapsed / self.drive.dt), 1, 10))):
                     self._drive_tick()  # the drive's steps of dt for the wall time passed
                 self.stage.show_configuration(self.q, _drive_text(timeline, self.q))
+                self.stage.index = -1  # the run's sample is drawn again once the drive is off
                 return
             if self.playing.value:
                 self.clock += elapsed * float(self.speed.value)

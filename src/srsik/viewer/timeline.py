@@ -11,6 +11,7 @@ each joint's rate against its limit.
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -125,8 +126,9 @@ class Timeline:
     def frames(self, count: int) -> np.ndarray:
         """Indices of at most ``count`` samples spread evenly over the run (first and last
         included), for playback."""
-        if isinstance(count, bool) or not isinstance(count, int) or count < 2:
+        if isinstance(count, bool) or not isinstance(count, numbers.Integral) or count < 2:
             raise InvalidParameterError("count", count, "must be an integer >= 2")
+        count = int(count)
         n = len(self)
         if n <= count:
             return np.arange(n)
