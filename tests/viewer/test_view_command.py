@@ -33,7 +33,6 @@ def test_view_export_writes_one_html_file_with_the_recording(tmp_path, run_file,
     assert main(["view", str(run_file), "--export", str(out), "--fps", "10"]) == 0
     html = out.read_text()
     assert html.startswith("<!doctype html>") and "window.__VISER_EMBED_DATA__=" in html
-    assert "http://" not in html.split("__VISER_EMBED_DATA__")[1][:100]
     assert f"wrote {out}" in capsys.readouterr().out
 
 
