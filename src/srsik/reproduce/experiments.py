@@ -56,6 +56,8 @@ class Experiment:
         arm, q0, command, duration: as for :func:`srsik.simulate`.
         solvers: srsik's solver(s) first, then the baselines.
         n: The SC region order used for the singular-region metrics.
+        paper: What the paper reports for this experiment (:data:`PAPER_A`), or None for an
+            experiment the paper does not contain.
     """
 
     key: str
@@ -66,6 +68,7 @@ class Experiment:
     duration: float
     solvers: tuple[Solver, ...]
     n: int = 2
+    paper: dict[str, Any] | None = None
 
 
 def experiment_a() -> Experiment:
@@ -89,6 +92,7 @@ def experiment_a() -> Experiment:
                 arm, damping=DLS_ADAPTIVE_MAX, adaptive=True, threshold=DLS_ADAPTIVE_THRESHOLD
             ),
         ),
+        paper=PAPER_A,
     )
 
 

@@ -36,7 +36,6 @@ from srsik.paths.commands import CircularWristPath, ConstantTwist
 from srsik.reproduce import plots
 from srsik.reproduce.cases import REPORT_GROUPS
 from srsik.reproduce.experiments import (
-    PAPER_A,
     Experiment,
     Run,
     boundary_contacts,
@@ -186,6 +185,8 @@ def _measure(
         "title": experiment.title,
         "duration_s": experiment.duration,
         "q0_deg": [math.degrees(x) for x in experiment.q0],
+        # What the paper reports, only for the paper's own experiments.
+        **({"paper": experiment.paper} if experiment.paper is not None else {}),
         "methods": evaluate(experiment, trajectories),
         "coarse_step": evaluate(experiment, coarse_step),
         "trajectory_files": {},
@@ -254,7 +255,6 @@ def _analyse(
         futures = {name: pool.submit(function, *args) for _, name, function, args in tasks}
         entries = {e.key: futures[("measure", e.key)].result() for e in experiments}
         for key, contacts in futures[("boundary_contacts",)].result().items():
-            entries[key]["paper"] = PAPER_A
             entries[key]["boundary_contacts_path_parameter_s"] = contacts
         made = {
             e.key: [futures[("figure", e.key, kind)].result() for kind in _figure_kinds(e, gif)]
@@ -274,7 +274,11 @@ def _prepare(out: Path) -> None:
     """Create the output folders; remove the previous run's figures and trajectories."""
     if out.exists() and not out.is_dir():
         raise InvalidParameterError("out", str(out), "exists and is not a folder")
-    for folder, patterns in (("figures", ("*.png", "*.gif")), ("trajectories", ("*.npz",))):
+    for folder, patterns in (
+        ("figures", ("*.png", "*.gif")),
+        ("trajectories", ("*.npz",)),
+        ("viewer", ("*.html",)),
+    ):
         (out / folder).mkdir(parents=True, exist_ok=True)
         for pattern in patterns:
             for stale in (out / folder).glob(pattern):
@@ -364,11 +368,42 @@ def write_report(
     }
     (out / "metrics.json").write_text(json.dumps(results, indent=2))
 
-    document = _build_document(experiments, results, made, checks, dt, following, position_ik)
+    links = write_viewer_pages(experiments, by_step, dt, out)
+    document, details = _build_documents(
+        experiments, results, made, checks, dt, following, position_ik, links
+    )
     report = out / "report.md"
     report.write_text(document.markdown(out))
     (out / "report.html").write_text(document.html("srsik: reproduction of section V"))
+    (out / "details.md").write_text(details.markdown(out))
+    (out / "details.html").write_text(details.html("srsik: reproduction, details"))
     return report
+
+
+def write_viewer_pages(
+    experiments: list[Experiment],
+    by_step: dict[tuple[str, float], dict[str, Trajectory]],
+    dt: float,
+    out: Path,
+) -> list[tuple[str, Path]]:
+    """The viewer hook: one self-contained HTML animation per experiment, written into
+    ``out/viewer/`` by ``srsik.viewer.export_html(run, path)`` (of each experiment's srsik run)
+    when the viewer provides it; (link text, path relative to ``out``) per page, in
+    experiment order; an empty list when ``export_html`` does not exist (the report then
+    lists no views).
+    """
+    from srsik import viewer
+
+    export_html = getattr(viewer, "export_html", None)
+    if not callable(export_html):
+        return []
+    links = []
+    for e in experiments:
+        name, run = next(iter(by_step[(e.key, dt)].items()))
+        page = Path("viewer") / f"{e.key}_{_slug(name)}.html"
+        export_html(run, out / page)
+        links.append((f"Experiment {e.key}, {name}: the arm in the browser", page))
+    return links
 
 
 def _simulate(
@@ -400,7 +435,7 @@ def _simulate(
     return by_step
 
 
-def _build_document(
+def _build_documents(
     experiments: list[Experiment],
     results: dict[str, Any],
     made: dict[str, list[tuple[Path, str]]],
@@ -408,17 +443,33 @@ def _build_document(
     dt: float,
     following: dict[str, Any],
     position_ik: dict[str, Any],
-) -> Document:
-    doc = Document()
+    viewer_links: list[tuple[str, Path]],
+) -> tuple[Document, Document]:
+    """(the report, the details page): the result first, then the paper's section V, then
+    what goes beyond the paper; the detail tables and the further figures on the details page."""
+    doc, details = Document(), Document()
     narrative.preamble(doc, results)
+    narrative.summary(doc, experiments, results)
+    details.heading(1, "srsik reproduction: detail tables and further figures")
+    details.paragraph("The tables and figures behind [the report](report.md), section by section.")
     a, b, line, circle = experiments
-    narrative.experiment_a_section(doc, a, results["experiments"]["A"], made["A"], dt)
-    narrative.experiment_b_section(doc, b, results["experiments"]["B"], made["B"], dt)
+    doc.heading(2, "The paper's section V")
+    narrative.experiment_a_section(doc, details, a, results["experiments"]["A"], made["A"], dt)
+    narrative.experiment_b_section(doc, details, b, results["experiments"]["B"], made["B"], dt)
+    doc.heading(2, "Beyond the paper")
+    doc.paragraph(
+        "Nothing below is in the paper: the same two kinds of passage on a real arm with its "
+        "joint limits, geometric path following through the elbow boundary, and the "
+        "position-level IK."
+    )
     narrative.iiwa_preamble(doc, line)
     for experiment in (line, circle):
         key = experiment.key
-        narrative.iiwa_section(doc, experiment, results["experiments"][key], made[key])
-    following_section(doc, following)
-    ik_section(doc, position_ik)
-    narrative.closing(doc, checks)
-    return doc
+        narrative.iiwa_section(doc, details, experiment, results["experiments"][key], made[key])
+    following_section(doc, details, following)
+    ik_section(doc, details, position_ik)
+    if viewer_links:
+        doc.heading(3, "Interactive views")
+        doc.bullets([f"[{label}]({path.as_posix()})" for label, path in viewer_links])
+    narrative.closing(doc, details, checks)
+    return doc, details

@@ -2,7 +2,9 @@
 
 The report is built once as a list of blocks (headings, paragraphs, bullet lists, tables,
 images) and rendered twice, so ``report.md`` and ``report.html`` can never disagree. Inline
-``code`` and **bold** are the only markup.
+``code``, **bold**, *emphasis* and [links](target) are the only markup (:func:`inline_html`; a
+link to a ``.md`` page of the report points at its ``.html`` twin in the HTML); a lone
+asterisk between spaces (``scale * command``) is a product, not markup.
 """
 
 from __future__ import annotations
@@ -13,6 +15,31 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+_BOLD = re.compile(r"\*\*(?=\S)(.+?)(?<=\S)\*\*")
+_EMPHASIS = re.compile(r"(?<![\w*])\*(?=[^\s*])(.+?)(?<=[^\s*])\*(?![\w*])")
+_LINK = re.compile(r"\[([^\]]+)\]\(([^)\s]+)\)")
+
+
+def _html_target(target: str) -> str:
+    """A link's target in the HTML: a page of the report written as .md is read as .html."""
+    return target[: -len(".md")] + ".html" if target.endswith(".md") else target
+
+
+def inline_html(text: str) -> str:
+    """The report's inline Markdown as HTML: code spans verbatim, then links, bold, emphasis."""
+    out = []
+    for k, part in enumerate(re.split(r"`([^`]+)`", text)):
+        if k % 2:  # inside a code span: no other markup applies
+            out.append(f"<code>{html.escape(part)}</code>")
+            continue
+        escaped = html.escape(part, quote=False)
+        escaped = _LINK.sub(
+            lambda m: f'<a href="{html.escape(_html_target(m[2]))}">{m[1]}</a>', escaped
+        )
+        escaped = _BOLD.sub(r"<b>\1</b>", escaped)
+        out.append(_EMPHASIS.sub(r"<em>\1</em>", escaped))
+    return "".join(out)
 
 
 @dataclass
@@ -63,11 +90,6 @@ class Document:
     def html(self, title: str) -> str:
         """One HTML page with the images embedded as base64 data."""
 
-        def inline(text: str) -> str:
-            escaped = html.escape(text)
-            escaped = re.sub(r"`([^`]+)`", r"<code>\1</code>", escaped)
-            return re.sub(r"\*\*([^*]+)\*\*", r"<b>\1</b>", escaped)
-
         out = [
             "<!DOCTYPE html><html><head><meta charset='utf-8'>",
             f"<title>{html.escape(title)}</title>",
@@ -79,19 +101,19 @@ class Document:
         ]
         for kind, value in self.blocks:
             if kind == "heading":
-                out.append(f"<h{value[0]}>{inline(value[1])}</h{value[0]}>")
+                out.append(f"<h{value[0]}>{inline_html(value[1])}</h{value[0]}>")
             elif kind == "paragraph":
-                out.append(f"<p>{inline(value)}</p>")
+                out.append(f"<p>{inline_html(value)}</p>")
             elif kind == "bullets":
-                out.append("<ul>" + "".join(f"<li>{inline(i)}</li>" for i in value) + "</ul>")
+                out.append("<ul>" + "".join(f"<li>{inline_html(i)}</li>" for i in value) + "</ul>")
             elif kind == "table":
                 header, rows = value
                 out.append(
                     "<table><tr>"
-                    + "".join(f"<th>{inline(h)}</th>" for h in header)
+                    + "".join(f"<th>{inline_html(h)}</th>" for h in header)
                     + "</tr>"
                     + "".join(
-                        "<tr>" + "".join(f"<td>{inline(c)}</td>" for c in row) + "</tr>"
+                        "<tr>" + "".join(f"<td>{inline_html(c)}</td>" for c in row) + "</tr>"
                         for row in rows
                     )
                     + "</table>"
@@ -102,7 +124,7 @@ class Document:
                 data = base64.b64encode(path.read_bytes()).decode("ascii")
                 out.append(
                     f"<figure><img src='data:{mime};base64,{data}' alt='{html.escape(caption)}'>"
-                    f"<figcaption>{inline(caption)}</figcaption></figure>"
+                    f"<figcaption>{inline_html(caption)}</figcaption></figure>"
                 )
         out.append("</body></html>")
         return "\n".join(out)

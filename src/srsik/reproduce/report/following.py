@@ -127,17 +127,24 @@ def _policy_sentence(key: str, m: dict[str, Any]) -> str:
     return f"{name}: {at}, {what}, path error <= {number(m['max_position_error_m'])} m."
 
 
-def section(doc: Document, groups: dict[str, dict[str, Any]]) -> None:
-    """The path-following section from :func:`run_group`'s results, in group order."""
-    doc.heading(2, "Path following beyond the paper")
+#: The group whose figure the report shows (the others are on the details page).
+MAIN_GROUP = "tangent_circles"
+
+
+def section(doc: Document, details: Document, groups: dict[str, dict[str, Any]]) -> None:
+    """The path-following section from :func:`run_group`'s results, in group order: the text
+    and one figure into ``doc``, the table, the measured policies and the other figures into
+    ``details``."""
+    doc.heading(3, "Path following through the elbow boundary")
     first = next(iter(next(iter(groups.values()))["cases"].values()))
     _introduction(doc, first["dt_s"])
     cases = {key: m for g in groups.values() for key, m in g["cases"].items()}
-    _table(doc, cases)
+    details.heading(2, "Path following: every case")
+    _table(details, cases)
     _tangent_contacts(doc, cases)
-    _degenerate_contacts(doc, cases)
-    for result in groups.values():
-        doc.image(Path(result["figure"]), result["caption"])
+    _degenerate_contacts(doc, details, cases)
+    for group, result in groups.items():
+        (doc if group == MAIN_GROUP else details).image(Path(result["figure"]), result["caption"])
 
 
 def _introduction(doc: Document, dt: float) -> None:
@@ -220,7 +227,9 @@ def _tangent_contacts(doc: Document, cases: dict[str, dict[str, Any]]) -> None:
     )
 
 
-def _degenerate_contacts(doc: Document, cases: dict[str, dict[str, Any]]) -> None:
+def _degenerate_contacts(
+    doc: Document, details: Document, cases: dict[str, dict[str, Any]]
+) -> None:
     """What each policy did at a transversal or turning contact."""
     degenerate = {
         key: m for key, m in cases.items() if any(c["kind"] != "tangent" for c in m["contacts"])
@@ -235,9 +244,18 @@ def _degenerate_contacts(doc: Document, cases: dict[str, dict[str, Any]]) -> Non
         "follower flips the branch it runs forward on and continues along the path's next "
         "part; at a transversal contact it holds. At a corner s waits until the elbow is "
         "straight, so that whether the arm reaches S4 = 0 there, and which branch it leaves "
-        "on, does not depend on round-off in the order the two arrive. Measured: "
-        + " ".join(_policy_sentence(key, m) for key, m in degenerate.items())
+        "on, does not depend on round-off in the order the two arrive. What each case did is "
+        "on the details page."
     )
+    details.bullets([_policy_sentence(key, m) for key, m in degenerate.items()])
 
 
-__all__ = ["CAPTIONS", "FOLLOW_DT", "REPORT_GROUPS", "case_metrics", "run_group", "section"]
+__all__ = [
+    "CAPTIONS",
+    "FOLLOW_DT",
+    "MAIN_GROUP",
+    "REPORT_GROUPS",
+    "case_metrics",
+    "run_group",
+    "section",
+]

@@ -29,7 +29,7 @@ from srsik.paths.commands import Command
 from srsik.reproduce import plots
 from srsik.reproduce.cases import tangent_circle
 from srsik.reproduce.report.document import Document
-from srsik.reproduce.report.narrative import number
+from srsik.reproduce.report.narrative import DETAILS, number
 
 #: The presets of the round trips, by their constructor's name.
 PRESETS = ("paper", "kuka_iiwa7", "kuka_iiwa14", "kuka_med7", "kuka_med14", "kuka_lwr4")
@@ -610,22 +610,38 @@ def run_ik(
 
 
 # ------------------------------------------------------------------------------------ text
-def section(doc: Document, result: dict[str, Any]) -> None:
-    """The position-level IK section from :func:`run_ik`'s result."""
-    doc.heading(2, "Position-level IK: the arm angle, the eight branches, the feasible intervals")
+def section(doc: Document, details: Document, result: dict[str, Any]) -> None:
+    """The position-level IK section from :func:`run_ik`'s result: the headline and the
+    feasible-set figure into ``doc``, the measurements into ``details``."""
+    doc.heading(3, "Position-level IK: the arm angle, the eight branches, the feasible intervals")
     runtime = result["runtime_s"]
+    trips, intervals = result["round_trips"], result["intervals"]
+    worst = max(m["max_fk_residual"] for m in trips.values())
+    consistent = (
+        intervals["sampled_feasible_outside_intervals"] == 0
+        and intervals["sampled_infeasible_inside_intervals"] == 0
+    )
     doc.paragraph(
         "`srsik.ik(arm, pose, psi, branch)` is the closed form of an S-R-S arm at the arm angle "
         "psi (the elbow's angle about the shoulder-wrist line) on a branch (the signs of joints "
         "2, 4, 6); `srsik.feasible_arm_angles` gives the exact set of arm angles at which a "
-        "branch keeps every joint inside its limits (docs/position_ik.md). Measured here through "
-        f"the public API, seeded; this section took {runtime['total']:.1f} s ("
-        + ", ".join(f"{k.replace('_', ' ')} {v:.2f} s" for k, v in runtime.items() if k != "total")
-        + ")."
+        "branch keeps every joint inside its limits (docs/position_ik.md). Measured through "
+        f"the public API, seeded: round trips on {len(trips)} presets with FK residuals at "
+        f"most {number(worst)}; the exact feasible sets of {intervals['poses']} random iiwa 14 "
+        "poses "
+        + ("agree with dense scans" if consistent else "disagree with dense scans somewhere")
+        + f" (the tables, the passage through the boundary and the joint-limit policy are on "
+        f"[the details page]({DETAILS})). This part took {runtime['total']:.1f} s."
     )
-    _round_trips(doc, result["round_trips"])
-    _intervals(doc, result["intervals"], result["narrow_box"])
-    _passage(doc, result["passage"])
+    details.heading(2, "Position-level IK")
+    details.paragraph(
+        "Time of each part: "
+        + ", ".join(f"{k.replace('_', ' ')} {v:.2f} s" for k, v in runtime.items() if k != "total")
+        + "."
+    )
+    _round_trips(details, trips)
+    _intervals(details, intervals, result["narrow_box"])
+    _passage(details, result["passage"])
     figure = result["figure"]
     doc.paragraph(
         f"**The figure.** One iiwa 14 configuration inside its limits, branch "
@@ -634,7 +650,7 @@ def section(doc: Document, result: dict[str, Any]) -> None:
         f"({figure['measure_rad']:.4f} rad in all)."
     )
     doc.image(Path(figure["figure"]), figure["caption"])
-    _policy(doc, result["policy"])
+    _policy(details, result["policy"])
 
 
 def _policy_rows(
