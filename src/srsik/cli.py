@@ -3,20 +3,30 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 import time
 from pathlib import Path
 
+from srsik import __version__
 from srsik._validation import check_integer
 from srsik.bench import PEER_NAMES  # numpy and srsik only: the peers load when a bench runs
 from srsik.exceptions import SrsikError
-from srsik.solvers.selfcheck import format_results, run_selfcheck
+from srsik.solvers.selfcheck import (
+    ARM_ALIASES,
+    ARM_PRESETS,
+    format_results,
+    resolve_arm,
+    run_selfcheck,
+)
 
 
 def _cmd_selfcheck(args: argparse.Namespace) -> int:
     check_integer(args.samples, "samples", 1, 10**7)  # no samples would pass every check
-    results = run_selfcheck(samples=args.samples, seed=args.seed)
+    arm = resolve_arm(args.arm, args.base, args.tip)
+    results = run_selfcheck(samples=args.samples, seed=args.seed, arm=arm)
+    print(f"Self-check of {arm.name}, {args.samples} random configurations (seed {args.seed}):")
     print(format_results(results))
     return 0 if all(r.passed for r in results) else 1
 
@@ -64,21 +74,41 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="srsik", description="Singularity-consistent IK for 7-DOF S-R-S arms."
+        prog="srsik",
+        description="Singularity-consistent IK for 7-DOF S-R-S arms.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
+    parser.add_argument("--version", action="version", version=f"srsik {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
+    # Every subcommand's --help shows the defaults.
+    sub.add_parser = functools.partial(  # type: ignore[method-assign]
+        sub.add_parser, formatter_class=argparse.ArgumentDefaultsHelpFormatter
+    )
     reproduce = sub.add_parser(
         "reproduce", help="reproduce the paper's section V and write a report"
     )
     reproduce.add_argument("--out", type=Path, default=Path("srsik-report"), help="output folder")
     reproduce.add_argument("--dt", type=float, default=2e-3, help="integration step, s")
     reproduce.add_argument("--method", choices=("rk4", "euler"), default="rk4", help="integrator")
-    reproduce.add_argument("--jobs", type=int, default=None, help="worker processes")
+    reproduce.add_argument(
+        "--jobs", type=int, default=None, help="worker processes (None: the cores, at most 4)"
+    )
     reproduce.add_argument("--no-gif", action="store_true", help="skip the animations")
     reproduce.set_defaults(func=_cmd_reproduce)
     selfcheck = sub.add_parser("selfcheck", help="check the solver contract on random poses")
-    selfcheck.add_argument("--samples", type=int, default=300, help="random configurations")
+    selfcheck.add_argument(
+        "--samples", type=int, default=300, help="random configurations (at least 1)"
+    )
     selfcheck.add_argument("--seed", type=int, default=0, help="random seed")
+    selfcheck.add_argument(
+        "--arm",
+        default="paper",
+        help="the arm: a preset ("
+        + ", ".join(ARM_PRESETS + tuple(ARM_ALIASES))
+        + ") or a .urdf / .xml (MJCF) file with --base and --tip",
+    )
+    selfcheck.add_argument("--base", default=None, help="a description's base link (body)")
+    selfcheck.add_argument("--tip", default=None, help="a description's tip link (site, body)")
     selfcheck.set_defaults(func=_cmd_selfcheck)
     bench = sub.add_parser(
         "bench", help="time one IK step of srsik and its peers (Pinocchio, mink, Drake, pink)"
@@ -88,7 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--rounds", type=int, default=3, help="interleaved rounds (best kept)")
     bench.add_argument("--seed", type=int, default=0, help="random seed of the problems")
     bench.add_argument(
-        "--peers", nargs="+", choices=PEER_NAMES, default=None, help="rows to run (default: all)"
+        "--peers", nargs="+", choices=PEER_NAMES, default=None, help="rows to run (None: all)"
     )
     bench.add_argument("--skip-batch", action="store_true", help="skip the solve_batch runs")
     bench.add_argument(
@@ -97,7 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=[0, 3],
         help="busy-loop processes started for the batch-under-load table, one run each "
-        "(default: 0 3; none: skip the table)",
+        "(none: skip the table)",
     )
     bench.set_defaults(func=_cmd_bench)
     return parser

@@ -15,10 +15,12 @@ same integrator, step and command.
 from __future__ import annotations
 
 import math
+import pickle
+import time
 import warnings
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -195,6 +197,12 @@ class Run:
     def label(self) -> str:
         return f"{self.experiment.key} {self.solver.name} (dt = {self.dt:g} s)"
 
+    @property
+    def steps(self) -> int:
+        """Integration steps: the unit of work of a progress bar (runs of one step cost
+        about the same per step)."""
+        return max(1, round(self.experiment.duration / self.dt))
+
 
 def _simulate_run(run: Run, progress: bool = False) -> Trajectory:
     experiment = run.experiment
@@ -210,6 +218,29 @@ def _simulate_run(run: Run, progress: bool = False) -> Trajectory:
             run.method,
             progress=progress,
         )
+
+
+#: Wall time (s) of a first run's compilation of the kernels (:func:`warm_up` with an empty
+#: numba cache, measured on a 2-core x86_64 machine); later runs read numba's on-disk cache.
+COMPILE_SECONDS = 15
+
+
+def warm_up(experiments: list[Experiment], dt: float, method: str = "rk4") -> float:
+    """Compile (or load from numba's cache) the kernels of every solver of ``experiments``:
+    two steps of each, in this process; returns the wall time (s).
+
+    Run once before a process pool forks its workers, so that they inherit the kernels
+    instead of compiling them each. Each solver is pickled here too: numba registers a kernel
+    for unpickling when it is first pickled, and a worker forked after that finds the kernels
+    a task's solver refers to in its own memory (forked before, it would rebuild and compile
+    them anew, about 10 s per worker).
+    """
+    started = time.perf_counter()
+    for experiment in experiments:
+        for solver in experiment.solvers:
+            _simulate_run(Run(replace(experiment, duration=2 * dt), solver, dt, method))
+            pickle.dumps(solver)
+    return time.perf_counter() - started
 
 
 def run_all(

@@ -24,9 +24,11 @@ import re
 import sys
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
+
+from tqdm import tqdm
 
 from srsik import __version__
 from srsik._validation import check_integer, check_real
@@ -36,6 +38,7 @@ from srsik.paths.commands import CircularWristPath, ConstantTwist
 from srsik.reproduce import plots
 from srsik.reproduce.cases import REPORT_GROUPS
 from srsik.reproduce.experiments import (
+    COMPILE_SECONDS,
     Experiment,
     Run,
     boundary_contacts,
@@ -45,6 +48,7 @@ from srsik.reproduce.experiments import (
     experiment_iiwa_circle,
     experiment_iiwa_line,
     run_all,
+    warm_up,
 )
 from srsik.reproduce.report import narrative
 from srsik.reproduce.report.document import Document
@@ -219,6 +223,7 @@ def _analyse(
     jobs: int,
     gif: bool,
     selfcheck_samples: int,
+    progress: bool = False,
 ) -> tuple[
     dict[str, Any],
     dict[str, list[tuple[Path, str]]],
@@ -229,7 +234,8 @@ def _analyse(
     """Everything after the simulations, spread over ``jobs`` worker processes.
 
     One task per experiment's metrics, per figure, for the boundary contacts and for the
-    self-check, the longest submitted first (``TASK_COST``). Returns the experiments' metric
+    self-check, the longest submitted first (``TASK_COST``); with ``progress`` a bar counts the
+    finished tasks. Returns the experiments' metric
     entries (in ``experiments`` order), their (figure path, caption) lists (in
     :func:`_figure_kinds` order), the self-check, the following groups and the position-level
     IK section (:func:`.ik.run_ik`).
@@ -251,8 +257,20 @@ def _analyse(
     tasks.append((TASK_COST["selfcheck"], ("selfcheck",), run_selfcheck, (selfcheck_samples,)))
     tasks.append((TASK_COST["position_ik"], ("position_ik",), run_ik, (out / "figures",)))
     tasks.sort(key=lambda task: -task[0])  # stable: equal costs keep the report's order
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
+    with (
+        ProcessPoolExecutor(max_workers=jobs) as pool,
+        tqdm(
+            total=len(tasks),
+            desc="figures and analysis",
+            unit="task",
+            disable=not progress,
+            file=sys.stderr,
+            leave=False,
+        ) as bar,
+    ):
         futures = {name: pool.submit(function, *args) for _, name, function, args in tasks}
+        for _ in as_completed(futures.values()):
+            bar.update()
         entries = {e.key: futures[("measure", e.key)].result() for e in experiments}
         for key, contacts in futures[("boundary_contacts",)].result().items():
             entries[key]["boundary_contacts_path_parameter_s"] = contacts
@@ -332,6 +350,7 @@ def write_report(
         jobs=jobs,
         gif=gif,
         selfcheck_samples=selfcheck_samples,
+        progress=progress,
     )
     results: dict[str, Any] = {
         "srsik_version": __version__,
@@ -406,6 +425,12 @@ def write_viewer_pages(
     return links
 
 
+def _say(progress: bool, text: str) -> None:
+    """A line on stderr when ``progress`` (through tqdm, so that a bar on screen stays whole)."""
+    if progress:
+        tqdm.write(text, file=sys.stderr)
+
+
 def _simulate(
     experiments: list[Experiment],
     paper_experiments: list[Experiment],
@@ -415,21 +440,47 @@ def _simulate(
     progress: bool,
 ) -> dict[tuple[str, float], dict[str, Trajectory]]:
     """Every solver of every experiment at ``dt`` (s), and the paper experiments' convergence
-    solvers at 2 dt; the trajectories by (experiment key, step) and solver name."""
+    solvers at 2 dt; the trajectories by (experiment key, step) and solver name.
+
+    With ``progress``: a note before the kernels are compiled (or loaded), one bar in this
+    process counting integration steps of finished runs (the workers draw none), and each
+    experiment's headline (:func:`.narrative.headline`) as soon as its runs at ``dt`` are done.
+    """
     runs = [Run(e, s, dt, method) for e in experiments for s in e.solvers]
     runs += [Run(e, s, 2 * dt, method) for e in paper_experiments for s in _coarse_step_solvers(e)]
-    finished = 0
-
-    def report_progress(run: Run, trajectory: Trajectory) -> None:
-        nonlocal finished
-        finished += 1
-        if progress:
-            print(f"[{finished}/{len(runs)}] {run.label}: {trajectory.status}", file=sys.stderr)
-
-    trajectories = run_all(
-        runs, jobs=jobs, progress=progress and jobs == 1, on_done=report_progress
+    _say(
+        progress,
+        f"Loading srsik's compiled kernels (a first run compiles them once: about "
+        f"{COMPILE_SECONDS} s; later runs read numba's cache) ...",
     )
+    _say(progress, f"Kernels ready in {warm_up(experiments, dt, method):.1f} s.")
     by_step: dict[tuple[str, float], dict[str, Trajectory]] = {}
+    pending = {e.key: len(e.solvers) for e in experiments}
+    bar = tqdm(
+        total=sum(run.steps for run in runs),
+        desc=f"simulating {len(runs)} runs",
+        unit="step",
+        unit_scale=True,
+        disable=not progress,
+        file=sys.stderr,
+        leave=False,
+    )
+
+    def finished(run: Run, trajectory: Trajectory) -> None:
+        bar.update(run.steps)
+        by_step.setdefault((run.experiment.key, run.dt), {})[run.solver.name] = trajectory
+        if run.dt != dt:
+            return
+        pending[run.experiment.key] -= 1
+        if pending[run.experiment.key] == 0 and progress:
+            e = run.experiment
+            done = by_step[(e.key, dt)]
+            ordered = {s.name: done[s.name] for s in e.solvers}
+            _say(progress, narrative.headline(e, evaluate(e, ordered)))
+
+    with bar:
+        trajectories = run_all(runs, jobs=jobs, progress=False, on_done=finished)
+    by_step = {}
     for run, trajectory in zip(runs, trajectories, strict=True):
         by_step.setdefault((run.experiment.key, run.dt), {})[run.solver.name] = trajectory
     return by_step

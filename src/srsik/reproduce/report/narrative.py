@@ -127,6 +127,23 @@ def preamble(doc: Document, results: dict[str, Any]) -> None:
     )
 
 
+def headline(experiment: Experiment, methods: dict[str, dict[str, Any]]) -> str:
+    """One experiment's result in a few lines (printed as soon as its runs are done)."""
+    where = "the paper's" if experiment.key in ("A", "B") else "beyond the paper"
+    lines = [f"Experiment {experiment.key} ({where}): {experiment.title}"]
+    for name, m in methods.items():
+        if m["status"] != "completed":
+            verdict = run_status(m)
+        else:
+            verdict = "gets through" if m["gets_through"] else "does not get through"
+        lines.append(
+            f"  {name:32s} {verdict}; directional error "
+            f"{number(m['max_linear_error_to_line_rad'])} rad, path error "
+            f"{number(m['max_path_deviation_m'])} m, peak |qdot| {peak(m)} rad/s"
+        )
+    return "\n".join(lines)
+
+
 def summary(doc: Document, experiments: list[Experiment], results: dict[str, Any]) -> None:
     """The result first: one row per experiment and method, then how to read it."""
     doc.heading(2, "Summary")
