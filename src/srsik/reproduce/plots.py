@@ -10,7 +10,8 @@
 * :func:`wrist_paths_figure`: top view of every method's wrist path for the circle of Fig. 4;
 * :func:`animate`: an animated GIF of every run of an experiment together;
 * :func:`following_figure` (from :mod:`srsik.viewer.figures`): runs of
-  :class:`srsik.PathFollower` on one path.
+  :class:`srsik.PathFollower` on one path; :func:`report_following_figure` the same as the
+  report shows it.
 
 All functions build a :class:`matplotlib.figure.Figure` directly (no pyplot state) and write it
 with :func:`save_figure`.
@@ -18,6 +19,7 @@ with :func:`save_figure`.
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -30,12 +32,14 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 from PIL import Image
 
 from srsik.exceptions import InvalidParameterError
 from srsik.method.scaling import region_threshold
 from srsik.model.arm import SRSArm
 from srsik.motion import metrics
+from srsik.motion.following import FollowRun
 from srsik.motion.simulation import Trajectory
 from srsik.paths.commands import CircularWristPath, Command, ConstantTwist
 from srsik.viewer.figures import COLORS, LINESTYLES, following_figure
@@ -44,6 +48,7 @@ __all__ = [
     "animate",
     "comparison_figure",
     "following_figure",
+    "report_following_figure",
     "save_figure",
     "snapshots_figure",
     "time_series_figure",
@@ -122,6 +127,33 @@ def _log_errors(values: np.ndarray) -> np.ndarray:
     return np.maximum(values, ERROR_FLOOR)
 
 
+def _honest_limits(axes: Axes, *series: np.ndarray) -> None:
+    """Plain tick labels (no offset) and y limits that include 0: a ripple of 1e-7 on a
+    constant speed stays a flat line instead of filling the panel."""
+    values = np.concatenate([np.ravel(v) for v in series])
+    values = values[np.isfinite(values)]
+    low, high = min(0.0, float(values.min(initial=0.0))), max(0.0, float(values.max(initial=0.0)))
+    margin = 0.08 * (high - low) or 1.0
+    axes.set_ylim(low - margin, high + margin)
+    axes.ticklabel_format(axis="y", useOffset=False, style="plain")
+
+
+#: Joint rates at or below this (rad/s) are not drawn on the log axes: exact zeros (a held
+#: arm) have no logarithm; the legend says so.
+RATE_FLOOR = 1e-9
+
+
+def _positive(values: np.ndarray, floor: float) -> np.ndarray:
+    """``values`` with those at or below ``floor`` masked (NaN): not drawn on a log axis."""
+    return np.where(values > floor, values, np.nan)
+
+
+def _own_crossings(axes: Axes, trajectory: Trajectory, color: str) -> None:
+    """This run's S4 = 0 crossings as thin vertical lines in its colour."""
+    for t in metrics.crossing_times(trajectory):
+        axes.axvline(t, color=color, linestyle=(0, (4, 3)), linewidth=0.8, alpha=0.8)
+
+
 def time_series_figure(trajectory: Trajectory, *, title: str, n: int = 2) -> Figure:
     """Figs. 5-7 analogue for one run: six panels against time."""
     figure = Figure(figsize=(12, 10), layout="constrained")
@@ -141,11 +173,13 @@ def time_series_figure(trajectory: Trajectory, *, title: str, n: int = 2) -> Fig
     axes[2].plot(t, along, color="tab:blue", label=f"{what} velocity along the command")
     axes[2].plot(t, commanded, color="k", linestyle=":", linewidth=1.0, label="commanded speed")
     axes[2].set_ylabel("speed along the command (m/s)")
+    _honest_limits(axes[2], along, commanded)
     if full:
         twin = axes[2].twinx()
         along, commanded = _signed_speed(trajectory.achieved[:, 3:], trajectory.command[:, 3:])
         twin.plot(t, along, color="tab:red", linestyle="--", label="angular velocity along it")
         twin.set_ylabel("angular speed along the command (rad/s)", color="tab:red")
+        _honest_limits(twin, along, commanded)
         twin.legend(loc="lower right", fontsize=8)
     axes[2].legend(loc="lower left", fontsize=8)
 
@@ -178,6 +212,33 @@ def time_series_figure(trajectory: Trajectory, *, title: str, n: int = 2) -> Fig
     return figure
 
 
+#: The floor :func:`following_figure` draws zero joint rates at (rad/s).
+FOLLOWING_RATE_FLOOR = 1e-6
+
+
+def report_following_figure(
+    runs: dict[str, FollowRun],
+    arm: SRSArm,
+    contacts: dict[str, Any] | None = None,
+    *,
+    title: str = "",
+) -> Figure:
+    """:func:`following_figure` as the report shows it: each y label wrapped to two lines
+    (a long one ran into the tick labels of the panel above) and the zero joint rates of a
+    held or finished run masked instead of drawn at the log axis' floor (the panel says so)."""
+    figure = following_figure(runs, arm, contacts, title=title)
+    for ax in figure.axes:
+        ax.set_ylabel(textwrap.fill(ax.get_ylabel(), 24), fontsize=9)
+    rates = figure.axes[4]
+    for line in rates.get_lines():
+        y = np.asarray(line.get_ydata(), dtype=float)
+        line.set_ydata(np.where(y > FOLLOWING_RATE_FLOOR * (1 + 1e-9), y, np.nan))
+    rates.relim()
+    rates.autoscale_view()
+    rates.set_title("zero rates (held, or at the path's end) are not drawn", fontsize=8)
+    return figure
+
+
 def _path_deviation(trajectory: Trajectory, command: Command) -> tuple[np.ndarray, str]:
     if isinstance(command, ConstantTwist) and trajectory.flange_pose is not None:
         deviation = metrics.twist_path_deviation(trajectory, command)[0]
@@ -200,15 +261,17 @@ def comparison_figure(
     trajectories: dict[str, Trajectory], command: Command, *, title: str, n: int = 2
 ) -> Figure:
     """srsik against the baselines: joint rates, angle to the commanded line (the same measure
-    for every method), path deviation and S4. Grey: the first run's singular region."""
+    for every method), path deviation and S4 with each run's S4 = 0 crossings in its colour.
+    Grey: the first run's singular region. Zero joint rates are not drawn (log axis)."""
     figure = Figure(figsize=(12, 8), layout="constrained")
     axes = figure.subplots(2, 2, sharex=True).ravel()
     for (name, trajectory), color, style in zip(
         trajectories.items(), COLORS, LINESTYLES, strict=False
     ):
         t = trajectory.time
-        rates = np.maximum(np.abs(trajectory.qdot).max(axis=1), 1e-6)
+        rates = _positive(np.abs(trajectory.qdot).max(axis=1), RATE_FLOOR)
         axes[0].semilogy(t, rates, color=color, linestyle=style, label=_run_label(name, trajectory))
+        _own_crossings(axes[3], trajectory, color)
         linear = metrics.directional_errors(trajectory)["linear"]
         to_line = np.where(linear.valid, _log_errors(linear.to_line), np.nan)
         axes[1].semilogy(t, to_line, color=color, linestyle=style)
@@ -222,10 +285,17 @@ def comparison_figure(
     axes[3].set_ylabel("elbow index S4")
     axes[3].axhline(0.0, color="k", linewidth=0.5)
     axes[0].legend(fontsize=8)
-    first = next(iter(trajectories.values()))
+    first_name, first = next(iter(trajectories.items()))
     for ax in axes:
-        _mark_singularity(ax, first, n)
+        for a, b in _singular_intervals(first, n):
+            ax.axvspan(a, b, color="0.88", zorder=0)
         ax.grid(True, alpha=0.3)
+    axes[3].set_title(
+        f"grey: {first_name}'s singular region; dashed verticals: each run's S4 = 0 "
+        "crossings, in its colour",
+        fontsize=8,
+    )
+    axes[0].set_title("zero rates (a stopped arm) are not drawn", fontsize=8)
     axes[2].set_xlabel("time (s)")
     axes[3].set_xlabel("time (s)")
     figure.suptitle(title)
@@ -326,15 +396,38 @@ def wrist_paths_figure(
     gammas = np.linspace(path.gamma_start, path.gamma_end, 400)
     desired = np.array([path.position(g) for g in gammas]) - arm.shoulder
     to_plane = np.c_[path.u, path.w]  # base -> (u, w) coordinates of the path's plane
-    overview.plot(*(desired @ to_plane).T, "k--", label="desired wrist path")
+    overview.plot(
+        *(desired @ to_plane).T, "k--", linewidth=0.8, zorder=10, label="desired wrist path"
+    )
     centre = np.array([path.center_distance, 0.0])
-    for (name, trajectory), color in zip(trajectories.items(), COLORS, strict=False):
+    count = len(trajectories)
+    for k, ((name, trajectory), color, style) in enumerate(
+        zip(trajectories.items(), COLORS, LINESTYLES, strict=False)
+    ):
+        # The first run (srsik's) on top as a thin line with open circles: a baseline on the
+        # same curve shows through it and cannot hide it.
+        first = k == 0
+        look: dict[str, Any] = {
+            "color": color,
+            "linestyle": style,
+            "linewidth": 1.0 if first else 1.4,
+            "zorder": 3 + count - k,
+            "label": name,
+        }
+        if first:
+            look.update(
+                marker="o",
+                markersize=6,
+                markerfacecolor="none",
+                markeredgewidth=1.3,
+                markevery=max(1, len(trajectory) // 25),
+            )
         plane = (trajectory.wrist_center - arm.shoulder) @ to_plane
-        overview.plot(*plane.T, color=color, linewidth=1.2, label=name)
+        overview.plot(*plane.T, **look)
         relative = plane - centre
         along = np.degrees(np.arctan2(relative[:, 1], relative[:, 0]))
         signed = (np.linalg.norm(relative, axis=1) - path.radius) * 1e3
-        offset.plot(along, signed, color=color, label=name)
+        offset.plot(along, signed, **look)
     overview.set_aspect("equal")
     overview.set_xlabel("along the centre direction u (m)")
     overview.set_ylabel("along the tangent direction w (m)")
@@ -388,7 +481,7 @@ def animate(
     title: str,
     frames: int = 50,
     fps: int = 10,
-    dpi: int = 80,
+    dpi: int = 90,
 ) -> Path:
     """Write an animated GIF of every run of ``trajectories`` together; returns the path.
 
@@ -398,19 +491,20 @@ def animate(
     The figure is laid out once and its static part (axes, boundary, legend) drawn once; each
     frame redraws only the arms, traces and title over a copy of it (blitting).
     """
-    figure = Figure(figsize=(6, 6), dpi=dpi, layout="constrained")
+    figure = Figure(figsize=(6.4, 6.4), dpi=dpi, layout="constrained")
     canvas = FigureCanvasAgg(figure)
     ax = figure.add_subplot(projection="3d")
     _draw_boundary(ax, arm, command)
     _equal_axes(ax, arm)
     if isinstance(command, CircularWristPath):
         ax.view_init(elev=60, azim=-70)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
+    for axis, name in ((ax.xaxis, "x (m)"), (ax.yaxis, "y (m)"), (ax.zaxis, "z (m)")):
+        axis.set_major_locator(MaxNLocator(4))  # few ticks: their labels do not overlap
+        axis.set_label_text(name, fontsize=10)
+    ax.tick_params(labelsize=9, pad=1)
     artists = _run_artists(ax, trajectories)
-    legend = ax.legend(fontsize=7, loc="upper left")
-    label = ax.set_title(title, fontsize=9)
+    legend = ax.legend(fontsize=9, loc="upper left")
+    label = ax.set_title(title, fontsize=11)
     first = next(iter(trajectories.values()))
     times = np.linspace(0.0, float(first.time[-1]), frames)
 

@@ -96,7 +96,7 @@ def run_group(group: str, folder: Path, dt: float = FOLLOW_DT) -> dict[str, Any]
             time.perf_counter() - started,
         )
         contacts[case.key.replace("_", " ")] = follower.contacts
-    figure = plots.following_figure(
+    figure = plots.report_following_figure(
         {key.replace("_", " "): run for key, run in runs.items()},
         cases[0].arm,
         contacts,
