@@ -18,7 +18,40 @@ SNIPPETS = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.DOTAL
 
 
 def test_the_readme_has_snippets():
-    assert len(SNIPPETS) >= 7
+    assert len(SNIPPETS) >= 1
+
+
+def test_the_readme_is_short_and_points_at_pages_that_exist():
+    text = README.read_text()
+    assert len(text.split()) < 1600  # what a user needs in the first ten minutes
+    for page in set(re.findall(r"docs/[\w/]+\.md", text)):
+        assert (README.parent / page).is_file(), page
+    for image in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text):
+        assert (README.parent / image).is_file(), image
+    for heading in (
+        "## Teleoperation and servoing",
+        "## Workspace maps and placement",
+        "## See it in the browser",
+    ):
+        assert heading in text
+
+
+def test_the_first_use_snippet_passes_the_elbow_boundary_on_the_line(tmp_path, monkeypatch):
+    """The README's own-robot snippet: the run crosses S4 = 0 and its flange stays on the
+    commanded line (forward kinematics of the integrated joints), as the comments say."""
+    import numpy as np
+
+    import srsik
+
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(SNIPPETS[0], "README snippet 1", "exec"), namespace)
+    run, twist = namespace["run"], namespace["twist"]
+    assert run.completed and srsik.motion.metrics.crossing_times(run)
+    position, _ = srsik.motion.metrics.twist_path_deviation(run, srsik.ConstantTwist(twist))
+    assert position.max() < 1e-8
+    s4 = np.array([np.sin(namespace["arm"].to_model(q)[3]) for q in run.q])
+    assert s4.min() * s4.max() < 0.0 or np.abs(s4).min() < 1e-6
 
 
 def test_every_snippet_runs(tmp_path, monkeypatch):
