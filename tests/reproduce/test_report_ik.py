@@ -181,7 +181,7 @@ def test_metrics_are_plain_json_and_the_text_quotes_them(result):
         sum(v for k, v in result["runtime_s"].items() if k != "total")
     )
     doc = Document()
-    section_ik.section(doc, result)
+    section_ik.section(doc, doc, result)  # report and details in one
     text = doc.markdown(Path(result["figure"]["figure"]).parent)
     m = result["intervals"]
     for n, s in m["scans"].items():
@@ -194,7 +194,7 @@ def test_metrics_are_plain_json_and_the_text_quotes_them(result):
     # A disagreement would be stated as such, not as agreement.
     changed = {**result, "intervals": {**m, "sampled_feasible_outside_intervals": 3}}
     doc = Document()
-    section_ik.section(doc, changed)
+    section_ik.section(doc, doc, changed)
     text = doc.markdown(Path(result["figure"]["figure"]).parent)
     assert "the scans and the exact set agree" not in text and "3 feasible samples" in text
 
@@ -355,7 +355,7 @@ def test_policy_figure_and_text(result):
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert path.name == "position_ik_limit_policy.png"
     doc = Document()
-    section_ik.section(doc, result)
+    section_ik.section(doc, doc, result)  # report and details in one
     text = doc.markdown(path.parent)
     default, interval = m["runs"]["default"], m["runs"]["interval"]
     assert (
@@ -369,7 +369,7 @@ def test_policy_figure_and_text(result):
     touched = {**interval, "time_within_at_limit_s": 0.125}
     changed = {**result, "policy": {**m, "runs": {**m["runs"], "interval": touched}}}
     doc = Document()
-    section_ik.section(doc, changed)
+    section_ik.section(doc, doc, changed)
     text = doc.markdown(path.parent)
     assert "the interval policy keeps every joint" not in text
     assert (

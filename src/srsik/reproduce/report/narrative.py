@@ -590,7 +590,7 @@ def closing(doc: Document, details: Document, checks: list[CheckResult]) -> None
     doc.bullets(
         [
             "`metrics.json`: every number of this report, per experiment and method.",
-            f"[`{DETAILS}`]({DETAILS}) (and `details.html`): the detail tables and the "
+            f"[{DETAILS}]({DETAILS}) (and `details.html`): the detail tables and the "
             "further figures and animations.",
             "`trajectories/*.npz`: every run; `srsik.Trajectory.load(path)` reads one, "
             "`.to_csv(path)` exports it.",
