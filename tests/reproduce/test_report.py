@@ -10,17 +10,26 @@ from html.parser import HTMLParser
 
 import pytest
 
+import srsik
+import srsik.viewer
 from srsik.cli import main
 
 #: What ``srsik reproduce`` printed on stderr while the module's report was made.
 PROGRESS: list[str] = []
 
 
+def _fake_export_html(run, path):
+    """A stand-in for ``srsik.viewer.export_html``: one page naming the run."""
+    path.write_text(f"<html><body>{run.solver_name}: {len(run)} samples</body></html>")
+
+
 @pytest.fixture(scope="module")
 def report_folder(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
     stderr = io.StringIO()
-    with contextlib.redirect_stderr(stderr):
+    with contextlib.redirect_stderr(stderr), pytest.MonkeyPatch.context() as patch:
+        # The viewer hook with a stand-in exporter (the report links what it writes).
+        patch.setattr(srsik.viewer, "export_html", _fake_export_html, raising=False)
         assert main(["reproduce", "--out", str(out), "--dt", "0.02", "--jobs", "2"]) == 0
     PROGRESS.append(stderr.getvalue())
     return out
@@ -207,3 +216,15 @@ def test_progress_says_what_it_compiles_and_shows_each_result_as_it_comes():
     for key in "ABCD":
         assert ready < printed.index(f"Experiment {key} (")
     assert "simulating 19 runs" in printed and "figures and analysis" in printed
+
+
+def test_the_viewer_hook_writes_one_page_per_experiment_and_the_report_links_them(report_folder):
+    markdown = (report_folder / "report.md").read_text()
+    metrics = json.loads((report_folder / "metrics.json").read_text())
+    pages = sorted((report_folder / "viewer").glob("*.html"))
+    assert [p.name[0] for p in pages] == sorted(metrics["experiments"])
+    for page in pages:
+        assert f"](viewer/{page.name})" in markdown
+        name = page.read_text().split("<body>")[1].split(":")[0]
+        key = page.name[0]
+        assert name == next(iter(metrics["experiments"][key]["methods"]))  # srsik's run

@@ -352,39 +352,11 @@ def write_report(
         selfcheck_samples=selfcheck_samples,
         progress=progress,
     )
-    results: dict[str, Any] = {
-        "srsik_version": __version__,
-        "dt_s": dt,
-        "integrator": method,
-        "machine": _machine(),
-        "experiments": entries,
-        "path_following": {
-            group: {
-                "cases": result["cases"],
-                "figure": Path(result["figure"]).relative_to(out).as_posix(),
-            }
-            for group, result in following.items()
-        },
-        "position_ik": {
-            **position_ik,
-            "figure": {
-                **position_ik["figure"],
-                "figure": Path(position_ik["figure"]["figure"]).relative_to(out).as_posix(),
-            },
-            "policy": {
-                **position_ik["policy"],
-                "figure": Path(position_ik["policy"]["figure"]).relative_to(out).as_posix(),
-            },
-        },
-        "selfcheck": [
-            {"check": c.name, "worst": c.worst, "bound": c.bound, "samples": c.samples}
-            for c in checks
-        ],
-        "runtime_s": {
-            "simulation": simulated - started,
-            "analysis_and_figures": time.perf_counter() - simulated,
-        },
+    runtime = {
+        "simulation": simulated - started,
+        "analysis_and_figures": time.perf_counter() - simulated,
     }
+    results = _results(dt, method, entries, following, position_ik, checks, runtime, out)
     (out / "metrics.json").write_text(json.dumps(results, indent=2))
 
     links = write_viewer_pages(experiments, by_step, dt, out)
@@ -429,6 +401,49 @@ def _say(progress: bool, text: str) -> None:
     """A line on stderr when ``progress`` (through tqdm, so that a bar on screen stays whole)."""
     if progress:
         tqdm.write(text, file=sys.stderr)
+
+
+def _results(
+    dt: float,
+    method: str,
+    entries: dict[str, Any],
+    following: dict[str, Any],
+    position_ik: dict[str, Any],
+    checks: list[CheckResult],
+    runtime: dict[str, float],
+    out: Path,
+) -> dict[str, Any]:
+    """The content of ``metrics.json`` (figure paths relative to ``out``)."""
+    return {
+        "srsik_version": __version__,
+        "dt_s": dt,
+        "integrator": method,
+        "machine": _machine(),
+        "experiments": entries,
+        "path_following": {
+            group: {
+                "cases": result["cases"],
+                "figure": Path(result["figure"]).relative_to(out).as_posix(),
+            }
+            for group, result in following.items()
+        },
+        "position_ik": {
+            **position_ik,
+            "figure": {
+                **position_ik["figure"],
+                "figure": Path(position_ik["figure"]["figure"]).relative_to(out).as_posix(),
+            },
+            "policy": {
+                **position_ik["policy"],
+                "figure": Path(position_ik["policy"]["figure"]).relative_to(out).as_posix(),
+            },
+        },
+        "selfcheck": [
+            {"check": c.name, "worst": c.worst, "bound": c.bound, "samples": c.samples}
+            for c in checks
+        ],
+        "runtime_s": runtime,
+    }
 
 
 def _simulate(
