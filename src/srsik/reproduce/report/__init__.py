@@ -69,8 +69,8 @@ def _slug(name: str) -> str:
 
 #: Rough CPU seconds of each post-simulation task of a full report (measured on a 2-core
 #: x86_64 machine; the self-check and the boundary contacts include a worker's first import of
-#: the compiled solver and of scipy.optimize). Only their order matters: the pool starts the
-#: longest first, so that the workers end together.
+#: the compiled solver and of scipy.optimize). The pool starts the longest first, so that the
+#: workers end together, and the progress bar counts finished work in these units.
 TASK_COST = {
     "position_ik": 2.0,
     "following_tangent_circles": 2.0,
@@ -235,7 +235,7 @@ def _analyse(
 
     One task per experiment's metrics, per figure, for the boundary contacts and for the
     self-check, the longest submitted first (``TASK_COST``); with ``progress`` a bar counts the
-    finished tasks. Returns the experiments' metric
+    finished tasks' costs. Returns the experiments' metric
     entries (in ``experiments`` order), their (figure path, caption) lists (in
     :func:`_figure_kinds` order), the self-check, the following groups and the position-level
     IK section (:func:`.ik.run_ik`).
@@ -260,17 +260,18 @@ def _analyse(
     with (
         ProcessPoolExecutor(max_workers=jobs) as pool,
         tqdm(
-            total=len(tasks),
-            desc="figures and analysis",
-            unit="task",
+            total=sum(task[0] for task in tasks),
+            desc=f"figures and analysis ({len(tasks)} tasks)",
+            bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}",
             disable=not progress,
             file=sys.stderr,
             leave=False,
         ) as bar,
     ):
         futures = {name: pool.submit(function, *args) for _, name, function, args in tasks}
-        for _ in as_completed(futures.values()):
-            bar.update()
+        costs = {futures[name]: task_cost for task_cost, name, _, _ in tasks}
+        for future in as_completed(futures.values()):
+            bar.update(costs[future])  # work counted in each task's cost: an honest estimate
         entries = {e.key: futures[("measure", e.key)].result() for e in experiments}
         for key, contacts in futures[("boundary_contacts",)].result().items():
             entries[key]["boundary_contacts_path_parameter_s"] = contacts
