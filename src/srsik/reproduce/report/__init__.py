@@ -24,9 +24,11 @@ import re
 import sys
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
+
+from tqdm import tqdm
 
 from srsik import __version__
 from srsik._validation import check_integer, check_real
@@ -36,7 +38,7 @@ from srsik.paths.commands import CircularWristPath, ConstantTwist
 from srsik.reproduce import plots
 from srsik.reproduce.cases import REPORT_GROUPS
 from srsik.reproduce.experiments import (
-    PAPER_A,
+    COMPILE_SECONDS,
     Experiment,
     Run,
     boundary_contacts,
@@ -46,6 +48,7 @@ from srsik.reproduce.experiments import (
     experiment_iiwa_circle,
     experiment_iiwa_line,
     run_all,
+    warm_up,
 )
 from srsik.reproduce.report import narrative
 from srsik.reproduce.report.document import Document
@@ -66,8 +69,8 @@ def _slug(name: str) -> str:
 
 #: Rough CPU seconds of each post-simulation task of a full report (measured on a 2-core
 #: x86_64 machine; the self-check and the boundary contacts include a worker's first import of
-#: the compiled solver and of scipy.optimize). Only their order matters: the pool starts the
-#: longest first, so that the workers end together.
+#: the compiled solver and of scipy.optimize). The pool starts the longest first, so that the
+#: workers end together, and the progress bar counts finished work in these units.
 TASK_COST = {
     "position_ik": 2.0,
     "following_tangent_circles": 2.0,
@@ -186,6 +189,8 @@ def _measure(
         "title": experiment.title,
         "duration_s": experiment.duration,
         "q0_deg": [math.degrees(x) for x in experiment.q0],
+        # What the paper reports, only for the paper's own experiments.
+        **({"paper": experiment.paper} if experiment.paper is not None else {}),
         "methods": evaluate(experiment, trajectories),
         "coarse_step": evaluate(experiment, coarse_step),
         "trajectory_files": {},
@@ -218,6 +223,7 @@ def _analyse(
     jobs: int,
     gif: bool,
     selfcheck_samples: int,
+    progress: bool = False,
 ) -> tuple[
     dict[str, Any],
     dict[str, list[tuple[Path, str]]],
@@ -228,7 +234,8 @@ def _analyse(
     """Everything after the simulations, spread over ``jobs`` worker processes.
 
     One task per experiment's metrics, per figure, for the boundary contacts and for the
-    self-check, the longest submitted first (``TASK_COST``). Returns the experiments' metric
+    self-check, the longest submitted first (``TASK_COST``); with ``progress`` a bar counts the
+    finished tasks' costs. Returns the experiments' metric
     entries (in ``experiments`` order), their (figure path, caption) lists (in
     :func:`_figure_kinds` order), the self-check, the following groups and the position-level
     IK section (:func:`.ik.run_ik`).
@@ -250,11 +257,23 @@ def _analyse(
     tasks.append((TASK_COST["selfcheck"], ("selfcheck",), run_selfcheck, (selfcheck_samples,)))
     tasks.append((TASK_COST["position_ik"], ("position_ik",), run_ik, (out / "figures",)))
     tasks.sort(key=lambda task: -task[0])  # stable: equal costs keep the report's order
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
+    with (
+        ProcessPoolExecutor(max_workers=jobs) as pool,
+        tqdm(
+            total=sum(task[0] for task in tasks),
+            desc=f"figures and analysis ({len(tasks)} tasks)",
+            bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}",
+            disable=not progress,
+            file=sys.stderr,
+            leave=False,
+        ) as bar,
+    ):
         futures = {name: pool.submit(function, *args) for _, name, function, args in tasks}
+        costs = {futures[name]: task_cost for task_cost, name, _, _ in tasks}
+        for future in as_completed(futures.values()):
+            bar.update(costs[future])  # work counted in each task's cost: an honest estimate
         entries = {e.key: futures[("measure", e.key)].result() for e in experiments}
         for key, contacts in futures[("boundary_contacts",)].result().items():
-            entries[key]["paper"] = PAPER_A
             entries[key]["boundary_contacts_path_parameter_s"] = contacts
         made = {
             e.key: [futures[("figure", e.key, kind)].result() for kind in _figure_kinds(e, gif)]
@@ -274,7 +293,11 @@ def _prepare(out: Path) -> None:
     """Create the output folders; remove the previous run's figures and trajectories."""
     if out.exists() and not out.is_dir():
         raise InvalidParameterError("out", str(out), "exists and is not a folder")
-    for folder, patterns in (("figures", ("*.png", "*.gif")), ("trajectories", ("*.npz",))):
+    for folder, patterns in (
+        ("figures", ("*.png", "*.gif")),
+        ("trajectories", ("*.npz",)),
+        ("viewer", ("*.html",)),
+    ):
         (out / folder).mkdir(parents=True, exist_ok=True)
         for pattern in patterns:
             for stale in (out / folder).glob(pattern):
@@ -328,8 +351,71 @@ def write_report(
         jobs=jobs,
         gif=gif,
         selfcheck_samples=selfcheck_samples,
+        progress=progress,
     )
-    results: dict[str, Any] = {
+    runtime = {
+        "simulation": simulated - started,
+        "analysis_and_figures": time.perf_counter() - simulated,
+    }
+    results = _results(dt, method, entries, following, position_ik, checks, runtime, out)
+    (out / "metrics.json").write_text(json.dumps(results, indent=2))
+
+    links = write_viewer_pages(experiments, by_step, dt, out)
+    document, details = _build_documents(
+        experiments, results, made, checks, dt, following, position_ik, links
+    )
+    report = out / "report.md"
+    report.write_text(document.markdown(out))
+    (out / "report.html").write_text(document.html("srsik: reproduction of section V"))
+    (out / "details.md").write_text(details.markdown(out))
+    (out / "details.html").write_text(details.html("srsik: reproduction, details"))
+    return report
+
+
+def write_viewer_pages(
+    experiments: list[Experiment],
+    by_step: dict[tuple[str, float], dict[str, Trajectory]],
+    dt: float,
+    out: Path,
+) -> list[tuple[str, Path]]:
+    """The viewer hook: one self-contained HTML animation per experiment, written into
+    ``out/viewer/`` by ``srsik.viewer.export_html(run, path)`` (of each experiment's srsik run)
+    when the viewer provides it; (link text, path relative to ``out``) per page, in
+    experiment order; an empty list when ``export_html`` does not exist (the report then
+    lists no views).
+    """
+    from srsik import viewer
+
+    export_html = getattr(viewer, "export_html", None)
+    if not callable(export_html):
+        return []
+    links = []
+    for e in experiments:
+        name, run = next(iter(by_step[(e.key, dt)].items()))
+        page = Path("viewer") / f"{e.key}_{_slug(name)}.html"
+        export_html(run, out / page)
+        links.append((f"Experiment {e.key}, {name}: the arm in the browser", page))
+    return links
+
+
+def _say(progress: bool, text: str) -> None:
+    """A line on stderr when ``progress`` (through tqdm, so that a bar on screen stays whole)."""
+    if progress:
+        tqdm.write(text, file=sys.stderr)
+
+
+def _results(
+    dt: float,
+    method: str,
+    entries: dict[str, Any],
+    following: dict[str, Any],
+    position_ik: dict[str, Any],
+    checks: list[CheckResult],
+    runtime: dict[str, float],
+    out: Path,
+) -> dict[str, Any]:
+    """The content of ``metrics.json`` (figure paths relative to ``out``)."""
+    return {
         "srsik_version": __version__,
         "dt_s": dt,
         "integrator": method,
@@ -357,18 +443,8 @@ def write_report(
             {"check": c.name, "worst": c.worst, "bound": c.bound, "samples": c.samples}
             for c in checks
         ],
-        "runtime_s": {
-            "simulation": simulated - started,
-            "analysis_and_figures": time.perf_counter() - simulated,
-        },
+        "runtime_s": runtime,
     }
-    (out / "metrics.json").write_text(json.dumps(results, indent=2))
-
-    document = _build_document(experiments, results, made, checks, dt, following, position_ik)
-    report = out / "report.md"
-    report.write_text(document.markdown(out))
-    (out / "report.html").write_text(document.html("srsik: reproduction of section V"))
-    return report
 
 
 def _simulate(
@@ -380,27 +456,53 @@ def _simulate(
     progress: bool,
 ) -> dict[tuple[str, float], dict[str, Trajectory]]:
     """Every solver of every experiment at ``dt`` (s), and the paper experiments' convergence
-    solvers at 2 dt; the trajectories by (experiment key, step) and solver name."""
+    solvers at 2 dt; the trajectories by (experiment key, step) and solver name.
+
+    With ``progress``: a note before the kernels are compiled (or loaded), one bar in this
+    process counting integration steps of finished runs (the workers draw none), and each
+    experiment's headline (:func:`.narrative.headline`) as soon as its runs at ``dt`` are done.
+    """
     runs = [Run(e, s, dt, method) for e in experiments for s in e.solvers]
     runs += [Run(e, s, 2 * dt, method) for e in paper_experiments for s in _coarse_step_solvers(e)]
-    finished = 0
-
-    def report_progress(run: Run, trajectory: Trajectory) -> None:
-        nonlocal finished
-        finished += 1
-        if progress:
-            print(f"[{finished}/{len(runs)}] {run.label}: {trajectory.status}", file=sys.stderr)
-
-    trajectories = run_all(
-        runs, jobs=jobs, progress=progress and jobs == 1, on_done=report_progress
+    _say(
+        progress,
+        f"Loading srsik's compiled kernels (a first run compiles them once: about "
+        f"{COMPILE_SECONDS} s; later runs read numba's cache) ...",
     )
+    _say(progress, f"Kernels ready in {warm_up(experiments, dt, method):.1f} s.")
     by_step: dict[tuple[str, float], dict[str, Trajectory]] = {}
+    pending = {e.key: len(e.solvers) for e in experiments}
+    bar = tqdm(
+        total=sum(run.steps for run in runs),
+        desc=f"simulating {len(runs)} runs",
+        unit="step",
+        unit_scale=True,
+        disable=not progress,
+        file=sys.stderr,
+        leave=False,
+    )
+
+    def finished(run: Run, trajectory: Trajectory) -> None:
+        bar.update(run.steps)
+        by_step.setdefault((run.experiment.key, run.dt), {})[run.solver.name] = trajectory
+        if run.dt != dt:
+            return
+        pending[run.experiment.key] -= 1
+        if pending[run.experiment.key] == 0 and progress:
+            e = run.experiment
+            done = by_step[(e.key, dt)]
+            ordered = {s.name: done[s.name] for s in e.solvers}
+            _say(progress, narrative.headline(e, evaluate(e, ordered)))
+
+    with bar:
+        trajectories = run_all(runs, jobs=jobs, progress=False, on_done=finished)
+    by_step = {}
     for run, trajectory in zip(runs, trajectories, strict=True):
         by_step.setdefault((run.experiment.key, run.dt), {})[run.solver.name] = trajectory
     return by_step
 
 
-def _build_document(
+def _build_documents(
     experiments: list[Experiment],
     results: dict[str, Any],
     made: dict[str, list[tuple[Path, str]]],
@@ -408,17 +510,33 @@ def _build_document(
     dt: float,
     following: dict[str, Any],
     position_ik: dict[str, Any],
-) -> Document:
-    doc = Document()
+    viewer_links: list[tuple[str, Path]],
+) -> tuple[Document, Document]:
+    """(the report, the details page): the result first, then the paper's section V, then
+    what goes beyond the paper; the detail tables and the further figures on the details page."""
+    doc, details = Document(), Document()
     narrative.preamble(doc, results)
+    narrative.summary(doc, experiments, results)
+    details.heading(1, "srsik reproduction: detail tables and further figures")
+    details.paragraph("The tables and figures behind [the report](report.md), section by section.")
     a, b, line, circle = experiments
-    narrative.experiment_a_section(doc, a, results["experiments"]["A"], made["A"], dt)
-    narrative.experiment_b_section(doc, b, results["experiments"]["B"], made["B"], dt)
+    doc.heading(2, "The paper's section V")
+    narrative.experiment_a_section(doc, details, a, results["experiments"]["A"], made["A"], dt)
+    narrative.experiment_b_section(doc, details, b, results["experiments"]["B"], made["B"], dt)
+    doc.heading(2, "Beyond the paper")
+    doc.paragraph(
+        "Nothing below is in the paper: the same two kinds of passage on a real arm with its "
+        "joint limits, geometric path following through the elbow boundary, and the "
+        "position-level IK."
+    )
     narrative.iiwa_preamble(doc, line)
     for experiment in (line, circle):
         key = experiment.key
-        narrative.iiwa_section(doc, experiment, results["experiments"][key], made[key])
-    following_section(doc, following)
-    ik_section(doc, position_ik)
-    narrative.closing(doc, checks)
-    return doc
+        narrative.iiwa_section(doc, details, experiment, results["experiments"][key], made[key])
+    following_section(doc, details, following)
+    ik_section(doc, details, position_ik)
+    if viewer_links:
+        doc.heading(3, "Interactive views")
+        doc.bullets([f"[{label}]({path.as_posix()})" for label, path in viewer_links])
+    narrative.closing(doc, details, checks)
+    return doc, details
