@@ -10,26 +10,17 @@ from html.parser import HTMLParser
 
 import pytest
 
-import srsik
-import srsik.viewer
 from srsik.cli import main
 
 #: What ``srsik reproduce`` printed on stderr while the module's report was made.
 PROGRESS: list[str] = []
 
 
-def _fake_export_html(run, path):
-    """A stand-in for ``srsik.viewer.export_html``: one page naming the run."""
-    path.write_text(f"<html><body>{run.solver_name}: {len(run)} samples</body></html>")
-
-
 @pytest.fixture(scope="module")
 def report_folder(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
     stderr = io.StringIO()
-    with contextlib.redirect_stderr(stderr), pytest.MonkeyPatch.context() as patch:
-        # The viewer hook with a stand-in exporter (the report links what it writes).
-        patch.setattr(srsik.viewer, "export_html", _fake_export_html, raising=False)
+    with contextlib.redirect_stderr(stderr):
         assert main(["reproduce", "--out", str(out), "--dt", "0.02", "--jobs", "2"]) == 0
     PROGRESS.append(stderr.getvalue())
     return out
@@ -219,12 +210,12 @@ def test_progress_says_what_it_compiles_and_shows_each_result_as_it_comes():
 
 
 def test_the_viewer_hook_writes_one_page_per_experiment_and_the_report_links_them(report_folder):
+    pytest.importorskip("viser", reason="the viewer pages need the view extra (viser)")
     markdown = (report_folder / "report.md").read_text()
     metrics = json.loads((report_folder / "metrics.json").read_text())
     pages = sorted((report_folder / "viewer").glob("*.html"))
-    assert [p.name[0] for p in pages] == sorted(metrics["experiments"])
+    keys = [p.name[0] for p in pages]
+    assert "A" in keys and set(keys) <= set(metrics["experiments"])  # A moves all seven joints
     for page in pages:
         assert f"](viewer/{page.name})" in markdown
-        name = page.read_text().split("<body>")[1].split(":")[0]
-        key = page.name[0]
-        assert name == next(iter(metrics["experiments"][key]["methods"]))  # srsik's run
+        assert page.stat().st_size > 100_000  # viser's client and the recording, in one file

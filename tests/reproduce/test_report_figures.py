@@ -1,9 +1,10 @@
 """What the report's figures show: plain speed axes that include zero, zero joint rates masked
 rather than drawn at a floor, each run's own crossings, srsik's path visible on top of a
-baseline's, wrapped labels; the HTML path's inline markup; the viewer hook without a viewer."""
+baseline's, wrapped labels; the HTML path's inline markup; the viewer pages."""
 
 from __future__ import annotations
 
+import importlib.util
 import warnings
 
 import numpy as np
@@ -121,8 +122,22 @@ def test_inline_markup_becomes_html(text, html):
     assert inline_html(text) == html
 
 
-def test_the_viewer_hook_writes_nothing_without_an_exporter(tmp_path, monkeypatch, runs):
-    monkeypatch.delattr(srsik.viewer, "export_html", raising=False)
+def test_the_viewer_hook_writes_a_page_per_experiment_that_plays_offline(tmp_path, runs):
+    pytest.importorskip("viser", reason="the viewer pages need the view extra (viser)")
+    experiment, trajectories = runs["A"]
+    by_step = {(experiment.key, 0.01): trajectories}
+    links = write_viewer_pages([experiment], by_step, 0.01, tmp_path)
+    assert [page.parent.name for _, page in links] == ["viewer"]
+    html = (tmp_path / links[0][1]).read_text()
+    assert "<script" in html and 'src="http' not in html and 'href="http' not in html
+    assert len(html) > 100_000  # the client and the recording are inside the one file
+
+
+def test_the_viewer_hook_writes_nothing_without_the_viewer_extra(tmp_path, monkeypatch, runs):
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "viser" else real(name, *a)
+    )
     experiment, trajectories = runs["A"]
     by_step = {(experiment.key, 0.01): trajectories}
     assert write_viewer_pages([experiment], by_step, 0.01, tmp_path) == []

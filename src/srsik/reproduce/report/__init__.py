@@ -16,6 +16,7 @@ and writes into the output folder:
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import os
@@ -378,22 +379,24 @@ def write_viewer_pages(
     dt: float,
     out: Path,
 ) -> list[tuple[str, Path]]:
-    """The viewer hook: one self-contained HTML animation per experiment, written into
-    ``out/viewer/`` by ``srsik.viewer.export_html(run, path)`` (of each experiment's srsik run)
-    when the viewer provides it; (link text, path relative to ``out``) per page, in
-    experiment order; an empty list when ``export_html`` does not exist (the report then
-    lists no views).
+    """One self-contained HTML animation per experiment that moves the whole arm
+    (:func:`srsik.viewer.export_html` of its srsik run), written into ``out/viewer/``; (link
+    text, path relative to ``out``) per page, in experiment order. Empty when the viewer's
+    extra (viser) is not installed: the report then lists no views.
     """
-    from srsik import viewer
-
-    export_html = getattr(viewer, "export_html", None)
-    if not callable(export_html):
+    if importlib.util.find_spec("viser") is None:
         return []
+    from srsik.viewer import export_html
+
+    (out / "viewer").mkdir(parents=True, exist_ok=True)
     links = []
     for e in experiments:
-        name, run = next(iter(by_step[(e.key, dt)].items()))
+        arm_runs = [(n, r) for n, r in by_step[(e.key, dt)].items() if r.q.shape[1] == 7]
+        if not arm_runs:  # a positioning experiment (four joints): nothing to draw the arm of
+            continue
+        name, run = arm_runs[0]  # srsik's run comes first
         page = Path("viewer") / f"{e.key}_{_slug(name)}.html"
-        export_html(run, out / page)
+        export_html(run, out / page, e.arm)
         links.append((f"Experiment {e.key}, {name}: the arm in the browser", page))
     return links
 
