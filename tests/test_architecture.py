@@ -28,13 +28,25 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("paths", ("srsik.paths",)),
     ("motion", ("srsik.motion",)),
     ("ik", ("srsik.position_ik",)),
+    ("servo", ("srsik.servo",)),
     ("viewer", ("srsik.viewer",)),
     ("package", ("srsik", "srsik._compat")),
     ("reproduce", ("srsik.reproduce",)),
     ("application", ("srsik.bench", "srsik.cli", "srsik.__main__")),
 )
 #: The library: what ``import srsik`` may load.
-LIBRARY = ("base", "model", "method", "kernels", "solvers", "paths", "motion", "ik", "package")
+LIBRARY = (
+    "base",
+    "model",
+    "method",
+    "kernels",
+    "solvers",
+    "paths",
+    "motion",
+    "ik",
+    "servo",
+    "package",
+)
 #: Longest function outside the compiled kernels, in lines (signature and docstring included).
 MAX_FUNCTION_LINES = 80
 

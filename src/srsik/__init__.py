@@ -22,7 +22,7 @@ Typical use::
 
 from types import ModuleType
 
-from srsik import _compat, exceptions, method, model, motion, paths, position_ik, solvers
+from srsik import _compat, exceptions, method, model, motion, paths, position_ik, servo, solvers
 from srsik.exceptions import NotSRSError, SrsikError
 from srsik.method import (
     LimitPolicy,
@@ -75,6 +75,7 @@ from srsik.position_ik import (
     ik_batch,
     ik_path,
 )
+from srsik.servo import Servo, ServoStatus, ServoStep
 from srsik.solvers import (
     DampedLeastSquaresSolver,
     PositioningSolver,
@@ -108,6 +109,9 @@ __all__ = [
     "PseudoinverseSolver",
     "Regularization",
     "SRSArm",
+    "Servo",
+    "ServoStatus",
+    "ServoStep",
     "SingularityConsistentSolver",
     "SingularityKind",
     "SingularityMeasures",
@@ -141,6 +145,7 @@ __all__ = [
     "motion",
     "paths",
     "position_ik",
+    "servo",
     "simulate",
     "singularity_measures",
     "solvers",

@@ -63,6 +63,14 @@ def load() -> ModuleType:
     return module
 
 
+@lru_cache(maxsize=1)
+def load_servo() -> ModuleType:
+    """The servo kernels module (``srsik._kernels.servo_kernels``; imports numba)."""
+    from srsik._kernels import servo_kernels as module
+
+    return module
+
+
 def resolve_backend(backend: object) -> str:
     """``"compiled"`` or ``"numpy"`` for a requested backend (one of :data:`BACKENDS`).
 

@@ -1,0 +1,35 @@
+"""The servo's command frames: a twist of a reference point, in the world or the tool frame,
+as the solver's TCP twist in the world frame."""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: ``"world"``: [v; omega] in the world (base) frame; ``"tool"``: in the TCP frame.
+FRAMES = ("world", "tool")
+
+
+def tcp_twist(
+    twist: np.ndarray, frame: str, tcp_pose: np.ndarray | None, point: np.ndarray | None
+) -> np.ndarray:
+    """The TCP twist [v_tcp; omega] (6,), world frame, m/s and rad/s, of a command.
+
+    Args:
+        twist: [v; omega] (6,): v the velocity of the reference point, both in ``frame``.
+        frame: one of :data:`FRAMES`.
+        tcp_pose: the TCP pose (4, 4), world frame (needed for ``"tool"`` or a point).
+        point: the reference point in the TCP frame (3,), metres; None for the TCP itself.
+
+    The rigid-body relation v_tcp = v_ref + omega x (p_tcp - p_ref), with
+    p_ref = p_tcp + R_tcp point, so v_tcp = v_ref - omega x (R_tcp point).
+    """
+    if frame == "world" and point is None:
+        return twist
+    assert tcp_pose is not None
+    rotation = tcp_pose[:3, :3]
+    v, omega = twist[:3], twist[3:]
+    if frame == "tool":
+        v, omega = rotation @ v, rotation @ omega
+    if point is not None:
+        v = v - np.cross(omega, rotation @ point)
+    return np.concatenate([v, omega])

@@ -1,0 +1,283 @@
+"""The streaming servo: :class:`Servo` turns a stream of twists into joint rates and position
+commands at a fixed control period, with the direction exact (``docs/servo.md``)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from srsik import _kernels as compiled
+from srsik._kernels import servo_layout as L
+from srsik._validation import as_vector, check_real
+from srsik.exceptions import InvalidParameterError
+from srsik.model.arm import SRSArm
+from srsik.servo.boundary import BOUNDARIES
+from srsik.servo.cycle import servo_cycle
+from srsik.servo.frames import FRAMES, tcp_twist
+from srsik.servo.step import ServoStep
+
+#: Without ``acceleration_limits``: each joint reaches its velocity limit from rest in this
+#: time (s). KUKA publishes no joint acceleration figures for the iiwa; this is a default.
+DEFAULT_RAMP_TIME = 0.2
+#: Default hold margin: the model elbow angle |q4| (rad) at which an outward command stops.
+HOLD_MARGIN = 0.1
+#: Default gain (1/s) of the exponential approach to the hold margin.
+HOLD_GAIN = 20.0
+#: Default margin (rad) kept from each position limit by the braking-distance bound.
+POSITION_MARGIN = math.radians(0.5)
+
+_ndarray, _float64, _shape7 = np.ndarray, np.dtype(np.float64), (7,)
+
+
+def _positive_vector(value: object, name: str, count: int) -> np.ndarray:
+    """A scalar (broadcast) or a (count,) vector of finite values > 0."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = [value] * count
+    vector = as_vector(value, name, (count,))  # type: ignore[arg-type]
+    if np.any(vector <= 0.0):
+        raise InvalidParameterError(name, value, "every entry must be > 0")
+    return vector
+
+
+class Servo:
+    """Joint rates for a stream of twists, one :meth:`step` per control period.
+
+    Each cycle the solver gives the rates u for the full command at q (its scale b, its
+    limits' kappa); the servo applies the elbow ``boundary`` rule, scales the whole motion by
+    one lambda in [0, 1] into the acceleration, velocity and braking-distance bounds (the
+    direction stays exact) and integrates q_next = q + dt qdot (``docs/servo.md``).
+
+    Args:
+        solver: Any srsik solver (``solve(q, twist) -> Solution``), normally a
+            ``SingularityConsistentSolver`` with limits; the servo follows its backend.
+        dt: The control period, s (> 0).
+        acceleration_limits: rad/s^2 per joint, (7,) or one number; None: each joint reaches
+            its velocity limit in :data:`DEFAULT_RAMP_TIME`.
+        timeout: s (>= 0): ``step(q, None)`` keeps the last command until it is older than
+            this, then brakes to a stop (``COMMAND_TIMEOUT``); 0 makes None an immediate stop.
+        frame: ``"world"`` (default) or ``"tool"``: the frame of the commanded [v; omega].
+        reference_point: The point (3,) in the TCP frame, m, whose velocity v is; None: the TCP.
+        boundary: ``"hold"`` (default: stop outward commands at ``hold_margin`` from full
+            extension), ``"reflect"`` (the paper's reflection past S4 = 0) or ``"pass"``
+            (onto the other elbow branch: the solver's followed branch is switched at the
+            crossing; needs a solver that follows its start's branch).
+        hold_margin: The model elbow angle |q4| (rad, in (0, pi/2)) of the hold.
+        hold_gain: 1/s, the exponential approach to the hold (hold_gain * dt <= 1).
+        position_margin: rad (>= 0) kept from the position limits by the braking bound.
+        velocity_limits: rad/s (7,) or one number; None: the arm's (required then).
+        velocity_scale: The fraction (0, 1] of the velocity limits the servo uses.
+
+    Raises:
+        InvalidParameterError: a parameter out of range, named; an arm without velocity
+            limits and none given (a servo without them is unsafe on a real robot).
+    """
+
+    def __init__(
+        self,
+        solver: object,
+        dt: float,
+        acceleration_limits: ArrayLike | float | None = None,
+        timeout: float = 0.1,
+        *,
+        frame: str = "world",
+        reference_point: ArrayLike | None = None,
+        boundary: str = "hold",
+        hold_margin: float = HOLD_MARGIN,
+        hold_gain: float = HOLD_GAIN,
+        position_margin: float = POSITION_MARGIN,
+        velocity_limits: ArrayLike | float | None = None,
+        velocity_scale: float = 1.0,
+    ) -> None:
+        arm = getattr(solver, "arm", None)
+        if not isinstance(arm, SRSArm) or not callable(getattr(solver, "solve", None)):
+            raise InvalidParameterError("solver", solver, "must be an srsik solver with an arm")
+        self.solver, self.arm = solver, arm
+        self.dt = check_real(dt, "dt", minimum=0.0, unit=" s")
+        self.timeout = check_real(timeout, "timeout", minimum=0.0, allow_minimum=True)
+        if not isinstance(frame, str) or frame not in FRAMES:
+            raise InvalidParameterError("frame", frame, f"must be one of {FRAMES}")
+        if not isinstance(boundary, str) or boundary not in BOUNDARIES:
+            raise InvalidParameterError("boundary", boundary, f"must be one of {BOUNDARIES}")
+        if boundary == "pass" and not getattr(solver, "follows_start", False):
+            raise InvalidParameterError(
+                "boundary", boundary, "needs a solver that follows its start's elbow branch"
+            )
+        self.frame, self.boundary = frame, boundary
+        self.reference_point = (
+            None if reference_point is None else as_vector(reference_point, "reference_point", (3,))
+        )
+        self.velocity_limits = self._speeds(velocity_limits, velocity_scale)
+        if acceleration_limits is None:
+            self.acceleration_limits = self.velocity_limits / DEFAULT_RAMP_TIME
+        else:
+            self.acceleration_limits = _positive_vector(
+                acceleration_limits, "acceleration_limits", 7
+            )
+        margin = check_real(hold_margin, "hold_margin", minimum=0.0, maximum=0.5 * math.pi)
+        gain = check_real(hold_gain, "hold_gain", minimum=0.0, unit=" 1/s")
+        if gain * self.dt > 1.0:
+            raise InvalidParameterError(
+                "hold_gain", hold_gain, f"must be <= 1 / dt = {1 / self.dt:g}"
+            )
+        self.hold_margin, self.hold_gain = margin, gain
+        self.position_margin = check_real(
+            position_margin, "position_margin", minimum=0.0, allow_minimum=True, unit=" rad"
+        )
+        self.backend = "compiled" if getattr(solver, "backend", "numpy") == "compiled" else "numpy"
+        self._parameters = self._parameter_array()
+        self._cycle: Callable[..., object] = (
+            compiled.load_servo().servo_cycle if self.backend == "compiled" else servo_cycle
+        )
+        self._pose = None
+        if frame != "world" or self.reference_point is not None:
+            function = getattr(solver, "flange_pose_function", None)
+            self._pose = function() if callable(function) else arm.fk
+        self.reset()
+
+    def _speeds(self, velocity_limits: object, velocity_scale: float) -> np.ndarray:
+        scale = check_real(velocity_scale, "velocity_scale", minimum=0.0, maximum=1.0)
+        if velocity_limits is None:
+            speeds = self.arm.max_joint_rates
+            if speeds is None or not np.all(np.isfinite(speeds)):
+                raise InvalidParameterError(
+                    "velocity_limits",
+                    None,
+                    "the arm has no (finite) velocity limits: give them; a servo without "
+                    "velocity limits is unsafe on a real robot",
+                )
+            return scale * np.array(speeds, dtype=float)
+        return scale * _positive_vector(velocity_limits, "velocity_limits", 7)
+
+    def _parameter_array(self) -> np.ndarray:
+        """The cycle's parameters (``srsik._kernels.servo_layout``), read-only."""
+        arm, p = self.arm, np.zeros(L.PARAMETER_SIZE)
+        p[L.DT], p[L.HOLD_ON] = self.dt, 1.0 if self.boundary == "hold" else 0.0
+        p[L.R_HOLD] = arm.shoulder_wrist_distance(self.hold_margin)
+        p[L.HOLD_GAIN], p[L.D_SE], p[L.D_EW] = self.hold_gain, arm.d_se, arm.d_ew
+        p[L.SIGN4], p[L.OFFSET4] = arm.joint_signs[3], arm.joint_offsets[3]
+        limits = getattr(self.solver, "limits", None)
+        p[L.POSITION_GAIN] = getattr(limits, "position_gain", 0.0) if limits is not None else 0.0
+        p[L.ACCELERATIONS : L.ACCELERATIONS + 7] = self.acceleration_limits
+        p[L.SPEEDS : L.SPEEDS + 7] = self.velocity_limits
+        lower = np.full(7, -math.inf) if arm.lower_limits is None else arm.lower_limits
+        upper = np.full(7, math.inf) if arm.upper_limits is None else arm.upper_limits
+        p[L.LOWER : L.LOWER + 7], p[L.UPPER : L.UPPER + 7] = lower, upper
+        m = self.position_margin
+        middle = 0.5 * (lower + upper)
+        p[L.BRAKE_LOWER : L.BRAKE_LOWER + 7] = np.minimum(lower + m, middle)
+        p[L.BRAKE_UPPER : L.BRAKE_UPPER + 7] = np.maximum(upper - m, middle)
+        p.flags.writeable = False
+        return p
+
+    # ------------------------------------------------------------------ the motion state
+    def reset(self) -> None:
+        """Forget the motion: the next step starts from rest, with no command and the clock
+        at zero; an SC solver following its start's branch takes the next q's branch."""
+        self._previous = np.zeros(7)
+        self._command: np.ndarray | None = None
+        self._arm_angle_rate: float | None = None
+        self._command_time = -math.inf
+        self._time: float | None = None
+        start = getattr(self.solver, "start", None)
+        if callable(start):
+            start()
+
+    @property
+    def qdot(self) -> np.ndarray:
+        """The rates of the last step (zeros after :meth:`reset`), (7,), rad/s (a copy)."""
+        return self._previous.copy()
+
+    @property
+    def time(self) -> float:
+        """The servo's clock (s): the last step's time (dt per step, or its ``now``)."""
+        return 0.0 if self._time is None else self._time
+
+    def _advance(self, now: float | None) -> float:
+        if now is None:
+            t = 0.0 if self._time is None else self._time + self.dt
+        else:
+            t = check_real(now, "now", minimum=-math.inf)
+            if self._time is not None and t < self._time:
+                raise InvalidParameterError("now", now, f"must not go back (last {self._time:g} s)")
+        self._time = t
+        return t
+
+    # ------------------------------------------------------------------ one cycle
+    def step(
+        self,
+        q: ArrayLike,
+        twist: ArrayLike | None,
+        *,
+        now: float | None = None,
+        arm_angle_rate: float | None = None,
+    ) -> ServoStep:
+        """One control cycle at robot joint angles ``q`` (7,), rad.
+
+        Args:
+            twist: [v; omega] (6,), m/s and rad/s, in the servo's ``frame``, v of its
+                reference point; None: no new command this cycle (the last one is kept until
+                it is older than ``timeout``, then the motion brakes to a stop). A zero twist
+                brakes to a stop.
+            now: The time of this cycle (s, non-decreasing), for callers running on real
+                time; None: the servo's clock advances by dt.
+            arm_angle_rate: d psi / dt (rad/s) for the solver's arm-angle rate (0 holds the
+                arm angle; numpy arithmetic, ~40 us); kept with the command.
+
+        Raises:
+            InvalidInputError: bad shape or non-finite values of ``q`` or ``twist``.
+            InvalidParameterError: ``now`` going back, a bad ``arm_angle_rate``.
+        """
+        if not (type(q) is _ndarray and q.dtype is _float64 and q.shape == _shape7):
+            q = as_vector(q, "q", (7,))
+        t = self._advance(now)
+        timed_out = False
+        if twist is None:
+            stale = self.timeout == 0.0 or t - self._command_time > self.timeout
+            if self._command is None or stale:
+                timed_out = True
+            twist, rate = self._command, self._arm_angle_rate
+        else:
+            twist = as_vector(twist, "twist", (6,))
+            if arm_angle_rate is not None:
+                arm_angle_rate = check_real(arm_angle_rate, "arm_angle_rate", minimum=-math.inf)
+            self._command, self._arm_angle_rate, self._command_time = twist, arm_angle_rate, t
+            rate = arm_angle_rate
+        stop = timed_out or (not np.any(twist) and not rate)
+        out = np.empty(L.OUTPUT_SIZE)
+        if stop:
+            u, scale = _ZERO, 0.0
+        else:
+            u, scale = self._solve(q, twist, rate)  # type: ignore[arg-type]
+        self._cycle(q, u, scale, stop, self._previous, self._parameters, out)
+        if timed_out:
+            out[L.STATUS] = int(out[L.STATUS]) | L.COMMAND_TIMEOUT
+        return ServoStep(out)
+
+    def _solve(
+        self, q: np.ndarray, twist: np.ndarray, rate: float | None
+    ) -> tuple[np.ndarray, float]:
+        """The solver's rates (7,) and scale for the command at q."""
+        if self._pose is not None:
+            twist = tcp_twist(twist, self.frame, self._pose(q), self.reference_point)
+        if self.boundary == "pass":
+            self._follow_side(q)
+        solver = self.solver
+        if rate is None:
+            solution = solver.solve(q, twist)  # type: ignore[attr-defined]
+        else:
+            solution = solver.solve(q, twist, arm_angle_rate=rate)  # type: ignore[attr-defined]
+        return solution.qdot, solution.scale
+
+    def _follow_side(self, q: np.ndarray) -> None:
+        """boundary="pass": once the elbow is on the other branch, the solver follows it."""
+        branch = self.arm.elbow_branch(q)
+        followed = self.solver.elbow_sign  # type: ignore[attr-defined]
+        if branch and followed is not None and branch != followed:
+            self.solver.start(q)  # type: ignore[attr-defined]
+
+
+_ZERO = np.zeros(7)
+_ZERO.flags.writeable = False

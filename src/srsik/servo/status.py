@@ -1,0 +1,35 @@
+"""What limited or stopped the servo's motion in one cycle: :class:`ServoStatus`."""
+
+from __future__ import annotations
+
+import enum
+
+
+class ServoStatus(enum.Flag):
+    """Flags of one :meth:`srsik.Servo.step` (several may be set; ``OK`` is none).
+
+    ``OK``: the motion follows the command at the solver's scale. ``ACCELERATING``: the
+    acceleration limits slow the start or a speed-up (direction exact). ``DECELERATING``: the
+    motion slows to a stop (zero twist, timed-out command) or slows along the new command as
+    fast as the acceleration limits allow. ``VELOCITY_LIMITED``: a joint runs at its velocity
+    limit. ``POSITION_LIMITED``: a joint's approach to its position limit (the solver's
+    position gain or the servo's braking distance) bounds the motion. ``ELBOW_HOLD``: the
+    hold rule at full extension slows an outward command. ``COMMAND_TIMEOUT``: no command
+    arrived for longer than the timeout. ``REDIRECTING``: the command's joint-space direction
+    jumped further than the acceleration limits allow; the previous motion brakes.
+    """
+
+    OK = 0
+    ACCELERATING = 1
+    DECELERATING = 2
+    VELOCITY_LIMITED = 4
+    POSITION_LIMITED = 8
+    ELBOW_HOLD = 16
+    COMMAND_TIMEOUT = 32
+    REDIRECTING = 64
+
+
+#: The motion follows the commanded direction exactly unless one of these is set.
+OFF_DIRECTION = ServoStatus.REDIRECTING | ServoStatus.COMMAND_TIMEOUT
+#: Every flag, for decoding a compiled status word.
+ALL_FLAGS = tuple(flag for flag in ServoStatus if flag.value)
