@@ -29,7 +29,8 @@ HOLD_GAIN = 20.0
 #: Default margin (rad) kept from each position limit by the braking-distance bound.
 POSITION_MARGIN = math.radians(0.5)
 
-_ndarray, _float64, _shape7 = np.ndarray, np.dtype(np.float64), (7,)
+_ndarray, _float64, _shape7, _shape6 = np.ndarray, np.dtype(np.float64), (7,), (6,)
+_empty, _OUTPUT_SIZE = np.empty, L.OUTPUT_SIZE
 
 
 def _positive_vector(value: object, name: str, count: int) -> np.ndarray:
@@ -181,6 +182,7 @@ class Servo:
         self._arm_angle_rate: float | None = None
         self._command_time = -math.inf
         self._time: float | None = None
+        self._origin, self._ticks = 0.0, 0
         start = getattr(self.solver, "start", None)
         if callable(start):
             start()
@@ -196,12 +198,17 @@ class Servo:
         return 0.0 if self._time is None else self._time
 
     def _advance(self, now: float | None) -> float:
+        """This cycle's time: ``now``, or dt (counted, not summed) after the last ``now``."""
         if now is None:
-            t = 0.0 if self._time is None else self._time + self.dt
+            self._ticks += 1
+            t = self._origin + self._ticks * self.dt if self._time is not None else 0.0
+            if self._time is None:
+                self._origin, self._ticks = 0.0, 0
         else:
-            t = check_real(now, "now", minimum=-math.inf)
+            t = check_real(now, "now", minimum=-math.inf, unit=" s")
             if self._time is not None and t < self._time:
                 raise InvalidParameterError("now", now, f"must not go back (last {self._time:g} s)")
+            self._origin, self._ticks = t, 0
         self._time = t
         return t
 
@@ -233,24 +240,28 @@ class Servo:
         if not (type(q) is _ndarray and q.dtype is _float64 and q.shape == _shape7):
             q = as_vector(q, "q", (7,))
         t = self._advance(now)
-        timed_out = False
-        if twist is None:
-            stale = self.timeout == 0.0 or t - self._command_time > self.timeout
-            if self._command is None or stale:
-                timed_out = True
-            twist, rate = self._command, self._arm_angle_rate
-        else:
-            twist = as_vector(twist, "twist", (6,))
-            if arm_angle_rate is not None:
-                arm_angle_rate = check_real(arm_angle_rate, "arm_angle_rate", minimum=-math.inf)
-            self._command, self._arm_angle_rate, self._command_time = twist, arm_angle_rate, t
+        fresh = twist is not None
+        if fresh:
+            if type(twist) is _ndarray and twist.dtype is _float64 and twist.shape == _shape6:
+                twist = twist.copy()  # checked by the solver (its errors name "twist")
+            else:
+                twist = as_vector(twist, "twist", (6,))
             rate = arm_angle_rate
-        stop = timed_out or (not np.any(twist) and not rate)
-        out = np.empty(L.OUTPUT_SIZE)
+            if rate is not None:
+                rate = check_real(rate, "arm_angle_rate", minimum=-math.inf, unit=" rad/s")
+            timed_out = False
+        else:
+            twist, rate = self._command, self._arm_angle_rate
+            stale = self.timeout == 0.0 or t - self._command_time > self.timeout
+            timed_out = twist is None or stale
+        stop = timed_out or (not twist.any() and not rate)  # type: ignore[union-attr]
         if stop:
             u, scale = _ZERO, 0.0
         else:
             u, scale = self._solve(q, twist, rate)  # type: ignore[arg-type]
+        if fresh:  # solved (or a stop): a valid command
+            self._command, self._arm_angle_rate, self._command_time = twist, rate, t
+        out = _empty(_OUTPUT_SIZE)
         self._cycle(q, u, scale, stop, self._previous, self._parameters, out)
         if timed_out:
             out[L.STATUS] = int(out[L.STATUS]) | L.COMMAND_TIMEOUT
