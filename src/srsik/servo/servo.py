@@ -3,6 +3,7 @@ commands at a fixed control period, with the direction exact (``docs/servo.md``)
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Callable
 
@@ -127,6 +128,11 @@ class Servo:
         self.position_margin = check_real(
             position_margin, "position_margin", minimum=0.0, allow_minimum=True, unit=" rad"
         )
+        try:
+            parameters = inspect.signature(solver.solve).parameters  # type: ignore[attr-defined]
+        except (TypeError, ValueError):
+            parameters = {}  # type: ignore[assignment]
+        self._takes_arm_angle = "arm_angle_rate" in parameters
         self.backend = "compiled" if getattr(solver, "backend", "numpy") == "compiled" else "numpy"
         self._parameters = self._parameter_array()
         self._cycle: Callable[..., object] = (
@@ -249,6 +255,12 @@ class Servo:
             rate = arm_angle_rate
             if rate is not None:
                 rate = check_real(rate, "arm_angle_rate", minimum=-math.inf, unit=" rad/s")
+                if not self._takes_arm_angle:
+                    raise InvalidParameterError(
+                        "arm_angle_rate",
+                        rate,
+                        f"{getattr(self.solver, 'name', 'the solver')} takes no arm-angle rate",
+                    )
             timed_out = False
         else:
             twist, rate = self._command, self._arm_angle_rate
