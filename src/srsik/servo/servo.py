@@ -173,9 +173,16 @@ class Servo:
         upper = np.full(7, math.inf) if arm.upper_limits is None else arm.upper_limits
         p[L.LOWER : L.LOWER + 7], p[L.UPPER : L.UPPER + 7] = lower, upper
         m = self.position_margin
-        middle = 0.5 * (lower + upper)
-        p[L.BRAKE_LOWER : L.BRAKE_LOWER + 7] = np.minimum(lower + m, middle)
-        p[L.BRAKE_UPPER : L.BRAKE_UPPER + 7] = np.maximum(upper - m, middle)
+        finite = np.isfinite(lower) & np.isfinite(upper)
+        middle = np.where(
+            finite, 0.5 * (np.where(finite, lower, 0.0) + np.where(finite, upper, 0.0)), 0.0
+        )
+        p[L.BRAKE_LOWER : L.BRAKE_LOWER + 7] = np.where(
+            finite, np.minimum(lower + m, middle), lower
+        )
+        p[L.BRAKE_UPPER : L.BRAKE_UPPER + 7] = np.where(
+            finite, np.maximum(upper - m, middle), upper
+        )
         p.flags.writeable = False
         return p
 
@@ -246,38 +253,41 @@ class Servo:
         if not (type(q) is _ndarray and q.dtype is _float64 and q.shape == _shape7):
             q = as_vector(q, "q", (7,))
         t = self._advance(now)
-        fresh = twist is not None
-        if fresh:
-            if type(twist) is _ndarray and twist.dtype is _float64 and twist.shape == _shape6:
-                twist = twist.copy()  # checked by the solver (its errors name "twist")
-            else:
-                twist = as_vector(twist, "twist", (6,))
-            rate = arm_angle_rate
-            if rate is not None:
-                rate = check_real(rate, "arm_angle_rate", minimum=-math.inf, unit=" rad/s")
-                if not self._takes_arm_angle:
-                    raise InvalidParameterError(
-                        "arm_angle_rate",
-                        rate,
-                        f"{getattr(self.solver, 'name', 'the solver')} takes no arm-angle rate",
-                    )
-            timed_out = False
+        command, rate, timed_out = self._command_at(t, twist, arm_angle_rate)
+        stop = timed_out or command is None or (not command.any() and not rate)
+        if stop or command is None:
+            q, u, scale = as_vector(q, "q", (7,)), _ZERO, 0.0  # no solve checks q here
         else:
-            twist, rate = self._command, self._arm_angle_rate
-            stale = self.timeout == 0.0 or t - self._command_time > self.timeout
-            timed_out = twist is None or stale
-        stop = timed_out or (not twist.any() and not rate)  # type: ignore[union-attr]
-        if stop:
-            u, scale = _ZERO, 0.0
-        else:
-            u, scale = self._solve(q, twist, rate)  # type: ignore[arg-type]
-        if fresh:  # solved (or a stop): a valid command
-            self._command, self._arm_angle_rate, self._command_time = twist, rate, t
+            u, scale = self._solve(q, command, rate)
+        if twist is not None:  # solved (or a stop): a valid command
+            self._command, self._arm_angle_rate, self._command_time = command, rate, t
         out = _empty(_OUTPUT_SIZE)
         self._cycle(q, u, scale, stop, self._previous, self._parameters, out)
         if timed_out:
             out[L.STATUS] = int(out[L.STATUS]) | L.COMMAND_TIMEOUT
         return ServoStep(out)
+
+    def _command_at(
+        self, t: float, twist: ArrayLike | None, arm_angle_rate: float | None
+    ) -> tuple[np.ndarray | None, float | None, bool]:
+        """(twist, arm-angle rate, timed out) to execute at time t: the new command, checked
+        (the solver checks an array's values; its errors name "twist"), or the last one."""
+        if twist is None:
+            stale = self.timeout == 0.0 or t - self._command_time > self.timeout
+            return self._command, self._arm_angle_rate, self._command is None or stale
+        if type(twist) is _ndarray and twist.dtype is _float64 and twist.shape == _shape6:
+            command = twist.copy()
+        else:
+            command = as_vector(twist, "twist", (6,))
+        rate = arm_angle_rate
+        if rate is not None:
+            rate = check_real(rate, "arm_angle_rate", minimum=-math.inf, unit=" rad/s")
+            if not self._takes_arm_angle:
+                name = getattr(self.solver, "name", "the solver")
+                raise InvalidParameterError(
+                    "arm_angle_rate", rate, f"{name} takes no arm-angle rate"
+                )
+        return command, rate, False
 
     def _solve(
         self, q: np.ndarray, twist: np.ndarray, rate: float | None
