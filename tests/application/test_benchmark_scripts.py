@@ -21,3 +21,10 @@ def test_bench_ik_prints_its_table(capsys):
     table = capsys.readouterr().out
     assert "baseline: 73-sample arm-angle scan" in table
     assert "ik_batch, per pose" in table and "M poses/s" in table
+
+
+def test_bench_servo_prints_its_table(capsys):
+    assert load("bench_servo").main(["--cycles", "20", "--blocks", "2"]) == 0
+    table = capsys.readouterr().out
+    assert "| call | median us | p90 us | median / solve |" in table
+    assert "servo.step, world frame" in table and "load average" in table

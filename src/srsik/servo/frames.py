@@ -26,10 +26,17 @@ def tcp_twist(
     if frame == "world" and point is None:
         return twist
     assert tcp_pose is not None
-    rotation = tcp_pose[:3, :3]
-    v, omega = twist[:3], twist[3:]
+    r = tcp_pose[:3, :3].tolist()  # plain floats: a 3-vector product is cheaper than numpy's
+    v, omega = twist[:3].tolist(), twist[3:].tolist()
     if frame == "tool":
-        v, omega = rotation @ v, rotation @ omega
+        v, omega = _rotate(r, v), _rotate(r, omega)
     if point is not None:
-        v = v - np.cross(omega, rotation @ point)
-    return np.concatenate([v, omega])
+        x, y, z = _rotate(r, point.tolist())
+        a, b, c = omega
+        v = [v[0] - (b * z - c * y), v[1] - (c * x - a * z), v[2] - (a * y - b * x)]
+    return np.array(v + omega)
+
+
+def _rotate(r: list[list[float]], x: list[float]) -> list[float]:
+    """r @ x for a 3x3 matrix and a 3-vector as lists."""
+    return [row[0] * x[0] + row[1] * x[1] + row[2] * x[2] for row in r]

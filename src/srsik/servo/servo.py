@@ -254,7 +254,7 @@ class Servo:
             q = as_vector(q, "q", (7,))
         t = self._advance(now)
         command, rate, timed_out = self._command_at(t, twist, arm_angle_rate)
-        stop = timed_out or command is None or (not command.any() and not rate)
+        stop = timed_out or command is None or (not rate and _zero(command))
         if stop or command is None:
             q, u, scale = as_vector(q, "q", (7,)), _ZERO, 0.0  # no solve checks q here
         else:
@@ -310,6 +310,11 @@ class Servo:
         followed = self.solver.elbow_sign  # type: ignore[attr-defined]
         if branch and followed is not None and branch != followed:
             self.solver.start(q)  # type: ignore[attr-defined]
+
+
+def _zero(twist: np.ndarray) -> bool:
+    """Whether every entry is zero (the dot product first: cheaper than ``any``)."""
+    return bool(twist.dot(twist) == 0.0) and not twist.any()
 
 
 _ZERO = np.zeros(7)
