@@ -201,3 +201,24 @@ def test_bad_step_options_raise_named_errors():
     dls = srsik.Servo(srsik.DampedLeastSquaresSolver(ARM), DT)
     with pytest.raises(InvalidParameterError, match="arm_angle_rate"):
         dls.step(Q0, np.zeros(6), arm_angle_rate=0.1)
+
+
+def test_the_command_filter_follows_a_noisy_device_with_the_filtered_direction_exact():
+    rng = np.random.default_rng(4)
+    base = np.array([0.05, 0.1, -0.05, 0.1, 0.0, 0.2])
+    noisy = base + rng.normal(0.0, 0.01, (1500, 6))
+    braking = {}
+    for tau in (0.0, 0.05):
+        servo = srsik.Servo(sc(), DT, command_filter=tau)
+        q, count, worst = Q0.copy(), 0, 0.0
+        for twist in noisy:
+            step = servo.step(q, twist)
+            count += ServoStatus.REDIRECTING in step.status
+            if step.scale != 0.0:
+                wanted = step.scale * step.twist
+                error = np.linalg.norm(ARM.jacobian(q) @ step.qdot - wanted)
+                worst = max(worst, error / np.linalg.norm(wanted))
+            q = step.q_next.copy()
+        braking[tau] = count
+        assert worst < 1e-9
+    assert braking[0.0] > 100 and braking[0.05] == 0

@@ -71,6 +71,11 @@ class Servo:
         position_margin: rad (>= 0) kept from the position limits by the braking bound.
         velocity_limits: rad/s (7,) or one number; None: the arm's (required then).
         velocity_scale: The fraction (0, 1] of the velocity limits the servo uses.
+        command_filter: Time constant (s, >= 0) of a first-order low-pass filter on the
+            commanded twist (in its frame) before the solve; 0 (default): none. The direction
+            is then exact for the filtered twist (:attr:`ServoStep.twist`). A noisy device
+            needs it: a command whose joint-space direction jumps by more than the
+            acceleration allows in one period makes the servo brake (``REDIRECTING``).
 
     Raises:
         InvalidParameterError: a parameter out of range, named; an arm without velocity
@@ -92,6 +97,7 @@ class Servo:
         position_margin: float = POSITION_MARGIN,
         velocity_limits: ArrayLike | float | None = None,
         velocity_scale: float = 1.0,
+        command_filter: float = 0.0,
     ) -> None:
         arm = getattr(solver, "arm", None)
         if not isinstance(arm, SRSArm) or not callable(getattr(solver, "solve", None)):
@@ -125,6 +131,9 @@ class Servo:
                 "hold_gain", hold_gain, f"must be <= 1 / dt = {1 / self.dt:g}"
             )
         self.hold_margin, self.hold_gain = margin, gain
+        tau = check_real(command_filter, "command_filter", minimum=0.0, allow_minimum=True)
+        self.command_filter = tau
+        self._filter = 0.0 if tau == 0.0 else 1.0 - math.exp(-self.dt / tau)
         self.position_margin = check_real(
             position_margin, "position_margin", minimum=0.0, allow_minimum=True, unit=" rad"
         )
@@ -191,6 +200,7 @@ class Servo:
         """Forget the motion: the next step starts from rest, with no command and the clock
         at zero; an SC solver following its start's branch takes the next q's branch."""
         self._previous = np.zeros(7)
+        self._filtered = np.zeros(6)
         self._command: np.ndarray | None = None
         self._arm_angle_rate: float | None = None
         self._command_time = -math.inf
@@ -256,16 +266,21 @@ class Servo:
         command, rate, timed_out = self._command_at(t, twist, arm_angle_rate)
         stop = timed_out or command is None or (not rate and _zero(command))
         if stop or command is None:
-            q, u, scale = as_vector(q, "q", (7,)), _ZERO, 0.0  # no solve checks q here
+            q, u, scale, followed = as_vector(q, "q", (7,)), _ZERO, 0.0, _ZERO6
+            if self._filter:
+                self._filtered = np.zeros(6)
         else:
-            u, scale = self._solve(q, command, rate)
+            if self._filter:  # first order, towards the command
+                self._filtered = self._filtered + self._filter * (command - self._filtered)
+                command = self._filtered
+            u, scale, followed = self._solve(q, command, rate)
         if twist is not None:  # solved (or a stop): a valid command
             self._command, self._arm_angle_rate, self._command_time = command, rate, t
         out = _empty(_OUTPUT_SIZE)
         self._cycle(q, u, scale, stop, self._previous, self._parameters, out)
         if timed_out:
             out[L.STATUS] = int(out[L.STATUS]) | L.COMMAND_TIMEOUT
-        return ServoStep(out)
+        return ServoStep(out, followed)
 
     def _command_at(
         self, t: float, twist: ArrayLike | None, arm_angle_rate: float | None
@@ -291,8 +306,9 @@ class Servo:
 
     def _solve(
         self, q: np.ndarray, twist: np.ndarray, rate: float | None
-    ) -> tuple[np.ndarray, float]:
-        """The solver's rates (7,) and scale for the command at q."""
+    ) -> tuple[np.ndarray, float, np.ndarray]:
+        """The solver's rates (7,) and scale for the command at q, and the TCP twist (6,),
+        world frame, it followed."""
         if self._pose is not None:
             twist = tcp_twist(twist, self.frame, self._pose(q), self.reference_point)
         if self.boundary == "pass":
@@ -302,7 +318,7 @@ class Servo:
             solution = solver.solve(q, twist)  # type: ignore[attr-defined]
         else:
             solution = solver.solve(q, twist, arm_angle_rate=rate)  # type: ignore[attr-defined]
-        return solution.qdot, solution.scale
+        return solution.qdot, solution.scale, twist
 
     def _follow_side(self, q: np.ndarray) -> None:
         """boundary="pass": once the elbow is on the other branch, the solver follows it."""
@@ -317,5 +333,5 @@ def _zero(twist: np.ndarray) -> bool:
     return bool(twist.dot(twist) == 0.0) and not twist.any()
 
 
-_ZERO = np.zeros(7)
-_ZERO.flags.writeable = False
+_ZERO, _ZERO6 = np.zeros(7), np.zeros(6)
+_ZERO.flags.writeable = _ZERO6.flags.writeable = False

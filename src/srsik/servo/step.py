@@ -29,13 +29,16 @@ class ServoStep:
         time_scale: lambda, the acceleration time scaling (mu, the brake factor, while
             braking).
         hold: The hold factor h in [0, 1] (1 without the hold rule or for inward commands).
+        twist: The TCP twist [v; omega] (6,), world frame, the cycle followed (the command
+            converted from its frame and reference point, after the filter; zeros when no
+            motion was wanted): J(q) qdot = scale * twist.
     """
 
-    __slots__ = ("_out",)
+    __slots__ = ("_out", "_twist")
 
-    def __init__(self, out: np.ndarray) -> None:
+    def __init__(self, out: np.ndarray, twist: np.ndarray) -> None:
         out.flags.writeable = False
-        self._out = out
+        self._out, self._twist = out, twist
 
     def __repr__(self) -> str:
         return (
@@ -50,6 +53,15 @@ class ServoStep:
     @property
     def q_next(self) -> np.ndarray:
         return self._out[L.Q_NEXT : L.Q_NEXT + 7]
+
+    @property
+    def twist(self) -> np.ndarray:
+        twist = self._twist
+        if twist.flags.writeable:
+            twist = twist.copy()
+            twist.flags.writeable = False
+            self._twist = twist
+        return twist
 
     @property
     def scale(self) -> float:
