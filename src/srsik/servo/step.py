@@ -37,8 +37,12 @@ class ServoStep:
     __slots__ = ("_out", "_twist")
 
     def __init__(self, out: np.ndarray, twist: np.ndarray) -> None:
-        out.flags.writeable = False
-        self._out, self._twist = out, twist
+        self._out, self._twist = out, twist  # out is the servo's no more: only read here
+
+    def _view(self, start: int) -> np.ndarray:
+        view = self._out[start : start + 7]
+        view.flags.writeable = False
+        return view
 
     def __repr__(self) -> str:
         return (
@@ -48,11 +52,11 @@ class ServoStep:
 
     @property
     def qdot(self) -> np.ndarray:
-        return self._out[L.QDOT : L.QDOT + 7]
+        return self._view(L.QDOT)
 
     @property
     def q_next(self) -> np.ndarray:
-        return self._out[L.Q_NEXT : L.Q_NEXT + 7]
+        return self._view(L.Q_NEXT)
 
     @property
     def twist(self) -> np.ndarray:
