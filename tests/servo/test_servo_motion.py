@@ -121,8 +121,10 @@ class Run:
         self.check_braking()
 
 
-def test_constant_outward_push_stops_at_the_hold_margin_without_chatter():
-    run = Run(servo(), Q0, lambda k, q: outward(q), 3000)
+@pytest.mark.parametrize(("speed", "acceleration"), [(0.2, None), (1.0, 1.0)])
+def test_constant_outward_push_stops_at_the_hold_margin_without_chatter(speed, acceleration):
+    options = {} if acceleration is None else {"acceleration_limits": acceleration}
+    run = Run(servo(**options), Q0, lambda k, q: outward(q, speed), 3000)
     run.check()
     assert run.joint4_flips() == 0
     margin = run.servo.hold_margin
