@@ -1,0 +1,361 @@
+"""Teleoperate a simulated KUKA iiwa 14 in MuJoCo through full extension, srsik against DLS.
+
+The arm is MuJoCo Menagerie's iiwa 14 (``tests/data/menagerie/iiwa14_kinematics.xml``),
+simulated at 1 kHz (``timestep`` 1 ms) with its own position actuators: each joint has
+Menagerie's PD position actuator, torque = kp (ctrl - q) - kv qdot with kp = 2000 N m/rad and
+kv = 200 N m s/rad, ``ctrl`` the servo's position command for the next cycle. A position
+actuator alone lags a moving command (by kv / kp = 0.1 s at constant speed) and sags under
+gravity, which no real position-controlled iiwa does, so every cycle adds the feed-forward a
+joint-position controller applies: the bias forces (gravity, Coriolis) and
+M(q) qddot + kv qdot of the commanded motion (``qfrc_applied``). srsik's FK is not used: the
+TCP (site ``attachment_site``, the flange) and the wrist centre (joint 6's anchor) are read
+from MuJoCo's kinematics (``mj_step1`` runs ``mj_kinematics`` at the start of every cycle).
+
+The operator's signal (a spacemouse pushed in world axes, TCP velocity in m/s, the orientation
+held): push outwards along the shoulder-wrist line to the stretched arm and keep pushing, then
+slide sideways (tangential to the reach sphere at the wrist, as an operator steers along it),
+then pull inwards, then a smooth random motion. Blends between phases take 0.25 s.
+
+Each servo runs on its own commanded joint positions (the reference the joint controllers
+track, as a position-controlled robot reports them) and is measured on the simulated arm:
+
+* path error: distance of the achieved TCP from the geometric path the command traces (the
+  curve whose tangent is the commanded direction, advanced by the achieved progress: every
+  achieved displacement across the commanded direction adds to it), and the angle between the
+  achieved and commanded TCP velocity (where the arm moves at >= 5 % of the command);
+* time stalled: commanded speed > 0 but achieved < 5 % of it, outside a deliberate hold (the
+  servo's elbow hold, reported on its own);
+* peak joint acceleration over its limit, peak joint-4 rate, joint-4 rate sign flips.
+
+Run:  python examples/servo_mujoco_teleoperation.py [--seconds 12]
+Needs: pip install 'srsik[mujoco]'
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import srsik
+
+MENAGERIE = Path(__file__).resolve().parents[1] / "tests" / "data" / "menagerie"
+MODEL = MENAGERIE / "iiwa14_kinematics.xml"
+DT = 1e-3  # s, the servo's cycle and MuJoCo's timestep
+SPEED = 0.15  # m/s, the operator's push
+BLEND = 0.25  # s, the operator's turn from one phase to the next
+Q0 = np.radians([10.0, 40.0, 0.0, -70.0, 0.0, 60.0, 0.0])  # MuJoCo's qpos, rad
+# Joint acceleration limits, rad/s^2 (KUKA publishes none for the iiwa).
+ACCELERATION_LIMITS = np.full(7, 10.0)
+# The scripted phases: (name, end time in s); the random segment runs to the end.
+PHASES = (("outwards", 2.5), ("tangential", 4.5), ("inwards", 6.5), ("random", math.inf))
+STALL_FRACTION = 0.05  # achieved speed below 5 % of the command: stalled
+FLIP_THRESHOLD = 1e-4  # rad/s: a joint-4 rate sign flip counts between rates beyond this
+
+
+def iiwa_arm() -> srsik.SRSArm:
+    """The Menagerie iiwa 14 as srsik sees it: from the MJCF, with KUKA's velocity limits."""
+    rates = srsik.SRSArm.kuka_iiwa14().velocity_limits
+    return srsik.from_mjcf(str(MODEL), "base", "attachment_site", velocity_limits=rates)
+
+
+@dataclass
+class Sensed:
+    """What MuJoCo's kinematics say at the start of a cycle (world frame, m, rad)."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    tcp: np.ndarray  # (3,) attachment_site position
+    rotation: np.ndarray  # (3, 3) attachment_site orientation
+    wrist: np.ndarray  # (3,) joint 6's anchor, the wrist centre
+    shoulder: np.ndarray  # (3,) joint 2's anchor, the shoulder centre
+
+
+class MujocoIiwa:
+    """Menagerie's iiwa 14 in MuJoCo at ``dt``, driven through its position actuators."""
+
+    def __init__(self, q0: np.ndarray, dt: float = DT) -> None:
+        import mujoco
+
+        self._mj = mujoco
+        self.model = mujoco.MjModel.from_xml_path(str(MODEL))
+        self.model.opt.timestep = dt
+        self.data = mujoco.MjData(self.model)
+        self.data.qpos[:] = q0
+        self.data.ctrl[:] = q0
+        self.kp = self.model.actuator_gainprm[:, 0].copy()  # N m/rad, 2000 for each joint
+        self.kv = -self.model.actuator_biasprm[:, 2].copy()  # N m s/rad, 200 for each joint
+        names = mujoco.mjtObj
+        self._site = mujoco.mj_name2id(self.model, names.mjOBJ_SITE, "attachment_site")
+        self._wrist = mujoco.mj_name2id(self.model, names.mjOBJ_JOINT, "joint6")
+        self._shoulder = mujoco.mj_name2id(self.model, names.mjOBJ_JOINT, "joint2")
+        self._inertia_times = np.empty(7)
+
+    def sense(self) -> Sensed:
+        """Run the position and velocity stages (kinematics, inertia, bias forces)."""
+        self._mj.mj_step1(self.model, self.data)
+        d = self.data
+        return Sensed(
+            qpos=d.qpos.copy(),
+            qvel=d.qvel.copy(),
+            tcp=d.site_xpos[self._site].copy(),
+            rotation=d.site_xmat[self._site].reshape(3, 3).copy(),
+            wrist=d.xanchor[self._wrist].copy(),
+            shoulder=d.xanchor[self._shoulder].copy(),
+        )
+
+    def actuate(
+        self, q: np.ndarray, q_next: np.ndarray, qdot_previous: np.ndarray, qdot: np.ndarray
+    ) -> None:
+        """Command the next position ``q_next`` (the servo's step from ``q`` with ``qdot``),
+        with the feed-forward of the commanded motion."""
+        d, dt = self.data, self.model.opt.timestep
+        qddot = (qdot - qdot_previous) / dt
+        d.ctrl[:] = q_next
+        # implicitfast integrates the actuators' damping implicitly: (M + dt kv) qacc = force.
+        self._mj.mj_mulM(self.model, d, self._inertia_times, qddot)
+        inverse_dynamics = d.qfrc_bias + self._inertia_times + dt * self.kv * qddot
+        # What the PD applies on the commanded motion itself (q = q_cmd, qvel = qdot_previous);
+        # taken out, so that the PD acts on the tracking error alone.
+        pd_on_command = self.kp * (q_next - q) - self.kv * qdot_previous
+        d.qfrc_applied[:] = inverse_dynamics - pd_on_command
+        self._mj.mj_step2(self.model, d)
+
+
+def _unit(vector: np.ndarray) -> np.ndarray:
+    norm = float(np.linalg.norm(vector))
+    return vector / norm if norm > 0.0 else np.zeros_like(vector)
+
+
+def _smoothstep(x: float) -> float:
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+class Operator:
+    """The scripted teleoperation signal: TCP velocity (m/s, world) from the time and what
+    the operator sees (MuJoCo's wrist and shoulder); no rotation commanded."""
+
+    def __init__(self, start: Sensed, speed: float = SPEED, seed: int = 7) -> None:
+        self.speed = speed
+        self.outwards = _unit(start.wrist - start.shoulder)
+        # Sideways: horizontal and across the shoulder-wrist line.
+        self.sideways = _unit(np.cross([0.0, 0.0, 1.0], self.outwards))
+        self.inwards: np.ndarray | None = None
+        rng = np.random.default_rng(seed)
+        self._frequencies = rng.uniform(0.15, 0.5, (3, 3))  # Hz, three tones per axis
+        self._phases = rng.uniform(0.0, 2.0 * np.pi, (3, 3))
+        self._weights = rng.uniform(0.5, 1.0, (3, 3))
+
+    def _phase_velocity(self, name: str, t: float, seen: Sensed) -> np.ndarray:
+        if name == "outwards":
+            return self.speed * self.outwards
+        if name == "tangential":
+            radial = _unit(seen.wrist - seen.shoulder)
+            return self.speed * _unit(self.sideways - (self.sideways @ radial) * radial)
+        if name == "inwards":
+            if self.inwards is None:  # the line the operator pulls along, fixed once
+                self.inwards = -_unit(seen.wrist - seen.shoulder)
+            return self.speed * self.inwards
+        start = PHASES[2][1]
+        waves = self._weights * np.sin(2 * np.pi * self._frequencies * (t - start) + self._phases)
+        return 0.6 * self.speed * waves.sum(axis=1) / 2.0
+
+    def __call__(self, t: float, seen: Sensed) -> np.ndarray:
+        index = next(i for i, (_, end) in enumerate(PHASES) if t < end)
+        velocity = self._phase_velocity(PHASES[index][0], t, seen)
+        if index > 0:  # blend in from the previous phase
+            since = t - PHASES[index - 1][1]
+            if since < BLEND:
+                weight = _smoothstep(since / BLEND)
+                previous = self._phase_velocity(PHASES[index - 1][0], t, seen)
+                velocity = (1.0 - weight) * previous + weight * velocity
+        return np.concatenate([velocity, np.zeros(3)])
+
+
+def phase_of(t: np.ndarray) -> np.ndarray:
+    """The index into PHASES of each time."""
+    ends = np.array([end for _, end in PHASES])
+    return np.searchsorted(ends, t, side="right")
+
+
+@dataclass
+class ClippedStep:
+    """One cycle of :class:`ClippedServo` (the fields a ServoStep has)."""
+
+    qdot: np.ndarray
+    q_next: np.ndarray
+    scale: float
+    status: str
+
+
+@dataclass
+class ClippedServo:
+    """A servo in the usual style: the solver's joint rates (a DLS solver clips each joint to
+    its velocity and position-limit bounds), then each joint clipped to its acceleration
+    bound, q_next = q + dt qdot. Per-joint clipping changes the direction of the motion."""
+
+    solver: Any
+    dt: float
+    acceleration_limits: np.ndarray
+    previous: np.ndarray = field(default_factory=lambda: np.zeros(7))
+
+    def step(self, q: np.ndarray, twist: np.ndarray) -> ClippedStep:
+        wanted = self.solver.solve(q, twist).qdot
+        reach = self.acceleration_limits * self.dt
+        qdot = np.clip(wanted, self.previous - reach, self.previous + reach)
+        self.previous = qdot
+        status = "ok" if np.array_equal(qdot, wanted) else "acceleration_clipped"
+        return ClippedStep(qdot, q + self.dt * qdot, math.nan, status)
+
+    def reset(self) -> None:
+        self.previous = np.zeros(7)
+
+
+@dataclass
+class Run:
+    """A closed-loop run, sampled at every cycle start (index k: time k dt)."""
+
+    name: str
+    time: np.ndarray  # (N,) s
+    command: np.ndarray  # (N, 6) operator twist at cycle k
+    qdot: np.ndarray  # (N, 7) servo's joint rates at cycle k
+    q_command: np.ndarray  # (N + 1, 7) commanded positions (q_command[k + 1] = q_next of k)
+    held: np.ndarray  # (N,) the servo reported a deliberate hold at cycle k
+    sensed: list[Sensed]  # (N + 1,) MuJoCo at the start of each cycle and after the last
+
+
+def run_loop(
+    name: str,
+    servo: Any,
+    seconds: float,
+    is_hold: Callable[[Any], bool] = lambda step: False,
+    dt: float = DT,
+) -> Run:
+    """Close the loop: sense in MuJoCo, ask the operator, step the servo, actuate."""
+    sim = MujocoIiwa(Q0, dt)
+    count = int(round(seconds / dt))
+    seen = sim.sense()
+    operator = Operator(seen)
+    q = Q0.copy()
+    previous = np.zeros(7)
+    time, commands, rates, positions = np.arange(count) * dt, [], [], [q]
+    held, sensed = np.zeros(count, dtype=bool), [seen]
+    for k in range(count):
+        twist = operator(time[k], seen)
+        step = servo.step(q, twist)
+        qdot = np.asarray(step.qdot, dtype=float)
+        sim.actuate(q, np.asarray(step.q_next, dtype=float), previous, qdot)
+        held[k] = is_hold(step)
+        q, previous = np.array(step.q_next, dtype=float), qdot
+        commands.append(twist)
+        rates.append(qdot)
+        positions.append(q)
+        seen = sim.sense()
+        sensed.append(seen)
+    return Run(name, time, np.array(commands), np.array(rates), np.array(positions), held, sensed)
+
+
+def _rotation_angle(rotation: np.ndarray) -> float:
+    cosine = 0.5 * (np.trace(rotation) - 1.0)
+    axis = np.array([rotation[2, 1] - rotation[1, 2], rotation[0, 2] - rotation[2, 0]])
+    sine = 0.5 * math.hypot(*axis, rotation[1, 0] - rotation[0, 1])
+    return math.atan2(sine, cosine)
+
+
+def measure(run: Run, acceleration_limits: np.ndarray = ACCELERATION_LIMITS) -> dict[str, float]:
+    """The metrics of a run, measured in MuJoCo's kinematics (and the servo's commands)."""
+    dt = run.time[1] - run.time[0]
+    tcp = np.array([s.tcp for s in run.sensed])
+    commanded = run.command[:, :3]
+    step = np.diff(tcp, axis=0)  # what cycle k achieved, m
+    achieved_speed = np.linalg.norm(step, axis=1) / dt
+    commanded_speed = np.linalg.norm(commanded, axis=1)
+    moving_wanted = commanded_speed > 1e-9
+    slow = moving_wanted & (achieved_speed < STALL_FRACTION * commanded_speed)
+    stalled = slow & ~run.held
+    direction = commanded / np.where(moving_wanted, commanded_speed, 1.0)[:, None]
+    across = step - np.sum(step * direction, axis=1)[:, None] * direction
+    deviation = np.linalg.norm(np.cumsum(across, axis=0), axis=1)
+    moving = moving_wanted & ~slow
+    cosine = np.sum(step * direction, axis=1) / np.maximum(achieved_speed * dt, 1e-300)
+    angle = np.arccos(np.clip(cosine[moving], -1.0, 1.0))
+    accel = np.diff(np.vstack([np.zeros(7), run.qdot]), axis=0) / dt
+    qdot4 = run.qdot[:, 3]
+    push = phase_of(run.time) == 0
+    signs = np.sign(qdot4[push & (np.abs(qdot4) > FLIP_THRESHOLD)])
+    sim_q = np.array([s.qpos for s in run.sensed])
+    start = run.sensed[0].rotation
+    drift = max(_rotation_angle(start.T @ s.rotation) for s in run.sensed)
+    return {
+        "max_path_error_m": float(deviation.max(initial=0.0)),
+        "max_angle_rad": float(angle.max(initial=0.0)),
+        "p99_angle_rad": float(np.quantile(angle, 0.99)) if angle.size else 0.0,
+        "stalled_s": float(stalled.sum() * dt),
+        "held_s": float(run.held.sum() * dt),
+        "max_orientation_drift_rad": float(drift),
+        "peak_accel_over_limit": float(np.max(np.abs(accel) / acceleration_limits)),
+        "peak_qdot4_rad_s": float(np.abs(qdot4).max()),
+        "qdot4_flips_push": float(np.count_nonzero(np.diff(signs))),
+        "max_tracking_error_rad": float(np.abs(sim_q - run.q_command).max()),
+        "max_wrist_distance_m": float(
+            max(np.linalg.norm(s.wrist - s.shoulder) for s in run.sensed)
+        ),
+    }
+
+
+COLUMNS = (
+    ("max path error (m)", "max_path_error_m", "{:.1e}"),
+    ("max angle to command (rad)", "max_angle_rad", "{:.1e}"),
+    ("p99 angle (rad)", "p99_angle_rad", "{:.1e}"),
+    ("stalled (s)", "stalled_s", "{:.3f}"),
+    ("deliberate hold (s)", "held_s", "{:.3f}"),
+    ("peak accel / limit", "peak_accel_over_limit", "{:.2f}"),
+    ("peak joint-4 rate (rad/s)", "peak_qdot4_rad_s", "{:.3f}"),
+    ("joint-4 sign flips (push)", "qdot4_flips_push", "{:.0f}"),
+    ("orientation drift (rad)", "max_orientation_drift_rad", "{:.1e}"),
+    ("tracking error (rad)", "max_tracking_error_rad", "{:.1e}"),
+)
+
+
+def table(results: dict[str, dict[str, float]]) -> str:
+    """A markdown table, one row per servo."""
+    head = "| servo | " + " | ".join(title for title, _, _ in COLUMNS) + " |"
+    rule = "|---" * (len(COLUMNS) + 1) + "|"
+    rows = [
+        f"| {name} | " + " | ".join(fmt.format(m[key]) for _, key, fmt in COLUMNS) + " |"
+        for name, m in results.items()
+    ]
+    return "\n".join([head, rule, *rows])
+
+
+def servos(arm: srsik.SRSArm) -> dict[str, tuple[Any, Callable[[Any], bool]]]:
+    """The servos compared, each with its deliberate-hold test."""
+    dls = srsik.DampedLeastSquaresSolver(arm, damping=0.05)
+    return {
+        "DLS 0.05, per-joint clipping": (
+            ClippedServo(dls, DT, ACCELERATION_LIMITS),
+            lambda step: False,
+        ),
+    }
+
+
+def main(seconds: float = 12.0) -> dict[str, dict[str, float]]:
+    arm = iiwa_arm()
+    results = {}
+    for name, (servo, is_hold) in servos(arm).items():
+        results[name] = measure(run_loop(name, servo, seconds, is_hold))
+    print(f"MuJoCo closed loop, Menagerie iiwa 14, {seconds:g} s at {1 / DT:.0f} Hz")
+    print(table(results))
+    return results
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=12.0, help="length of the run, s")
+    main(parser.parse_args().seconds)
