@@ -24,7 +24,8 @@ track, as a position-controlled robot reports them) and is measured on the simul
   achieved displacement across the commanded direction adds to it), and the angle between the
   achieved and commanded TCP velocity (where the arm moves at >= 5 % of the command);
 * time stalled: commanded speed > 0 but achieved < 5 % of it, outside a deliberate hold (the
-  servo's elbow hold, reported on its own);
+  servo's elbow hold of a command that points outwards, reported on its own; a hold of a
+  tangential or inward command counts as a stall);
 * peak joint acceleration over its limit, peak joint-4 rate, joint-4 rate sign flips.
 
 Run:  python examples/servo_mujoco_teleoperation.py [--seconds 12]
@@ -50,11 +51,11 @@ DT = 1e-3  # s, the servo's cycle and MuJoCo's timestep
 SPEED = 0.15  # m/s, the operator's push
 BLEND = 0.25  # s, the operator's turn from one phase to the next
 Q0 = np.radians([10.0, 40.0, 0.0, -70.0, 0.0, 60.0, 0.0])  # MuJoCo's qpos, rad
-# Joint acceleration limits, rad/s^2 (KUKA publishes none for the iiwa).
-ACCELERATION_LIMITS = np.full(7, 10.0)
 # The scripted phases: (name, end time in s); the random segment runs to the end.
 PHASES = (("outwards", 2.5), ("tangential", 4.5), ("inwards", 6.5), ("random", math.inf))
+DAMPING = 0.05  # m, the DLS damping lambda (the project's baseline value)
 STALL_FRACTION = 0.05  # achieved speed below 5 % of the command: stalled
+RADIAL_TOLERANCE = 1e-6  # a command within 1e-6 rad of tangential to the reach is tangential
 FLIP_THRESHOLD = 1e-4  # rad/s: a joint-4 rate sign flip counts between rates beyond this
 
 
@@ -74,6 +75,7 @@ class Sensed:
     rotation: np.ndarray  # (3, 3) attachment_site orientation
     wrist: np.ndarray  # (3,) joint 6's anchor, the wrist centre
     shoulder: np.ndarray  # (3,) joint 2's anchor, the shoulder centre
+    jacobian: np.ndarray  # (3, 7) MuJoCo's translational Jacobian of the site, m/rad
 
 
 class MujocoIiwa:
@@ -100,6 +102,8 @@ class MujocoIiwa:
         """Run the position and velocity stages (kinematics, inertia, bias forces)."""
         self._mj.mj_step1(self.model, self.data)
         d = self.data
+        jacobian = np.empty((3, self.model.nv))
+        self._mj.mj_jacSite(self.model, d, jacobian, None, self._site)
         return Sensed(
             qpos=d.qpos.copy(),
             qvel=d.qvel.copy(),
@@ -107,6 +111,7 @@ class MujocoIiwa:
             rotation=d.site_xmat[self._site].reshape(3, 3).copy(),
             wrist=d.xanchor[self._wrist].copy(),
             shoulder=d.xanchor[self._shoulder].copy(),
+            jacobian=jacobian,
         )
 
     def actuate(
@@ -227,15 +232,23 @@ class Run:
     qdot: np.ndarray  # (N, 7) servo's joint rates at cycle k
     q_command: np.ndarray  # (N + 1, 7) commanded positions (q_command[k + 1] = q_next of k)
     held: np.ndarray  # (N,) the servo reported a deliberate hold at cycle k
+    off_direction: np.ndarray  # (N,) it reported leaving the direction on purpose (braking)
     sensed: list[Sensed]  # (N + 1,) MuJoCo at the start of each cycle and after the last
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+
+Flags = Callable[[Any], "tuple[bool, bool]"]
+
+
+def _no_flags(step: Any) -> tuple[bool, bool]:
+    """A servo that reports neither a deliberate hold nor braking off the direction."""
+    return False, False
 
 
 def run_loop(
-    name: str,
-    servo: Any,
-    seconds: float,
-    is_hold: Callable[[Any], bool] = lambda step: False,
-    dt: float = DT,
+    name: str, servo: Any, seconds: float, flags: Flags = _no_flags, dt: float = DT
 ) -> Run:
     """Close the loop: sense in MuJoCo, ask the operator, step the servo, actuate."""
     sim = MujocoIiwa(Q0, dt)
@@ -245,20 +258,21 @@ def run_loop(
     q = Q0.copy()
     previous = np.zeros(7)
     time, commands, rates, positions = np.arange(count) * dt, [], [], [q]
-    held, sensed = np.zeros(count, dtype=bool), [seen]
+    held, off, sensed = np.zeros(count, dtype=bool), np.zeros(count, dtype=bool), [seen]
     for k in range(count):
         twist = operator(time[k], seen)
         step = servo.step(q, twist)
         qdot = np.asarray(step.qdot, dtype=float)
         sim.actuate(q, np.asarray(step.q_next, dtype=float), previous, qdot)
-        held[k] = is_hold(step)
+        held[k], off[k] = flags(step)
         q, previous = np.array(step.q_next, dtype=float), qdot
         commands.append(twist)
         rates.append(qdot)
         positions.append(q)
         seen = sim.sense()
         sensed.append(seen)
-    return Run(name, time, np.array(commands), np.array(rates), np.array(positions), held, sensed)
+    rates_array, commands_array = np.array(rates), np.array(commands)
+    return Run(name, time, commands_array, rates_array, np.array(positions), held, off, sensed)
 
 
 def _rotation_angle(rotation: np.ndarray) -> float:
@@ -268,23 +282,53 @@ def _rotation_angle(rotation: np.ndarray) -> float:
     return math.atan2(sine, cosine)
 
 
-def measure(run: Run, acceleration_limits: np.ndarray = ACCELERATION_LIMITS) -> dict[str, float]:
+def achieved_velocity(run: Run) -> np.ndarray:
+    """(N, 3) the simulated TCP's velocity during cycle k, m/s: MuJoCo's site Jacobian at the
+    cycle's start times the joint velocity MuJoCo integrated over the cycle."""
+    return np.array([run.sensed[k].jacobian @ run.sensed[k + 1].qvel for k in range(len(run))])
+
+
+def angles_to_command(run: Run) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per cycle: the angle between achieved and commanded TCP velocity (rad), whether motion
+    was commanded, and whether the arm moved at >= STALL_FRACTION of the commanded speed."""
+    commanded, achieved = run.command[:, :3], achieved_velocity(run)
+    commanded_speed = np.linalg.norm(commanded, axis=1)
+    wanted = commanded_speed > 1e-9
+    moving = wanted & (np.linalg.norm(achieved, axis=1) >= STALL_FRACTION * commanded_speed)
+    cross = np.linalg.norm(np.cross(achieved, commanded), axis=1)
+    angle = np.arctan2(cross, np.sum(achieved * commanded, axis=1))
+    return angle, wanted, moving
+
+
+def outward_command(run: Run) -> np.ndarray:
+    """(N,) the command moves the wrist centre outwards (no rotation is commanded, so the
+    wrist moves with the TCP): its radial part, from MuJoCo's shoulder and wrist centre,
+    exceeds RADIAL_TOLERANCE of its speed. Only these cycles can be a deliberate elbow hold."""
+    radial = np.array([_unit(s.wrist - s.shoulder) for s in run.sensed[:-1]])
+    along = np.sum(run.command[:, :3] * radial, axis=1)
+    return along > RADIAL_TOLERANCE * np.linalg.norm(run.command[:, :3], axis=1)
+
+
+def path_error(run: Run) -> np.ndarray:
+    """(N + 1,) distance of MuJoCo's TCP from the geometric path the command traces, m: every
+    cycle's achieved displacement across the commanded direction adds to the offset (where
+    no motion is commanded, the whole displacement does)."""
+    tcp = np.array([s.tcp for s in run.sensed])
+    step = np.diff(tcp, axis=0)
+    commanded = run.command[:, :3]
+    speed = np.linalg.norm(commanded, axis=1)
+    direction = commanded / np.where(speed > 1e-9, speed, 1.0)[:, None]
+    across = step - np.sum(step * direction, axis=1)[:, None] * direction
+    offset = np.vstack([np.zeros(3), np.cumsum(across, axis=0)])
+    return np.linalg.norm(offset, axis=1)
+
+
+def measure(run: Run, acceleration_limits: np.ndarray) -> dict[str, float]:
     """The metrics of a run, measured in MuJoCo's kinematics (and the servo's commands)."""
     dt = run.time[1] - run.time[0]
-    tcp = np.array([s.tcp for s in run.sensed])
-    commanded = run.command[:, :3]
-    step = np.diff(tcp, axis=0)  # what cycle k achieved, m
-    achieved_speed = np.linalg.norm(step, axis=1) / dt
-    commanded_speed = np.linalg.norm(commanded, axis=1)
-    moving_wanted = commanded_speed > 1e-9
-    slow = moving_wanted & (achieved_speed < STALL_FRACTION * commanded_speed)
-    stalled = slow & ~run.held
-    direction = commanded / np.where(moving_wanted, commanded_speed, 1.0)[:, None]
-    across = step - np.sum(step * direction, axis=1)[:, None] * direction
-    deviation = np.linalg.norm(np.cumsum(across, axis=0), axis=1)
-    moving = moving_wanted & ~slow
-    cosine = np.sum(step * direction, axis=1) / np.maximum(achieved_speed * dt, 1e-300)
-    angle = np.arccos(np.clip(cosine[moving], -1.0, 1.0))
+    angle, wanted, moving = angles_to_command(run)
+    held = wanted & ~moving & run.held & outward_command(run)
+    stalled = wanted & ~moving & ~held
     accel = np.diff(np.vstack([np.zeros(7), run.qdot]), axis=0) / dt
     qdot4 = run.qdot[:, 3]
     push = phase_of(run.time) == 0
@@ -292,16 +336,18 @@ def measure(run: Run, acceleration_limits: np.ndarray = ACCELERATION_LIMITS) -> 
     sim_q = np.array([s.qpos for s in run.sensed])
     start = run.sensed[0].rotation
     drift = max(_rotation_angle(start.T @ s.rotation) for s in run.sensed)
+    branch = np.sign(sim_q[:, 3][np.abs(sim_q[:, 3]) > 1e-3])
     return {
-        "max_path_error_m": float(deviation.max(initial=0.0)),
-        "max_angle_rad": float(angle.max(initial=0.0)),
-        "p99_angle_rad": float(np.quantile(angle, 0.99)) if angle.size else 0.0,
+        "max_path_error_m": float(path_error(run).max()),
+        "max_angle_rad": float(angle[moving].max(initial=0.0)),
+        "p99_angle_rad": float(np.quantile(angle[moving], 0.99)) if moving.any() else 0.0,
         "stalled_s": float(stalled.sum() * dt),
-        "held_s": float(run.held.sum() * dt),
+        "held_s": float(held.sum() * dt),
         "max_orientation_drift_rad": float(drift),
         "peak_accel_over_limit": float(np.max(np.abs(accel) / acceleration_limits)),
         "peak_qdot4_rad_s": float(np.abs(qdot4).max()),
         "qdot4_flips_push": float(np.count_nonzero(np.diff(signs))),
+        "elbow_flips": float(np.count_nonzero(np.diff(branch))),
         "max_tracking_error_rad": float(np.abs(sim_q - run.q_command).max()),
         "max_wrist_distance_m": float(
             max(np.linalg.norm(s.wrist - s.shoulder) for s in run.sensed)
@@ -318,6 +364,7 @@ COLUMNS = (
     ("peak accel / limit", "peak_accel_over_limit", "{:.2f}"),
     ("peak joint-4 rate (rad/s)", "peak_qdot4_rad_s", "{:.3f}"),
     ("joint-4 sign flips (push)", "qdot4_flips_push", "{:.0f}"),
+    ("elbow branch changes", "elbow_flips", "{:.0f}"),
     ("orientation drift (rad)", "max_orientation_drift_rad", "{:.1e}"),
     ("tracking error (rad)", "max_tracking_error_rad", "{:.1e}"),
 )
@@ -334,13 +381,26 @@ def table(results: dict[str, dict[str, float]]) -> str:
     return "\n".join([head, rule, *rows])
 
 
-def servos(arm: srsik.SRSArm) -> dict[str, tuple[Any, Callable[[Any], bool]]]:
-    """The servos compared, each with its deliberate-hold test."""
-    dls = srsik.DampedLeastSquaresSolver(arm, damping=0.05)
+def _srsik_flags(step: Any) -> tuple[bool, bool]:
+    """(deliberate hold, deliberately off the commanded direction) of a ServoStep."""
+    status = step.status
+    return (
+        bool(status & srsik.ServoStatus.ELBOW_HOLD),
+        bool(status & (srsik.ServoStatus.REDIRECTING | srsik.ServoStatus.COMMAND_TIMEOUT)),
+    )
+
+
+def servos(arm: srsik.SRSArm, dt: float = DT) -> dict[str, tuple[Any, Flags]]:
+    """The servos compared, each with the reading of its status. All three have the same
+    velocity limits (the arm's) and acceleration limits (srsik.Servo's default)."""
+    sc = srsik.Servo(srsik.SingularityConsistentSolver(arm), dt)
+    dls = srsik.DampedLeastSquaresSolver(arm, damping=DAMPING)
     return {
-        "DLS 0.05, per-joint clipping": (
-            ClippedServo(dls, DT, ACCELERATION_LIMITS),
-            lambda step: False,
+        "srsik Servo, SC solver": (sc, _srsik_flags),
+        f"srsik Servo, DLS {DAMPING:g}": (srsik.Servo(dls, dt), _srsik_flags),
+        f"DLS {DAMPING:g}, per-joint clipping": (
+            ClippedServo(dls, dt, sc.acceleration_limits),
+            _no_flags,
         ),
     }
 
@@ -348,8 +408,9 @@ def servos(arm: srsik.SRSArm) -> dict[str, tuple[Any, Callable[[Any], bool]]]:
 def main(seconds: float = 12.0) -> dict[str, dict[str, float]]:
     arm = iiwa_arm()
     results = {}
-    for name, (servo, is_hold) in servos(arm).items():
-        results[name] = measure(run_loop(name, servo, seconds, is_hold))
+    for name, (servo, flags) in servos(arm).items():
+        run = run_loop(name, servo, seconds, flags)
+        results[name] = measure(run, servo.acceleration_limits)
     print(f"MuJoCo closed loop, Menagerie iiwa 14, {seconds:g} s at {1 / DT:.0f} Hz")
     print(table(results))
     return results
