@@ -28,7 +28,7 @@ track, as a position-controlled robot reports them) and is measured on the simul
   tangential or inward command counts as a stall);
 * peak joint acceleration over its limit, peak joint-4 rate, joint-4 rate sign flips.
 
-Run:  python examples/servo_mujoco_teleoperation.py [--seconds 12]
+Run:  python examples/servo_mujoco_teleoperation.py [--seconds 20]
 Needs: pip install 'srsik[mujoco]'
 """
 
@@ -343,6 +343,10 @@ def measure(run: Run, acceleration_limits: np.ndarray) -> dict[str, float]:
         "p99_angle_rad": float(np.quantile(angle[moving], 0.99)) if moving.any() else 0.0,
         "stalled_s": float(stalled.sum() * dt),
         "held_s": float(held.sum() * dt),
+        **{
+            f"stalled_{name}_s": float((stalled & (phase_of(run.time) == i)).sum() * dt)
+            for i, (name, _) in enumerate(PHASES)
+        },
         "max_orientation_drift_rad": float(drift),
         "peak_accel_over_limit": float(np.max(np.abs(accel) / acceleration_limits)),
         "peak_qdot4_rad_s": float(np.abs(qdot4).max()),
@@ -370,12 +374,15 @@ COLUMNS = (
 )
 
 
-def table(results: dict[str, dict[str, float]]) -> str:
+PHASE_COLUMNS = tuple((f"stalled: {name} (s)", f"stalled_{name}_s", "{:.3f}") for name, _ in PHASES)
+
+
+def table(results: dict[str, dict[str, float]], columns: tuple = COLUMNS) -> str:
     """A markdown table, one row per servo."""
-    head = "| servo | " + " | ".join(title for title, _, _ in COLUMNS) + " |"
-    rule = "|---" * (len(COLUMNS) + 1) + "|"
+    head = "| servo | " + " | ".join(title for title, _, _ in columns) + " |"
+    rule = "|---" * (len(columns) + 1) + "|"
     rows = [
-        f"| {name} | " + " | ".join(fmt.format(m[key]) for _, key, fmt in COLUMNS) + " |"
+        f"| {name} | " + " | ".join(fmt.format(m[key]) for _, key, fmt in columns) + " |"
         for name, m in results.items()
     ]
     return "\n".join([head, rule, *rows])
@@ -405,18 +412,26 @@ def servos(arm: srsik.SRSArm, dt: float = DT) -> dict[str, tuple[Any, Flags]]:
     }
 
 
-def main(seconds: float = 12.0) -> dict[str, dict[str, float]]:
-    arm = iiwa_arm()
+def compare(seconds: float, dt: float = DT) -> dict[str, tuple[Run, dict[str, float]]]:
+    """Run every servo of :func:`servos` on the same signal: {name: (run, metrics)}."""
     results = {}
-    for name, (servo, flags) in servos(arm).items():
-        run = run_loop(name, servo, seconds, flags)
-        results[name] = measure(run, servo.acceleration_limits)
+    for name, (servo, flags) in servos(iiwa_arm(), dt).items():
+        run = run_loop(name, servo, seconds, flags, dt)
+        results[name] = (run, measure(run, servo.acceleration_limits))
+    return results
+
+
+def main(seconds: float = 20.0) -> dict[str, dict[str, float]]:
+    results = {name: metrics for name, (_, metrics) in compare(seconds).items()}
     print(f"MuJoCo closed loop, Menagerie iiwa 14, {seconds:g} s at {1 / DT:.0f} Hz")
     print(table(results))
+    print()
+    print("Time stalled in each phase of the signal")
+    print(table(results, PHASE_COLUMNS))
     return results
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=12.0, help="length of the run, s")
+    parser.add_argument("--seconds", type=float, default=20.0, help="length of the run, s")
     main(parser.parse_args().seconds)

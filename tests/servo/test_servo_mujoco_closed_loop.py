@@ -48,6 +48,117 @@ def test_path_error_is_the_distance_from_the_commanded_line():
         np.zeros((200, 7)),
         np.zeros((201, 7)),
         np.zeros(200, dtype=bool),
+        np.zeros(200, dtype=bool),
         [_sensed(p) for p in tcp],
     )
     np.testing.assert_allclose(example.path_error(run), np.abs(drift), atol=1e-15)
+
+
+SECONDS = 7.0  # outwards, tangential, inwards and 0.5 s of the random segment
+SC, DLS, CLIPPED = (
+    "srsik Servo, SC solver",
+    f"srsik Servo, DLS {example.DAMPING:g}",
+    f"DLS {example.DAMPING:g}, per-joint clipping",
+)
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return example.compare(SECONDS)
+
+
+def _phase(run, name: str, after_blend: bool = False) -> np.ndarray:
+    index = [phase for phase, _ in example.PHASES].index(name)
+    mask = example.phase_of(run.time) == index
+    if after_blend and index > 0:
+        mask &= run.time >= example.PHASES[index - 1][1] + example.BLEND
+    return mask
+
+
+def test_mujoco_tracks_the_position_commands(runs):
+    """The simulated arm (actuators plus feed-forward) is where the servo commanded it, and
+    MuJoCo's TCP is where srsik's forward kinematics put it."""
+    arm = example.iiwa_arm()
+    for run, metrics in runs.values():
+        assert metrics["max_tracking_error_rad"] < 1e-9
+        tcp = np.array([s.tcp for s in run.sensed])
+        fk = np.array([arm.fk(q)[:3, 3] for q in run.q_command[::50]])
+        np.testing.assert_allclose(tcp[::50], fk, atol=1e-9)
+
+
+def test_srsik_servo_moves_along_the_command_in_mujoco(runs):
+    run, metrics = runs[SC]
+    angle, wanted, moving = example.angles_to_command(run)
+    exact = moving & ~run.off_direction
+    assert exact.sum() > 0.5 * len(run)
+    assert angle[exact].max() < 1e-9  # MuJoCo's site Jacobian times MuJoCo's qvel
+    # The path error is the servo's Euler step q + dt qdot (first order in dt: it halves at
+    # dt / 2), not a directional error.
+    assert metrics["max_path_error_m"] < 5e-5
+    assert metrics["max_orientation_drift_rad"] < 1e-5
+
+
+def test_srsik_servo_keeps_its_limits_in_mujoco(runs):
+    run, metrics = runs[SC]
+    arm = example.iiwa_arm()
+    servo, _ = example.servos(arm)[SC]
+    assert np.all(np.abs(run.qdot) <= np.asarray(arm.velocity_limits) * (1 + 1e-12))
+    accel = np.diff(np.vstack([np.zeros(7), run.qdot]), axis=0) / example.DT
+    assert np.all(np.abs(accel) <= servo.acceleration_limits * (1 + 1e-9))
+    qpos = np.array([s.qpos for s in run.sensed])
+    assert np.all(qpos >= arm.lower_limits) and np.all(qpos <= arm.upper_limits)
+    # The hold keeps the wrist at the hold margin, short of full extension, without chatter.
+    r_hold = arm.shoulder_wrist_distance(servo.hold_margin)
+    assert metrics["max_wrist_distance_m"] <= r_hold + 1e-9 < arm.outer_reach
+    assert metrics["qdot4_flips_push"] == 0 and metrics["elbow_flips"] == 0
+
+
+def test_srsik_servo_holds_an_outward_push_without_stalling_elsewhere(runs):
+    run, metrics = runs[SC]
+    assert metrics["held_s"] > 1.0  # pushing on at the hold margin for over a second
+    assert metrics["stalled_outwards_s"] < 0.01  # the start from rest only
+    assert metrics["stalled_inwards_s"] < 0.01
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the hold rule stops a tangential command at the hold margin: there r_hold - r "
+    "is 0 and the round-off of the radial speed is > 0, so the hold factor is 0",
+)
+def test_srsik_servo_moves_on_when_the_command_turns_tangential(runs):
+    _, metrics = runs[SC]
+    assert metrics["stalled_tangential_s"] < 0.05
+
+
+def test_dls_under_the_same_limits_leaves_the_commanded_direction(runs):
+    """srsik.Servo with a DLS solver: the same hold, time scaling and limits, but the damped
+    step is not along the command near full extension."""
+    run, metrics = runs[DLS]
+    sc = runs[SC][1]
+    assert metrics["max_angle_rad"] > 0.1
+    assert metrics["max_path_error_m"] > 50 * sc["max_path_error_m"]
+    assert metrics["max_orientation_drift_rad"] > 100 * sc["max_orientation_drift_rad"]
+    angle, _, moving = example.angles_to_command(run)
+    pulled = moving & _phase(run, "inwards", after_blend=True)
+    assert angle[pulled].max() > 1e-3  # off the line also when pulled back in
+
+
+def test_clipped_dls_stalls_at_full_extension(runs):
+    """The usual DLS servo (per-joint clipping) runs into the stretched arm, stalls there
+    while pushed, stalls again when pulled back in, and drifts off the line; sliding along
+    the reach sphere it does at full speed."""
+    run, metrics = runs[CLIPPED]
+    arm = example.iiwa_arm()
+    assert metrics["max_wrist_distance_m"] > arm.outer_reach - 1e-4  # stretched out
+    assert metrics["stalled_outwards_s"] > 0.5
+    assert metrics["stalled_inwards_s"] > 0.2
+    assert metrics["stalled_tangential_s"] < 0.1
+    assert metrics["max_path_error_m"] > 1e-3 and metrics["max_angle_rad"] > 1.0
+
+
+def test_example_prints_the_tables(capsys):
+    results = example.main(seconds=0.3)
+    out = capsys.readouterr().out
+    assert "| servo | max path error (m) |" in out and "| stalled: outwards (s) |" in out
+    assert set(results) == {SC, DLS, CLIPPED}
+    assert all(f"| {name} |" in out for name in results)
