@@ -162,3 +162,45 @@ def test_example_prints_the_tables(capsys):
     assert "| servo | max path error (m) |" in out and "| stalled: outwards (s) |" in out
     assert set(results) == {SC, DLS, CLIPPED}
     assert all(f"| {name} |" in out for name in results)
+
+
+# The README section proposed for the servo in MuJoCo (kinematic playback of the commands).
+README_SNIPPET = """
+import mujoco
+
+menagerie = "tests/data/menagerie/iiwa14_kinematics.xml"   # in this repository
+arm = srsik.from_mjcf(menagerie, "base", "attachment_site",
+                      velocity_limits=srsik.SRSArm.kuka_iiwa14().velocity_limits)
+model = mujoco.MjModel.from_xml_path(menagerie)
+data = mujoco.MjData(model)
+site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "attachment_site")
+servo = srsik.Servo(srsik.SingularityConsistentSolver(arm), dt=0.001)
+
+q = np.radians([10, 40, 0, -70, 0, -20, 0])        # MuJoCo's qpos, rad
+outwards = arm.wrist_center(q) - arm.shoulder
+push = np.concatenate([0.15 * outwards / np.linalg.norm(outwards), np.zeros(3)])  # m/s
+data.qpos[:] = q
+mujoco.mj_kinematics(model, data)
+tcp = [data.site_xpos[site].copy()]
+for _ in range(2500):                              # 2.5 s at 1 kHz, pushing outwards
+    step = servo.step(q, push)
+    q = step.q_next                                # the position command for the next cycle
+    data.qpos[:] = q                               # played in MuJoCo
+    mujoco.mj_kinematics(model, data)
+    tcp.append(data.site_xpos[site].copy())
+moved = np.array(tcp) - tcp[0]
+along = moved @ push[:3] / 0.15
+off_line = np.linalg.norm(moved - np.outer(along, push[:3] / 0.15), axis=1)
+assert step.status == srsik.ServoStatus.ELBOW_HOLD      # stopped short of full extension
+assert arm.outer_reach - step.wrist_distance < 2e-3     # m: the hold margin
+assert off_line.max() < 1e-5                            # m, in MuJoCo's kinematics
+"""
+
+
+def test_readme_snippet_runs(monkeypatch):
+    monkeypatch.chdir(EXAMPLE.parents[1])
+    import srsik
+
+    namespace = {"np": np, "srsik": srsik}
+    exec(compile(README_SNIPPET, "README snippet", "exec"), namespace)
+    assert namespace["off_line"].max() > 0.0  # measured, not skipped
