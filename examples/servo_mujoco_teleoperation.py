@@ -22,7 +22,9 @@ track, as a position-controlled robot reports them) and is measured on the simul
 * path error: distance of the achieved TCP from the geometric path the command traces (the
   curve whose tangent is the commanded direction, advanced by the achieved progress: every
   achieved displacement across the commanded direction adds to it), and the angle between the
-  achieved and commanded TCP velocity (where the arm moves at >= 5 % of the command);
+  achieved and commanded TCP velocity (where the arm moves at >= 5 % of the command and the
+  servo does not report braking off the command, ``REDIRECTING`` or ``COMMAND_TIMEOUT``;
+  the time it does is a column of its own);
 * time stalled: commanded speed > 0 but achieved < 5 % of it, outside a deliberate hold (the
   servo's elbow hold of a command that points outwards, reported on its own; a hold of a
   tangential or inward command counts as a stall);
@@ -146,8 +148,10 @@ class Operator:
     """The scripted teleoperation signal: TCP velocity (m/s, world) from the time and what
     the operator sees (MuJoCo's wrist and shoulder); no rotation commanded."""
 
-    def __init__(self, start: Sensed, speed: float = SPEED, seed: int = 7) -> None:
-        self.speed = speed
+    def __init__(
+        self, start: Sensed, speed: float = SPEED, noise: float = 0.0, seed: int = 7
+    ) -> None:
+        self.speed, self.noise = speed, noise
         self.outwards = _unit(start.wrist - start.shoulder)
         # Sideways: horizontal and across the shoulder-wrist line.
         self.sideways = _unit(np.cross([0.0, 0.0, 1.0], self.outwards))
@@ -156,6 +160,7 @@ class Operator:
         self._frequencies = rng.uniform(0.15, 0.5, (3, 3))  # Hz, three tones per axis
         self._phases = rng.uniform(0.0, 2.0 * np.pi, (3, 3))
         self._weights = rng.uniform(0.5, 1.0, (3, 3))
+        self._noise = np.random.default_rng(seed + 1)
 
     def _phase_velocity(self, name: str, t: float, seen: Sensed) -> np.ndarray:
         if name == "outwards":
@@ -180,6 +185,8 @@ class Operator:
                 weight = _smoothstep(since / BLEND)
                 previous = self._phase_velocity(PHASES[index - 1][0], t, seen)
                 velocity = (1.0 - weight) * previous + weight * velocity
+        if self.noise > 0.0:  # a hand on a spacemouse: white noise, m/s per axis
+            velocity = velocity + self.noise * self._noise.standard_normal(3)
         return np.concatenate([velocity, np.zeros(3)])
 
 
@@ -248,13 +255,18 @@ def _no_flags(step: Any) -> tuple[bool, bool]:
 
 
 def run_loop(
-    name: str, servo: Any, seconds: float, flags: Flags = _no_flags, dt: float = DT
+    name: str,
+    servo: Any,
+    seconds: float,
+    flags: Flags = _no_flags,
+    dt: float = DT,
+    noise: float = 0.0,
 ) -> Run:
     """Close the loop: sense in MuJoCo, ask the operator, step the servo, actuate."""
     sim = MujocoIiwa(Q0, dt)
     count = int(round(seconds / dt))
     seen = sim.sense()
-    operator = Operator(seen)
+    operator = Operator(seen, noise=noise)
     q = Q0.copy()
     previous = np.zeros(7)
     time, commands, rates, positions = np.arange(count) * dt, [], [], [q]
@@ -323,24 +335,33 @@ def path_error(run: Run) -> np.ndarray:
     return np.linalg.norm(offset, axis=1)
 
 
+def _sign_flips(rates: np.ndarray) -> float:
+    """Sign changes between consecutive rates beyond FLIP_THRESHOLD (smaller ones skipped)."""
+    return float(np.count_nonzero(np.diff(np.sign(rates[np.abs(rates) > FLIP_THRESHOLD]))))
+
+
 def measure(run: Run, acceleration_limits: np.ndarray) -> dict[str, float]:
     """The metrics of a run, measured in MuJoCo's kinematics (and the servo's commands)."""
     dt = run.time[1] - run.time[0]
     angle, wanted, moving = angles_to_command(run)
     held = wanted & ~moving & run.held & outward_command(run)
+    exact = moving & ~run.off_direction  # the servo claims the commanded direction
     stalled = wanted & ~moving & ~held
     accel = np.diff(np.vstack([np.zeros(7), run.qdot]), axis=0) / dt
     qdot4 = run.qdot[:, 3]
-    push = phase_of(run.time) == 0
-    signs = np.sign(qdot4[push & (np.abs(qdot4) > FLIP_THRESHOLD)])
+    phase = phase_of(run.time)
+    sliding = (phase == 1) & (run.time >= PHASES[0][1] + BLEND)  # after the blend
+    speeds = np.linalg.norm(achieved_velocity(run), axis=1)
+    commanded_speeds = np.linalg.norm(run.command[:, :3], axis=1)
     sim_q = np.array([s.qpos for s in run.sensed])
     start = run.sensed[0].rotation
     drift = max(_rotation_angle(start.T @ s.rotation) for s in run.sensed)
     branch = np.sign(sim_q[:, 3][np.abs(sim_q[:, 3]) > 1e-3])
     return {
         "max_path_error_m": float(path_error(run).max()),
-        "max_angle_rad": float(angle[moving].max(initial=0.0)),
-        "p99_angle_rad": float(np.quantile(angle[moving], 0.99)) if moving.any() else 0.0,
+        "max_angle_rad": float(angle[exact].max(initial=0.0)),
+        "p99_angle_rad": float(np.quantile(angle[exact], 0.99)) if exact.any() else 0.0,
+        "braking_s": float((wanted & run.off_direction).sum() * dt),
         "stalled_s": float(stalled.sum() * dt),
         "held_s": float(held.sum() * dt),
         **{
@@ -350,7 +371,11 @@ def measure(run: Run, acceleration_limits: np.ndarray) -> dict[str, float]:
         "max_orientation_drift_rad": float(drift),
         "peak_accel_over_limit": float(np.max(np.abs(accel) / acceleration_limits)),
         "peak_qdot4_rad_s": float(np.abs(qdot4).max()),
-        "qdot4_flips_push": float(np.count_nonzero(np.diff(signs))),
+        "qdot4_flips_push": _sign_flips(qdot4[phase == 0]),
+        "qdot4_flips_tangential": _sign_flips(qdot4[sliding]),
+        "tangential_progress": float(speeds[sliding].sum() / commanded_speeds[sliding].sum())
+        if sliding.any()
+        else math.nan,
         "elbow_flips": float(np.count_nonzero(np.diff(branch))),
         "max_tracking_error_rad": float(np.abs(sim_q - run.q_command).max()),
         "max_wrist_distance_m": float(
@@ -363,6 +388,7 @@ COLUMNS = (
     ("max path error (m)", "max_path_error_m", "{:.1e}"),
     ("max angle to command (rad)", "max_angle_rad", "{:.1e}"),
     ("p99 angle (rad)", "p99_angle_rad", "{:.1e}"),
+    ("braking off the command (s)", "braking_s", "{:.3f}"),
     ("stalled (s)", "stalled_s", "{:.3f}"),
     ("deliberate hold (s)", "held_s", "{:.3f}"),
     ("peak accel / limit", "peak_accel_over_limit", "{:.2f}"),
@@ -374,7 +400,12 @@ COLUMNS = (
 )
 
 
-PHASE_COLUMNS = tuple((f"stalled: {name} (s)", f"stalled_{name}_s", "{:.3f}") for name, _ in PHASES)
+PHASE_COLUMNS = tuple(
+    (f"stalled: {name} (s)", f"stalled_{name}_s", "{:.3f}") for name, _ in PHASES
+) + (
+    ("tangential: achieved / commanded speed", "tangential_progress", "{:.2f}"),
+    ("joint-4 sign flips (tangential)", "qdot4_flips_tangential", "{:.0f}"),
+)
 
 
 def table(results: dict[str, dict[str, float]], columns: tuple = COLUMNS) -> str:
@@ -412,21 +443,26 @@ def servos(arm: srsik.SRSArm, dt: float = DT) -> dict[str, tuple[Any, Flags]]:
     }
 
 
-def compare(seconds: float, dt: float = DT) -> dict[str, tuple[Run, dict[str, float]]]:
+def compare(
+    seconds: float, dt: float = DT, noise: float = 0.0
+) -> dict[str, tuple[Run, dict[str, float]]]:
     """Run every servo of :func:`servos` on the same signal: {name: (run, metrics)}."""
     results = {}
     for name, (servo, flags) in servos(iiwa_arm(), dt).items():
-        run = run_loop(name, servo, seconds, flags, dt)
+        run = run_loop(name, servo, seconds, flags, dt, noise)
         results[name] = (run, measure(run, servo.acceleration_limits))
     return results
 
 
-def main(seconds: float = 20.0) -> dict[str, dict[str, float]]:
-    results = {name: metrics for name, (_, metrics) in compare(seconds).items()}
-    print(f"MuJoCo closed loop, Menagerie iiwa 14, {seconds:g} s at {1 / DT:.0f} Hz")
+def main(seconds: float = 20.0, noise: float = 0.0) -> dict[str, dict[str, float]]:
+    results = {name: metrics for name, (_, metrics) in compare(seconds, noise=noise).items()}
+    print(
+        f"MuJoCo closed loop, Menagerie iiwa 14, {seconds:g} s at {1 / DT:.0f} Hz, "
+        f"command noise {noise:g} m/s"
+    )
     print(table(results))
     print()
-    print("Time stalled in each phase of the signal")
+    print("Per phase of the signal")
     print(table(results, PHASE_COLUMNS))
     return results
 
@@ -434,4 +470,8 @@ def main(seconds: float = 20.0) -> dict[str, dict[str, float]]:
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=20.0, help="length of the run, s")
-    main(parser.parse_args().seconds)
+    parser.add_argument(
+        "--noise", type=float, default=0.0, help="white noise on the command, m/s per axis"
+    )
+    arguments = parser.parse_args()
+    main(arguments.seconds, arguments.noise)

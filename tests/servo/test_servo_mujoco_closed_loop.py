@@ -204,3 +204,16 @@ def test_readme_snippet_runs(monkeypatch):
     namespace = {"np": np, "srsik": srsik}
     exec(compile(README_SNIPPET, "README snippet", "exec"), namespace)
     assert namespace["off_line"].max() > 0.0  # measured, not skipped
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="with 1 mm/s of noise on a tangential command at the hold margin the hold factor "
+    "switches between 0 and 1 from cycle to cycle: joint 4 chatters and the slide crawls",
+)
+def test_srsik_servo_slides_along_the_hold_under_command_noise():
+    servo, flags = example.servos(example.iiwa_arm())[SC]
+    run = example.run_loop(SC, servo, 4.5, flags, noise=1e-3)
+    metrics = example.measure(run, servo.acceleration_limits)
+    assert metrics["qdot4_flips_tangential"] == 0
+    assert metrics["tangential_progress"] > 0.9
