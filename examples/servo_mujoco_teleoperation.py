@@ -6,8 +6,10 @@ Menagerie's PD position actuator, torque = kp (ctrl - q) - kv qdot with kp = 200
 kv = 200 N m s/rad, ``ctrl`` the servo's position command for the next cycle. A position
 actuator alone lags a moving command (by kv / kp = 0.1 s at constant speed) and sags under
 gravity, which no real position-controlled iiwa does, so every cycle adds the feed-forward a
-joint-position controller applies: the bias forces (gravity, Coriolis) and
-M(q) qddot + kv qdot of the commanded motion (``qfrc_applied``). srsik's FK is not used: the
+joint-position controller applies (``qfrc_applied``): the bias forces (gravity, Coriolis), the
+inertia of the commanded acceleration (M(q) qddot, and dt kv qddot for the implicit damping)
+and minus the PD's own share on the commanded motion, so that the PD acts on the tracking
+error alone (the arm then tracks the commands to round-off). srsik's FK is not used: the
 TCP (site ``attachment_site``, the flange) and the wrist centre (joint 6's anchor) are read
 from MuJoCo's kinematics (``mj_step1`` runs ``mj_kinematics`` at the start of every cycle).
 
@@ -30,7 +32,8 @@ track, as a position-controlled robot reports them) and is measured on the simul
   tangential or inward command counts as a stall);
 * peak joint acceleration over its limit, peak joint-4 rate, joint-4 rate sign flips.
 
-Run:  python examples/servo_mujoco_teleoperation.py [--seconds 20]
+Run:  python examples/servo_mujoco_teleoperation.py [--seconds 20] [--noise 0.001]
+(``--noise``: white noise on the operator's command, m/s per axis.)
 Needs: pip install 'srsik[mujoco]'
 """
 
@@ -55,7 +58,7 @@ BLEND = 0.25  # s, the operator's turn from one phase to the next
 Q0 = np.radians([10.0, 40.0, 0.0, -70.0, 0.0, 60.0, 0.0])  # MuJoCo's qpos, rad
 # The scripted phases: (name, end time in s); the random segment runs to the end.
 PHASES = (("outwards", 2.5), ("tangential", 4.5), ("inwards", 6.5), ("random", math.inf))
-DAMPING = 0.05  # m, the DLS damping lambda (the project's baseline value)
+DAMPING = 0.05  # the DLS damping lambda, in the Jacobian's units (the project's baseline)
 STALL_FRACTION = 0.05  # achieved speed below 5 % of the command: stalled
 RADIAL_TOLERANCE = 1e-6  # a command within 1e-6 rad of tangential to the reach is tangential
 FLIP_THRESHOLD = 1e-4  # rad/s: a joint-4 rate sign flip counts between rates beyond this

@@ -176,7 +176,7 @@ data = mujoco.MjData(model)
 site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "attachment_site")
 servo = srsik.Servo(srsik.SingularityConsistentSolver(arm), dt=0.001)
 
-q = np.radians([10, 40, 0, -70, 0, -20, 0])        # MuJoCo's qpos, rad
+q = np.radians([10, 40, 0, -70, 0, 60, 0])         # MuJoCo's qpos, rad
 outwards = arm.wrist_center(q) - arm.shoulder
 push = np.concatenate([0.15 * outwards / np.linalg.norm(outwards), np.zeros(3)])  # m/s
 data.qpos[:] = q
