@@ -54,6 +54,36 @@ def test_path_error_is_the_distance_from_the_commanded_line():
     np.testing.assert_allclose(example.path_error(run), np.abs(drift), atol=1e-15)
 
 
+def test_angle_and_stall_from_the_site_jacobian_and_qvel():
+    """Cycle k's velocity is MuJoCo's Jacobian at its start times the qvel after it: known
+    angles (0.3 rad, then 0 at 4 % of the commanded speed: a stall, excluded)."""
+    jacobian = np.hstack([np.eye(3), np.zeros((3, 4))])
+    qvel = [
+        np.zeros(7),
+        np.r_[np.cos(0.3), np.sin(0.3), 0, 0, 0, 0, 0],
+        np.r_[0.04, 0, 0, 0, 0, 0, 0],
+    ]
+    sensed = [
+        example.Sensed(np.zeros(7), v, np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3), jacobian)
+        for v in qvel
+    ]
+    command = np.tile([1.0, 0.0, 0.0, 0.0, 0.0, 0.0], (2, 1))
+    none = np.zeros(2, dtype=bool)
+    run = example.Run(
+        "synthetic",
+        np.array([0.0, 1e-3]),
+        command,
+        np.zeros((2, 7)),
+        np.zeros((3, 7)),
+        none,
+        none,
+        sensed,
+    )
+    angle, wanted, moving = example.angles_to_command(run)
+    assert abs(angle[0] - 0.3) < 1e-15 and wanted.all()
+    assert moving.tolist() == [True, False]
+
+
 SECONDS = 7.0  # outwards, tangential, inwards and 0.5 s of the random segment
 SC, DLS, CLIPPED = (
     "srsik Servo, SC solver",
