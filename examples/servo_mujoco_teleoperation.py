@@ -60,6 +60,9 @@ Q0 = np.radians([10.0, 40.0, 0.0, -70.0, 0.0, 60.0, 0.0])  # MuJoCo's qpos, rad
 PHASES = (("outwards", 2.5), ("tangential", 4.5), ("inwards", 6.5), ("random", math.inf))
 DAMPING = 0.05  # the DLS damping lambda, in the Jacobian's units (the project's baseline)
 STALL_FRACTION = 0.05  # achieved speed below 5 % of the command: stalled
+# The SC region |S4| <= sin(pi / 2^(n + 1)) inside the hold margin (|q4| = 0.1): n = 4
+# (eps = 0.098), so b = 1 wherever the held arm moves (n = 2: b = sin(4 q4) = 0.39 at the hold).
+SC_ORDER = 4
 RADIAL_TOLERANCE = 1e-6  # a command within 1e-6 rad of tangential to the reach is tangential
 FLIP_THRESHOLD = 1e-4  # rad/s: a joint-4 rate sign flip counts between rates beyond this
 
@@ -244,6 +247,7 @@ class Run:
     held: np.ndarray  # (N,) the servo reported a deliberate hold at cycle k
     off_direction: np.ndarray  # (N,) it reported leaving the direction on purpose (braking)
     sensed: list[Sensed]  # (N + 1,) MuJoCo at the start of each cycle and after the last
+    reported_error: np.ndarray | None = None  # (N,) the servo's directional_error, rad
 
     def __len__(self) -> int:
         return len(self.time)
@@ -274,12 +278,14 @@ def run_loop(
     previous = np.zeros(7)
     time, commands, rates, positions = np.arange(count) * dt, [], [], [q]
     held, off, sensed = np.zeros(count, dtype=bool), np.zeros(count, dtype=bool), [seen]
+    reported = np.zeros(count)
     for k in range(count):
         twist = operator(time[k], seen)
         step = servo.step(q, twist)
         qdot = np.asarray(step.qdot, dtype=float)
         sim.actuate(q, np.asarray(step.q_next, dtype=float), previous, qdot)
         held[k], off[k] = flags(step)
+        reported[k] = getattr(step, "directional_error", 0.0)
         q, previous = np.array(step.q_next, dtype=float), qdot
         commands.append(twist)
         rates.append(qdot)
@@ -287,7 +293,10 @@ def run_loop(
         seen = sim.sense()
         sensed.append(seen)
     rates_array, commands_array = np.array(rates), np.array(commands)
-    return Run(name, time, commands_array, rates_array, np.array(positions), held, off, sensed)
+    positions_array = np.array(positions)
+    return Run(
+        name, time, commands_array, rates_array, positions_array, held, off, sensed, reported
+    )
 
 
 def _rotation_angle(rotation: np.ndarray) -> float:
@@ -348,12 +357,14 @@ def measure(run: Run, acceleration_limits: np.ndarray) -> dict[str, float]:
     dt = run.time[1] - run.time[0]
     angle, wanted, moving = angles_to_command(run)
     held = wanted & ~moving & run.held & outward_command(run)
-    exact = moving & ~run.off_direction  # the servo claims the commanded direction
+    reported = np.zeros(len(run)) if run.reported_error is None else run.reported_error
+    sliding = reported > 0.0  # the servo reports a slide at the hold, off the command
+    exact = moving & ~run.off_direction & ~sliding  # it claims the commanded direction
     stalled = wanted & ~moving & ~held
     accel = np.diff(np.vstack([np.zeros(7), run.qdot]), axis=0) / dt
     qdot4 = run.qdot[:, 3]
     phase = phase_of(run.time)
-    sliding = (phase == 1) & (run.time >= PHASES[0][1] + BLEND)  # after the blend
+    tangential = (phase == 1) & (run.time >= PHASES[0][1] + BLEND)  # after the blend
     speeds = np.linalg.norm(achieved_velocity(run), axis=1)
     commanded_speeds = np.linalg.norm(run.command[:, :3], axis=1)
     sim_q = np.array([s.qpos for s in run.sensed])
@@ -375,9 +386,13 @@ def measure(run: Run, acceleration_limits: np.ndarray) -> dict[str, float]:
         "peak_accel_over_limit": float(np.max(np.abs(accel) / acceleration_limits)),
         "peak_qdot4_rad_s": float(np.abs(qdot4).max()),
         "qdot4_flips_push": _sign_flips(qdot4[phase == 0]),
-        "qdot4_flips_tangential": _sign_flips(qdot4[sliding]),
-        "tangential_progress": float(speeds[sliding].sum() / commanded_speeds[sliding].sum())
-        if sliding.any()
+        "qdot4_flips_tangential": _sign_flips(qdot4[tangential]),
+        "braking_tangential_s": float((wanted & run.off_direction & tangential).sum() * dt),
+        "slide_s": float((wanted & sliding).sum() * dt),
+        "max_slide_angle_rad": float(angle[moving & sliding].max(initial=0.0)),
+        "max_reported_error_rad": float(reported.max(initial=0.0)),
+        "tangential_progress": float(speeds[tangential].sum() / commanded_speeds[tangential].sum())
+        if tangential.any()
         else math.nan,
         "elbow_flips": float(np.count_nonzero(np.diff(branch))),
         "max_tracking_error_rad": float(np.abs(sim_q - run.q_command).max()),
@@ -392,6 +407,8 @@ COLUMNS = (
     ("max angle to command (rad)", "max_angle_rad", "{:.1e}"),
     ("p99 angle (rad)", "p99_angle_rad", "{:.1e}"),
     ("braking off the command (s)", "braking_s", "{:.3f}"),
+    ("sliding at the hold (s)", "slide_s", "{:.3f}"),
+    ("max angle in the slide (rad)", "max_slide_angle_rad", "{:.1e}"),
     ("stalled (s)", "stalled_s", "{:.3f}"),
     ("deliberate hold (s)", "held_s", "{:.3f}"),
     ("peak accel / limit", "peak_accel_over_limit", "{:.2f}"),
@@ -408,6 +425,7 @@ PHASE_COLUMNS = tuple(
 ) + (
     ("tangential: achieved / commanded speed", "tangential_progress", "{:.2f}"),
     ("joint-4 sign flips (tangential)", "qdot4_flips_tangential", "{:.0f}"),
+    ("braking off the command (tangential, s)", "braking_tangential_s", "{:.3f}"),
 )
 
 
@@ -434,7 +452,7 @@ def _srsik_flags(step: Any) -> tuple[bool, bool]:
 def servos(arm: srsik.SRSArm, dt: float = DT) -> dict[str, tuple[Any, Flags]]:
     """The servos compared, each with the reading of its status. All three have the same
     velocity limits (the arm's) and acceleration limits (srsik.Servo's default)."""
-    sc = srsik.Servo(srsik.SingularityConsistentSolver(arm), dt)
+    sc = srsik.Servo(srsik.SingularityConsistentSolver(arm, n=SC_ORDER), dt)
     dls = srsik.DampedLeastSquaresSolver(arm, damping=DAMPING)
     return {
         "srsik Servo, SC solver": (sc, _srsik_flags),

@@ -50,6 +50,7 @@ class Run:
         self.servo = servo_
         q, last = np.array(q0, dtype=float), np.full(6, np.nan)
         rows = {"q": [], "twist": [], "qdot": [], "scale": [], "status": [], "hold": []}
+        rows |= {"followed": [], "error": []}
         for k in range(steps):
             twist = command(k, q)
             step = servo_.step(q, twist)
@@ -60,6 +61,8 @@ class Run:
             rows["scale"].append(step.scale)
             rows["status"].append(step.status)
             rows["hold"].append(step.hold_distance)
+            rows["followed"].append(step.twist)
+            rows["error"].append(step.directional_error)
             q = step.q_next.copy()
         self.q_end = q
         self.q = np.array(rows["q"])
@@ -68,6 +71,9 @@ class Run:
         self.scale = np.array(rows["scale"])
         self.status = rows["status"]
         self.hold = np.array(rows["hold"])
+        self.followed = np.array(rows["followed"])
+        self.error = np.array(rows["error"])
+        self.slide = np.array([ServoStatus.ELBOW_SLIDE in s for s in self.status])
 
     def check_limits(self) -> None:
         servo_ = self.servo
@@ -86,8 +92,22 @@ class Run:
 
     def check_direction(self) -> float:
         """Largest angle (rad) between J(q) qdot and scale * twist where the command is
-        followed; J(q) qdot = scale * twist to 1e-9 relative there."""
-        rows = np.flatnonzero(self.exact())
+        followed outside a slide; J(q) qdot = scale * twist to 1e-9 relative there, and
+        J(q) qdot = scale * step.twist in a slide, off the command by directional_error."""
+        followed = np.flatnonzero(self.exact())
+        achieved = np.einsum(
+            "nij,nj->ni", ARM.jacobian_batch(self.q[followed]), self.qdot[followed]
+        )
+        wanted = self.scale[followed, None] * self.followed[followed]
+        error = np.linalg.norm(achieved - wanted, axis=1) / np.linalg.norm(wanted, axis=1)
+        assert error.max(initial=0.0) <= 1e-9
+        commanded = self.twist[followed]
+        unit = commanded / np.linalg.norm(commanded, axis=1)[:, None]
+        along = np.einsum("ni,ni->n", wanted, unit)
+        off = np.arctan2(np.linalg.norm(wanted - along[:, None] * unit, axis=1), along)
+        np.testing.assert_allclose(self.error[followed], off, rtol=1e-6, atol=1e-12)
+        assert np.all(self.error[~self.slide] == 0.0)
+        rows = np.flatnonzero(self.exact() & ~self.slide)
         assert rows.size > 0
         achieved = np.einsum("nij,nj->ni", ARM.jacobian_batch(self.q[rows]), self.qdot[rows])
         wanted = self.scale[rows, None] * self.twist[rows]

@@ -28,8 +28,10 @@ from srsik._kernels.servo_layout import (
     D_EW,
     D_SE,
     DECELERATING,
+    DIRECTIONAL_ERROR,
     DT,
     ELBOW_HOLD,
+    ELBOW_SLIDE,
     HOLD,
     HOLD_DISTANCE,
     HOLD_GAIN,
@@ -42,15 +44,20 @@ from srsik._kernels.servo_layout import (
     Q_NEXT,
     QDOT,
     R_HOLD,
+    RADIAL,
     REDIRECTING,
+    ROUND_OFF,
     SCALE,
     SIGN4,
+    SLIDE,
+    SLIDE_SIN2,
     SPEEDS,
     STATUS,
     TIME_SCALE,
     UPPER,
     VELOCITY_LIMITED,
     WRIST_DISTANCE,
+    WRIST_LEVER,
 )
 
 SLACK = 1e-12  # srsik.servo.timescale.SLACK
@@ -80,6 +87,12 @@ def hold_factor(distance: float, radial: float, gain: float) -> float:
     if distance <= 0.0:
         return 0.0
     return min(1.0, gain * distance / radial)
+
+
+@njit(cache=True, inline="always")
+def tangential(radial: float, bound: float, tolerance: float) -> float:
+    """Twin of ``srsik.servo.boundary.tangential``."""
+    return 0.0 if abs(radial) <= tolerance * bound else radial
 
 
 @njit(cache=True)
@@ -235,29 +248,47 @@ def servo_cycle(
     previous: np.ndarray,
     p: np.ndarray,
     out: np.ndarray,
+    twist: np.ndarray,
+    slide: float,
 ) -> None:
     """Twin of ``srsik.servo.cycle.servo_cycle``: one cycle after the solve into ``out``."""
     dt = p[DT]
     r, s4 = elbow_geometry(p[D_SE], p[D_EW], p[SIGN4] * q[3] + p[OFFSET4])
     distance = p[R_HOLD] - r
     out[ABS_S4], out[WRIST_DISTANCE], out[HOLD_DISTANCE] = abs(s4), r, distance
+    factor = slide if slide > 0.0 else 1.0
+    v = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])
+    w = math.sqrt(twist[3] * twist[3] + twist[4] * twist[4] + twist[5] * twist[5])
+    bound = abs(solver_scale) * factor * (v + p[WRIST_LEVER] * w)
+    radial = factor * radial_speed(p[D_SE], p[D_EW], r, s4, p[SIGN4] * u[3])
+    radial = tangential(radial, bound, ROUND_OFF)
     flags, joint, h = 0, -1, 1.0
-    radial = radial_speed(p[D_SE], p[D_EW], r, s4, p[SIGN4] * u[3])
+    out[RADIAL], out[SLIDE], out[DIRECTIONAL_ERROR] = radial, 0.0, 0.0
     if p[HOLD_ON] != 0.0 and not stop:
         h = hold_factor(distance, radial, p[HOLD_GAIN])
-        if h < 1.0:
+        sin2 = p[SLIDE_SIN2]
+        if slide < 0.0 and sin2 > 0.0 and solver_scale > 0.0 and abs(radial) <= sin2 * bound:
+            if (radial > 0.0 and h < 1.0) or (
+                radial < 0.0 and distance * p[HOLD_GAIN] < sin2 * bound
+            ):
+                out[SLIDE] = -1.0
+                return
+        if slide > 0.0:
+            flags |= ELBOW_SLIDE
+            out[SLIDE] = slide
+        if h * factor < 1.0:
             flags |= ELBOW_HOLD
     target = np.empty(7)
     moving, was_moving = False, False
     for i in range(7):
-        target[i] = 0.0 if stop else h * u[i]
+        target[i] = 0.0 if stop else (h * factor) * u[i]
         moving = moving or target[i] != 0.0
         was_moving = was_moving or previous[i] != 0.0
     lam, scale, braking = 0.0, 0.0, True
     if moving:
         lam, more, joint, braking = _time_scale(q, target, previous, radial * h, p)
         flags |= more
-        scale = 0.0 if braking else solver_scale * h * lam
+        scale = 0.0 if braking else solver_scale * factor * h * lam
     qdot = np.empty(7)
     if braking:
         lam = brake_factor(previous, p[ACCELERATIONS : ACCELERATIONS + 7] * dt)
@@ -274,4 +305,4 @@ def servo_cycle(
         out[Q_NEXT + i] = q[i] + dt * qdot[i]
         previous[i] = qdot[i]
     out[SCALE], out[STATUS], out[LIMITING_JOINT] = scale, flags, joint
-    out[TIME_SCALE], out[HOLD] = lam, h
+    out[TIME_SCALE], out[HOLD] = lam, h * factor

@@ -16,7 +16,9 @@ ACCELERATIONS = 9  # 7 entries, rad/s^2
 SPEEDS = 16  # 7 entries: the servo's joint speed bounds, rad/s
 BRAKE_LOWER, BRAKE_UPPER = 23, 30  # 7 entries each: the limits less the margin (+-inf: none)
 LOWER, UPPER = 37, 44  # 7 entries each: the arm's limits (+-inf: none)
-PARAMETER_SIZE = 51
+SLIDE_SIN1, SLIDE_SIN2 = 51, 52  # sin(hold_slide_angle), sin(2 hold_slide_angle): 0 for none
+WRIST_LEVER = 53  # |p_tcp - p_wrist|, m: |v_w| <= |v| + WRIST_LEVER |omega|
+PARAMETER_SIZE = 54
 
 # ------------------------------------------------------------------ one cycle's results
 QDOT = 0  # 7 joint rates, rad/s
@@ -28,12 +30,17 @@ ABS_S4 = 17  # |sin q4|
 WRIST_DISTANCE = 18  # r, m
 HOLD_DISTANCE = 19  # r_hold - r, m
 TIME_SCALE = 20  # lambda (following) or mu (braking)
-HOLD = 21  # the hold factor h
-OUTPUT_SIZE = 22
+HOLD = 21  # the hold factor h (along the slid twist in a slide: fade times the check)
+DIRECTIONAL_ERROR = 22  # rad, the angle between the twist followed and the command
+SLIDE = 23  # the slide's fade f (0: no slide; -1: the cycle asks for a slide, see servo.py)
+RADIAL = 24  # dr/dt of the solver's rates, m/s (0 where it counts as tangential)
+OUTPUT_SIZE = 25
 
 # ------------------------------------------------------------------ status bits (ServoStatus)
 ACCELERATING, DECELERATING, VELOCITY_LIMITED, POSITION_LIMITED = 1, 2, 4, 8
-ELBOW_HOLD, COMMAND_TIMEOUT, REDIRECTING = 16, 32, 64
+ELBOW_HOLD, COMMAND_TIMEOUT, REDIRECTING, ELBOW_SLIDE = 16, 32, 64, 128
 
 #: Relative margin under which a rate counts as at its bound (status flags only).
 AT_BOUND = 1e-9
+#: A radial wrist speed at most this fraction of the wrist speed bound is tangential.
+ROUND_OFF = 1e-9

@@ -41,3 +41,34 @@ def hold_factor(distance: float, radial: float, gain: float) -> float:
     if distance <= 0.0:
         return 0.0
     return min(1.0, gain * distance / radial)
+
+
+def tangential(radial: float, bound: float, tolerance: float) -> float:
+    """The radial speed (m/s), or 0 where its size is at most ``tolerance`` times ``bound`` (a
+    bound of the wrist speed, m/s): the round-off of a tangential motion (``ROUND_OFF``)."""
+    return 0.0 if abs(radial) <= tolerance * bound else radial
+
+
+def slide_fade(outward: float, hold: float, sin1: float, sin2: float) -> float:
+    """f in [hold, 1]: the slide's speed factor at the outward fraction ``outward`` = v_r / |v_w|
+    (c) of the wrist motion: 1 for c <= sin1, linear down to the exact hold's ``hold`` at
+    c = sin2 (sin1 = sin(angle), sin2 = sin(2 angle) of ``hold_slide_angle``)."""
+    if outward <= sin1:
+        return 1.0
+    return 1.0 - (1.0 - hold) * min(1.0, (outward - sin1) / (sin2 - sin1))
+
+
+def slide_cut(radial: float, allowed: float, fade: float, scale: float) -> float:
+    """delta (m/s): what the slide takes off the commanded flange velocity along e_r so that
+    ``fade`` times the cut motion moves outwards at ``allowed`` (m/s; negative: inwards): the
+    solver's rates for the command move the wrist outwards at ``radial`` = scale (e_r . v_w)."""
+    return (radial - allowed / fade) / scale
+
+
+def inward_keep(outward: float, distance: float, reach: float, sin1: float, sin2: float) -> float:
+    """k in [0, 1]: the share of an inward radial speed the slide keeps at the outward fraction
+    ``outward`` (c < 0) and ``distance`` = r_hold - r (m): 0 for -c <= sin1 at the hold, 1
+    from -c = sin2 or from ``distance`` = ``reach`` (m) on, linear in both between."""
+    across = min(1.0, max(0.0, (-outward - sin1) / (sin2 - sin1)))
+    near = min(1.0, max(0.0, 1.0 - distance / reach))
+    return 1.0 - (1.0 - across) * near

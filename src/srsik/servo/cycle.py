@@ -11,7 +11,7 @@ import numpy as np
 
 from srsik._kernels import servo_layout as L
 from srsik.motion.integrator import euler_step
-from srsik.servo.boundary import elbow_geometry, hold_factor, radial_speed
+from srsik.servo.boundary import elbow_geometry, hold_factor, radial_speed, tangential
 from srsik.servo.timescale import (
     acceleration_interval,
     brake_factor,
@@ -30,30 +30,45 @@ def servo_cycle(
     previous: np.ndarray,
     p: np.ndarray,
     out: np.ndarray,
+    twist: np.ndarray,
+    slide: float,
 ) -> None:
     """Fill ``out`` (OUTPUT_SIZE,) for robot angles q (7,), the solver's rates u (7,) for the
-    full command with its scale, ``stop`` (no motion wanted) and the previous rates (7,),
-    which it then sets to this cycle's."""
+    TCP twist ``twist`` ((6,), world) with its scale, ``stop`` (no motion wanted) and the
+    previous rates (7,), which it then sets to this cycle's.
+
+    ``slide``: -1, the cycle may ask for a slide (``out[SLIDE]`` = -1: it then returns before
+    any motion, ``previous`` untouched, for :class:`srsik.Servo` to solve the cut command);
+    0, the exact hold; f > 0, u are the rates of the slid twist, moved at f times them."""
     dt = p[L.DT]
     r, s4 = elbow_geometry(p[L.D_SE], p[L.D_EW], p[L.SIGN4] * q[3] + p[L.OFFSET4])
     distance = p[L.R_HOLD] - r
     out[L.ABS_S4], out[L.WRIST_DISTANCE], out[L.HOLD_DISTANCE] = abs(s4), r, distance
+    factor = slide if slide > 0.0 else 1.0
+    bound = abs(solver_scale) * factor * _wrist_speed_bound(twist, p[L.WRIST_LEVER])
+    radial = factor * radial_speed(p[L.D_SE], p[L.D_EW], r, s4, p[L.SIGN4] * u[3])
+    radial = tangential(radial, bound, L.ROUND_OFF)
     flags, joint, h = 0, -1, 1.0
-    radial = radial_speed(p[L.D_SE], p[L.D_EW], r, s4, p[L.SIGN4] * u[3])
+    out[L.RADIAL], out[L.SLIDE], out[L.DIRECTIONAL_ERROR] = radial, 0.0, 0.0
     if p[L.HOLD_ON] != 0.0 and not stop:
         h = hold_factor(distance, radial, p[L.HOLD_GAIN])
-        if h < 1.0:
+        if slide < 0.0 and _asks_slide(radial, bound, solver_scale, distance, h, p):
+            out[L.SLIDE] = -1.0
+            return
+        if slide > 0.0:
+            flags |= L.ELBOW_SLIDE
+            out[L.SLIDE] = slide
+        if h * factor < 1.0:
             flags |= L.ELBOW_HOLD
-    target = np.zeros(7) if stop else h * u
+    target = np.zeros(7) if stop else (h * factor) * u
     accelerations = p[L.ACCELERATIONS : L.ACCELERATIONS + 7]
-    step = accelerations * dt
     lam, scale, braking = 0.0, 0.0, True
     if np.any(target != 0.0):
         lam, more, joint, braking = _time_scale(q, target, previous, radial * h, p)
         flags |= more
-        scale = 0.0 if braking else solver_scale * h * lam
+        scale = 0.0 if braking else solver_scale * factor * h * lam
     if braking:
-        lam = brake_factor(previous, step)
+        lam = brake_factor(previous, accelerations * dt)
         qdot = lam * previous
         if np.any(previous != 0.0):
             flags |= L.REDIRECTING if np.any(target != 0.0) else L.DECELERATING
@@ -63,8 +78,30 @@ def servo_cycle(
     out[L.QDOT : L.QDOT + 7] = qdot
     out[L.Q_NEXT : L.Q_NEXT + 7] = euler_step(q, dt, qdot)
     out[L.SCALE], out[L.STATUS], out[L.LIMITING_JOINT] = scale, flags, joint
-    out[L.TIME_SCALE], out[L.HOLD] = lam, h
+    out[L.TIME_SCALE], out[L.HOLD] = lam, h * factor
     previous[:] = qdot
+
+
+def _wrist_speed_bound(twist: np.ndarray, lever: float) -> float:
+    """|v| + lever |omega| >= |v_w| (m/s), the wrist centre's speed for the TCP twist."""
+    v = math.sqrt(twist[0] * twist[0] + twist[1] * twist[1] + twist[2] * twist[2])
+    w = math.sqrt(twist[3] * twist[3] + twist[4] * twist[4] + twist[5] * twist[5])
+    return v + lever * w
+
+
+def _asks_slide(
+    radial: float, bound: float, solver_scale: float, distance: float, hold: float, p: np.ndarray
+) -> bool:
+    """Whether the motion may lie in the slide band at the hold: the band is on, the solver
+    moves along the command, |radial| / bound (a lower bound of |c|) is at most sin(2 angle),
+    and the hold acts (outwards) or the wrist is within sin(2 angle) bound / gain of the hold
+    (inwards)."""
+    sin2 = p[L.SLIDE_SIN2]
+    if sin2 <= 0.0 or solver_scale <= 0.0 or abs(radial) > sin2 * bound:
+        return False
+    if radial > 0.0:
+        return hold < 1.0
+    return radial < 0.0 and distance * p[L.HOLD_GAIN] < sin2 * bound
 
 
 def _time_scale(

@@ -15,7 +15,7 @@ from srsik._kernels import servo_layout as L
 from srsik._validation import as_vector, check_real
 from srsik.exceptions import InvalidParameterError
 from srsik.model.arm import SRSArm
-from srsik.servo.boundary import BOUNDARIES
+from srsik.servo.boundary import BOUNDARIES, inward_keep, slide_cut, slide_fade
 from srsik.servo.cycle import servo_cycle
 from srsik.servo.frames import FRAMES, tcp_twist
 from srsik.servo.step import ServoStep
@@ -27,6 +27,9 @@ DEFAULT_RAMP_TIME = 0.2
 HOLD_MARGIN = 0.1
 #: Default gain (1/s) of the exponential approach to the hold margin.
 HOLD_GAIN = 20.0
+#: Default half-width (rad) of the slide band at the hold: a command within it of tangential
+#: slides along the hold sphere at full speed, within twice it at a speed fading to the hold's.
+HOLD_SLIDE_ANGLE = math.radians(3.0)
 #: Default margin (rad) kept from each position limit by the braking-distance bound.
 POSITION_MARGIN = math.radians(0.5)
 
@@ -68,6 +71,12 @@ class Servo:
             crossing; needs a solver that follows its start's branch).
         hold_margin: The model elbow angle |q4| (rad, in (0, pi/2)) of the hold.
         hold_gain: 1/s, the exponential approach to the hold (hold_gain * dt <= 1).
+        hold_slide_angle: rad, in [0, pi/4]: the slide band at the hold. With c the
+            command's outward fraction at the wrist centre, c <= sin(angle) slides along the
+            hold sphere at full speed (the outward wrist component cut to the approach
+            speed), sin(angle) < c <= sin(2 angle) slides with the speed fading to the exact
+            hold's (``ELBOW_SLIDE``, off the command by ``ServoStep.directional_error``);
+            0: the exact hold only (any outward component stops at the hold).
         position_margin: rad (>= 0) kept from the position limits by the braking bound.
         velocity_limits: rad/s (7,) or one number; None: the arm's (required then).
         velocity_scale: The fraction (0, 1] of the velocity limits the servo uses.
@@ -94,6 +103,7 @@ class Servo:
         boundary: str = "hold",
         hold_margin: float = HOLD_MARGIN,
         hold_gain: float = HOLD_GAIN,
+        hold_slide_angle: float = HOLD_SLIDE_ANGLE,
         position_margin: float = POSITION_MARGIN,
         velocity_limits: ArrayLike | float | None = None,
         velocity_scale: float = 1.0,
@@ -131,6 +141,14 @@ class Servo:
                 "hold_gain", hold_gain, f"must be <= 1 / dt = {1 / self.dt:g}"
             )
         self.hold_margin, self.hold_gain = margin, gain
+        self.hold_slide_angle = check_real(
+            hold_slide_angle,
+            "hold_slide_angle",
+            minimum=0.0,
+            maximum=0.25 * math.pi,
+            allow_minimum=True,
+            unit=" rad",
+        )
         tau = check_real(command_filter, "command_filter", minimum=0.0, allow_minimum=True)
         self.command_filter = tau
         self._filter = 0.0 if tau == 0.0 else 1.0 - math.exp(-self.dt / tau)
@@ -147,10 +165,10 @@ class Servo:
         self._cycle: Callable[..., object] = (
             compiled.load_servo().servo_cycle if self.backend == "compiled" else servo_cycle
         )
-        self._pose = None
-        if frame != "world" or self.reference_point is not None:
-            function = getattr(solver, "flange_pose_function", None)
-            self._pose = function() if callable(function) else arm.fk
+        function = getattr(solver, "flange_pose_function", None)
+        pose = function() if callable(function) else arm.fk
+        self._pose = None if frame == "world" and self.reference_point is None else pose
+        self._slide_pose, self._shoulder = pose, arm.shoulder
         self.reset()
 
     def _speeds(self, velocity_limits: object, velocity_scale: float) -> np.ndarray:
@@ -191,6 +209,12 @@ class Servo:
         )
         p[L.BRAKE_UPPER : L.BRAKE_UPPER + 7] = np.where(
             finite, np.maximum(upper - m, middle), upper
+        )
+        p[L.SLIDE_SIN1] = math.sin(self.hold_slide_angle)
+        p[L.SLIDE_SIN2] = math.sin(2.0 * self.hold_slide_angle)
+        rest = np.zeros(7)
+        p[L.WRIST_LEVER] = float(
+            np.linalg.norm(arm.fk(rest)[:3, 3] - arm.wrist_center_from_tcp(arm.fk(rest)))
         )
         p.flags.writeable = False
         return p
@@ -277,7 +301,9 @@ class Servo:
         if twist is not None:  # solved (or a stop): a valid command
             self._command, self._arm_angle_rate, self._command_time = command, rate, t
         out = _empty(_OUTPUT_SIZE)
-        self._cycle(q, u, scale, stop, self._previous, self._parameters, out)
+        self._cycle(q, u, scale, stop, self._previous, self._parameters, out, followed, -1.0)
+        if out[_SLIDE] < 0.0:  # held, and the command may lie in the slide band
+            followed = self._slide(q, u, scale, followed, rate, out)
         if timed_out:
             out[L.STATUS] = int(out[L.STATUS]) | L.COMMAND_TIMEOUT
         return ServoStep(out, followed)
@@ -313,12 +339,56 @@ class Servo:
             twist = tcp_twist(twist, self.frame, self._pose(q), self.reference_point)
         if self.boundary == "pass":
             self._follow_side(q)
+        u, scale = self._solve_world(q, twist, rate)
+        return u, scale, twist
+
+    def _solve_world(
+        self, q: np.ndarray, twist: np.ndarray, rate: float | None
+    ) -> tuple[np.ndarray, float]:
+        """The solver's rates (7,) and scale for the TCP twist (6,), world frame, at q."""
         solver = self.solver
         if rate is None:
             solution = solver.solve(q, twist)  # type: ignore[attr-defined]
         else:
             solution = solver.solve(q, twist, arm_angle_rate=rate)  # type: ignore[attr-defined]
-        return solution.qdot, solution.scale, twist
+        return solution.qdot, solution.scale
+
+    def _slide(
+        self,
+        q: np.ndarray,
+        u: np.ndarray,
+        scale: float,
+        twist: np.ndarray,
+        rate: float | None,
+        out: np.ndarray,
+    ) -> np.ndarray:
+        """The cycle at the hold for a command that may lie in the slide band (the cycle
+        asked for it): the exact hold above the band, else the cut twist solved and moved at
+        the fade. Returns the TCP twist (6,), world frame, followed."""
+        p = self._parameters
+        pose = self._slide_pose(q)
+        wrist = self.arm.wrist_center_from_tcp(pose)
+        outwards = wrist - self._shoulder
+        e_r = outwards / math.sqrt(outwards.dot(outwards))
+        v_w = twist[:3] + np.cross(twist[3:], wrist - pose[:3, 3])
+        radial, distance = float(out[L.RADIAL]), float(out[L.HOLD_DISTANCE])
+        speed = scale * math.sqrt(v_w.dot(v_w))
+        outward, sin1, sin2 = radial / speed, p[L.SLIDE_SIN1], p[L.SLIDE_SIN2]
+        if radial < 0.0:  # inwards near the hold: keep a share of the inward speed
+            reach = sin2 * speed / self.hold_gain
+            allowed, fade = radial * inward_keep(outward, distance, reach, sin1, sin2), 1.0
+        else:
+            allowed = self.hold_gain * max(distance, 0.0)
+            fade = slide_fade(outward, allowed / radial, sin1, sin2)
+        if abs(outward) > sin2 or fade <= 0.0 or allowed == radial:  # the exact rule
+            self._cycle(q, u, scale, False, self._previous, p, out, twist, 0.0)
+            return twist
+        cut = twist.copy()
+        cut[:3] -= slide_cut(radial, allowed, fade, scale) * e_r
+        u, scale = self._solve_world(q, cut, rate)
+        self._cycle(q, u, scale, False, self._previous, p, out, cut, fade)
+        out[L.DIRECTIONAL_ERROR] = _angle(cut, twist)
+        return cut
 
     def _follow_side(self, q: np.ndarray) -> None:
         """boundary="pass": once the elbow is on the other branch, the solver follows it."""
@@ -333,5 +403,12 @@ def _zero(twist: np.ndarray) -> bool:
     return bool(twist.dot(twist) == 0.0) and not twist.any()
 
 
+def _angle(a: np.ndarray, b: np.ndarray) -> float:
+    """The angle (rad) between two non-zero vectors, accurate also when it is small."""
+    a, b = a / math.sqrt(a.dot(a)), b / math.sqrt(b.dot(b))
+    return 2.0 * math.atan2(float(np.linalg.norm(a - b)), float(np.linalg.norm(a + b)))
+
+
+_SLIDE = L.SLIDE
 _ZERO, _ZERO6 = np.zeros(7), np.zeros(6)
 _ZERO.flags.writeable = _ZERO6.flags.writeable = False

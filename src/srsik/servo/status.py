@@ -17,6 +17,9 @@ class ServoStatus(enum.Flag):
     hold rule at full extension slows an outward command. ``COMMAND_TIMEOUT``: no command
     arrived for longer than the timeout. ``REDIRECTING``: the command's joint-space direction
     jumped further than the acceleration limits allow; the previous motion brakes.
+    ``ELBOW_SLIDE``: at the hold, a command within the slide band (``hold_slide_angle``)
+    of tangential is followed with its outward wrist component cut: the arm slides along the
+    hold sphere, off the commanded direction by ``ServoStep.directional_error``.
     """
 
     OK = 0
@@ -27,9 +30,10 @@ class ServoStatus(enum.Flag):
     ELBOW_HOLD = 16
     COMMAND_TIMEOUT = 32
     REDIRECTING = 64
+    ELBOW_SLIDE = 128
 
 
 #: The motion follows the commanded direction exactly unless one of these is set.
-OFF_DIRECTION = ServoStatus.REDIRECTING | ServoStatus.COMMAND_TIMEOUT
+OFF_DIRECTION = ServoStatus.REDIRECTING | ServoStatus.COMMAND_TIMEOUT | ServoStatus.ELBOW_SLIDE
 #: Every flag, for decoding a compiled status word.
 ALL_FLAGS = tuple(flag for flag in ServoStatus if flag.value)

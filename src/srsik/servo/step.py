@@ -7,7 +7,7 @@ import numpy as np
 from srsik._kernels import servo_layout as L
 from srsik.servo.status import ServoStatus
 
-_STATUS = {flag_value: ServoStatus(flag_value) for flag_value in range(128)}
+_STATUS = {flag_value: ServoStatus(flag_value) for flag_value in range(256)}
 
 
 class ServoStep:
@@ -28,10 +28,16 @@ class ServoStep:
             (negative past it).
         time_scale: lambda, the acceleration time scaling (mu, the brake factor, while
             braking).
-        hold: The hold factor h in [0, 1] (1 without the hold rule or for inward commands).
+        hold: The hold factor h in [0, 1] (1 without the hold rule or for inward commands;
+            in a slide, the fade times the hold check of the slid twist).
         twist: The TCP twist [v; omega] (6,), world frame, the cycle followed (the command
-            converted from its frame and reference point, after the filter; zeros when no
-            motion was wanted): J(q) qdot = scale * twist.
+            converted from its frame and reference point, after the filter; in a slide
+            (``ELBOW_SLIDE``) with its outward wrist component cut; zeros when no motion was
+            wanted): J(q) qdot = scale * twist.
+        directional_error: rad, the angle between :attr:`twist` and the commanded TCP twist
+            (world frame, after the filter): 0 except in a slide (at most about
+            2 * ``hold_slide_angle`` for a command without rotation). While the servo brakes
+            (scale 0) the motion follows the previous rates, not :attr:`twist`.
     """
 
     __slots__ = ("_out", "_twist")
@@ -99,3 +105,7 @@ class ServoStep:
     @property
     def hold(self) -> float:
         return float(self._out[L.HOLD])
+
+    @property
+    def directional_error(self) -> float:
+        return float(self._out[L.DIRECTIONAL_ERROR])
