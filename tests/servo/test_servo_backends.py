@@ -22,7 +22,7 @@ KERNELS = load_servo()
 def test_the_layout_status_bits_are_the_servo_status_flags():
     for name in ("ACCELERATING", "DECELERATING", "VELOCITY_LIMITED", "POSITION_LIMITED"):
         assert getattr(L, name) == ServoStatus[name].value
-    for name in ("ELBOW_HOLD", "COMMAND_TIMEOUT", "REDIRECTING"):
+    for name in ("ELBOW_HOLD", "COMMAND_TIMEOUT", "REDIRECTING", "ELBOW_SLIDE"):
         assert getattr(L, name) == ServoStatus[name].value
     assert KERNELS.SLACK == timescale.SLACK
 
@@ -51,6 +51,7 @@ def test_every_stage_matches_its_twin():
             ("elbow_geometry", (0.42, 0.4, 3 * x)),
             ("radial_speed", (0.42, 0.4, 0.5 + abs(y), z, x)),
             ("hold_factor", (x * 0.01, y, 20.0)),
+            ("tangential", (y * 10.0 ** rng.integers(-12, 0), abs(z), 1e-9)),
         ]:
             expected = getattr(boundary, name)(*arguments)
             np.testing.assert_allclose(getattr(KERNELS, name)(*arguments), expected, rtol=1e-14)
@@ -65,7 +66,15 @@ def _signal(seed: int, steps: int) -> np.ndarray:
 def _commands(kind: str, steps: int):
     signal = _signal(5, steps)
 
+    noise = np.random.default_rng(11).normal(0.0, 1e-3, (steps, 3))
+
     def command(k: int, q: np.ndarray):
+        if kind == "slide":  # out to the hold, then sideways along it with 1 mm/s of noise
+            d = ARM.wrist_center(q) - ARM.shoulder
+            d = d / np.linalg.norm(d)
+            side = np.cross([0.0, 0.0, 1.0], d)
+            v = 0.2 * d if k < 900 else 0.15 * side / np.linalg.norm(side) + noise[k]
+            return np.concatenate([v, np.zeros(3)])
         if kind == "outward":
             d = ARM.wrist_center(q) - ARM.shoulder
             return np.concatenate([0.3 * d / np.linalg.norm(d), [0.0, 0.0, 0.1]])
@@ -89,6 +98,7 @@ def _solver(kind: str, backend: str):
         ("smooth", {"frame": "tool", "reference_point": [0.0, 0.05, 0.1]}),
         ("gaps", {"timeout": 0.01, "acceleration_limits": 4.0}),
         ("dls", {}),
+        ("slide", {}),
     ],
 )
 def test_the_backends_agree_cycle_by_cycle_over_long_runs(kind, options):
@@ -97,7 +107,7 @@ def test_the_backends_agree_cycle_by_cycle_over_long_runs(kind, options):
     servos = [srsik.Servo(_solver(kind, b), 0.001, **options) for b in ("numpy", "compiled")]
     assert [s.backend for s in servos] == ["numpy", "compiled"]
     q = [Q0.copy(), Q0.copy()]
-    worst = 0.0
+    worst, slides = 0.0, 0
     for k in range(steps):
         twist = command(k, q[0])
         steps_ = [servo.step(q[j], twist) for j, servo in enumerate(servos)]
@@ -106,4 +116,7 @@ def test_the_backends_agree_cycle_by_cycle_over_long_runs(kind, options):
         assert reference.status == compiled.status
         assert reference.limiting_joint == compiled.limiting_joint
         worst = max(worst, float(np.max(np.abs(reference._out - compiled._out))))
+        worst = max(worst, float(np.max(np.abs(reference.twist - compiled.twist))))
+        slides += ServoStatus.ELBOW_SLIDE in reference.status
     assert worst <= 1e-12
+    assert (slides > 100) == (kind == "slide")

@@ -129,7 +129,7 @@ def test_srsik_servo_moves_along_the_command_in_mujoco(runs):
     # With the slide along the hold sphere it also holds the arc's departure from the
     # commanded tangents (v^2 dt^2 / 2r a cycle).
     assert metrics["max_path_error_m"] < 2e-4
-    assert metrics["max_orientation_drift_rad"] < 1e-5
+    assert metrics["max_orientation_drift_rad"] < 3e-5  # the Euler step too
 
 
 def test_srsik_servo_keeps_its_limits_in_mujoco(runs):
