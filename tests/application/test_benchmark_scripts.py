@@ -29,3 +29,10 @@ def test_bench_follow_prints_its_table(capsys):
     table = capsys.readouterr().out
     assert "load average (1, 5, 15 min) before" in table and "after" in table
     assert table.count("one RK4 step") >= 7 and table.count("whole run, per sample") == 4
+
+
+def test_bench_servo_prints_its_table(capsys):
+    assert load("bench_servo").main(["--cycles", "20", "--blocks", "2"]) == 0
+    table = capsys.readouterr().out
+    assert "| call | median us | p90 us | median / solve |" in table
+    assert "servo.step, world frame" in table and "load average" in table

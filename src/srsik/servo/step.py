@@ -1,0 +1,111 @@
+"""The result of one servo cycle: :class:`ServoStep`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from srsik._kernels import servo_layout as L
+from srsik.servo.status import ServoStatus
+
+_STATUS = {flag_value: ServoStatus(flag_value) for flag_value in range(256)}
+
+
+class ServoStep:
+    """One :meth:`srsik.Servo.step` (read-only; backed by the cycle's result array).
+
+    Attributes:
+        qdot: Joint rates to command this cycle, (7,), rad/s (robot convention).
+        q_next: The joint angles one period later, q + dt qdot, (7,), rad: the position
+            command for the next cycle.
+        scale: Achieved over commanded twist, the one factor along the exact direction
+            (solver scale b and kappa, hold factor, time scaling); 0 while the servo brakes
+            the previous motion (``DECELERATING`` to a stop, ``REDIRECTING``).
+        status: :class:`ServoStatus` flags of what limited or stopped the motion.
+        limiting_joint: The joint (0-based) whose bound set the motion, or None.
+        abs_s4: |sin q4|, the elbow index (0 at full extension).
+        wrist_distance: Shoulder-wrist distance r, metres.
+        hold_distance: r_hold - r, metres: how far the wrist centre is from the hold margin
+            (negative past it).
+        time_scale: lambda, the acceleration time scaling (mu, the brake factor, while
+            braking).
+        hold: The hold factor h in [0, 1] (1 without the hold rule or for inward commands;
+            in a slide, the fade times the hold check of the slid twist).
+        twist: The TCP twist [v; omega] (6,), world frame, the cycle followed (the command
+            converted from its frame and reference point, after the filter; in a slide
+            (``ELBOW_SLIDE``) with its outward wrist component cut; zeros when no motion was
+            wanted): J(q) qdot = scale * twist.
+        directional_error: rad, the angle between :attr:`twist` and the commanded TCP twist
+            (world frame, after the filter): 0 except in a slide (at most about
+            2 * ``hold_slide_angle`` for a command without rotation). While the servo brakes
+            (scale 0) the motion follows the previous rates, not :attr:`twist`.
+    """
+
+    __slots__ = ("_out", "_twist")
+
+    def __init__(self, out: np.ndarray, twist: np.ndarray) -> None:
+        self._out, self._twist = out, twist  # out is the servo's no more: only read here
+
+    def _view(self, start: int) -> np.ndarray:
+        view = self._out[start : start + 7]
+        view.flags.writeable = False
+        return view
+
+    def __repr__(self) -> str:
+        return (
+            f"ServoStep(scale={self.scale:.6g}, status={self.status!r}, "
+            f"limiting_joint={self.limiting_joint}, abs_s4={self.abs_s4:.4g})"
+        )
+
+    @property
+    def qdot(self) -> np.ndarray:
+        return self._view(L.QDOT)
+
+    @property
+    def q_next(self) -> np.ndarray:
+        return self._view(L.Q_NEXT)
+
+    @property
+    def twist(self) -> np.ndarray:
+        twist = self._twist
+        if twist.flags.writeable:
+            twist = twist.copy()
+            twist.flags.writeable = False
+            self._twist = twist
+        return twist
+
+    @property
+    def scale(self) -> float:
+        return float(self._out[L.SCALE])
+
+    @property
+    def status(self) -> ServoStatus:
+        return _STATUS[int(self._out[L.STATUS])]
+
+    @property
+    def limiting_joint(self) -> int | None:
+        joint = int(self._out[L.LIMITING_JOINT])
+        return None if joint < 0 else joint
+
+    @property
+    def abs_s4(self) -> float:
+        return float(self._out[L.ABS_S4])
+
+    @property
+    def wrist_distance(self) -> float:
+        return float(self._out[L.WRIST_DISTANCE])
+
+    @property
+    def hold_distance(self) -> float:
+        return float(self._out[L.HOLD_DISTANCE])
+
+    @property
+    def time_scale(self) -> float:
+        return float(self._out[L.TIME_SCALE])
+
+    @property
+    def hold(self) -> float:
+        return float(self._out[L.HOLD])
+
+    @property
+    def directional_error(self) -> float:
+        return float(self._out[L.DIRECTIONAL_ERROR])
