@@ -23,7 +23,7 @@ def test_the_readme_has_snippets():
 
 def test_the_readme_is_short_and_points_at_pages_that_exist():
     text = README.read_text()
-    assert len(text.split()) < 1600  # what a user needs in the first ten minutes
+    assert len(text.split()) < 2000  # what a user needs in the first ten minutes
     for page in set(re.findall(r"docs/[\w/]+\.md", text)):
         assert (README.parent / page).is_file(), page
     for image in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text):

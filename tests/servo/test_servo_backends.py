@@ -98,7 +98,7 @@ def _solver(kind: str, backend: str):
         ("smooth", {"frame": "tool", "reference_point": [0.0, 0.05, 0.1]}),
         ("gaps", {"timeout": 0.01, "acceleration_limits": 4.0}),
         ("dls", {}),
-        ("slide", {}),
+        ("slide", {"hold_margin": 0.1}),
     ],
 )
 def test_the_backends_agree_cycle_by_cycle_over_long_runs(kind, options):

@@ -214,7 +214,7 @@ arm = srsik.from_mjcf(menagerie, "base", "attachment_site",
 model = mujoco.MjModel.from_xml_path(menagerie)
 data = mujoco.MjData(model)
 site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "attachment_site")
-servo = srsik.Servo(srsik.SingularityConsistentSolver(arm), dt=0.001)
+servo = srsik.Servo(srsik.SingularityConsistentSolver(arm, n=4), dt=0.001)  # hold 0.1 rad
 
 q = np.radians([10, 40, 0, -70, 0, 60, 0])         # MuJoCo's qpos, rad
 outwards = arm.wrist_center(q) - arm.shoulder

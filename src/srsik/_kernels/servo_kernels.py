@@ -34,6 +34,7 @@ from srsik._kernels.servo_layout import (
     ELBOW_SLIDE,
     HOLD,
     HOLD_DISTANCE,
+    HOLD_FLAG_TOLERANCE,
     HOLD_GAIN,
     HOLD_ON,
     LIMITING_JOINT,
@@ -276,7 +277,7 @@ def servo_cycle(
         if slide > 0.0:
             flags |= ELBOW_SLIDE
             out[SLIDE] = slide
-        if h * factor < 1.0:
+        if h * factor < 1.0 - HOLD_FLAG_TOLERANCE:
             flags |= ELBOW_HOLD
     target = np.empty(7)
     moving, was_moving = False, False

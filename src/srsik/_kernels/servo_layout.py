@@ -44,3 +44,6 @@ ELBOW_HOLD, COMMAND_TIMEOUT, REDIRECTING, ELBOW_SLIDE = 16, 32, 64, 128
 AT_BOUND = 1e-9
 #: A radial wrist speed at most this fraction of the wrist speed bound is tangential.
 ROUND_OFF = 1e-9
+#: ELBOW_HOLD is reported where the hold slows the motion below 1 - this (a slide cut to the
+#: approach speed leaves h = 1 up to round-off, which must not flip the flag).
+HOLD_FLAG_TOLERANCE = 1e-9

@@ -58,7 +58,7 @@ def servo_cycle(
         if slide > 0.0:
             flags |= L.ELBOW_SLIDE
             out[L.SLIDE] = slide
-        if h * factor < 1.0:
+        if h * factor < 1.0 - L.HOLD_FLAG_TOLERANCE:
             flags |= L.ELBOW_HOLD
     target = np.zeros(7) if stop else (h * factor) * u
     accelerations = p[L.ACCELERATIONS : L.ACCELERATIONS + 7]

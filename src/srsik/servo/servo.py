@@ -14,6 +14,7 @@ from srsik import _kernels as compiled
 from srsik._kernels import servo_layout as L
 from srsik._validation import as_vector, check_real
 from srsik.exceptions import InvalidParameterError
+from srsik.method.scaling import region_threshold
 from srsik.model.arm import SRSArm
 from srsik.servo.boundary import BOUNDARIES, inward_keep, slide_cut, slide_fade
 from srsik.servo.cycle import servo_cycle
@@ -23,7 +24,8 @@ from srsik.servo.step import ServoStep
 #: Without ``acceleration_limits``: each joint reaches its velocity limit from rest in this
 #: time (s). KUKA publishes no joint acceleration figures for the iiwa; this is a default.
 DEFAULT_RAMP_TIME = 0.2
-#: Default hold margin: the model elbow angle |q4| (rad) at which an outward command stops.
+#: Smallest default hold margin: the model elbow angle |q4| (rad) at which an outward command
+#: stops, unless the solver's SC region reaches farther (then its edge, :func:`hold_margin_for`).
 HOLD_MARGIN = 0.1
 #: Default gain (1/s) of the exponential approach to the hold margin.
 HOLD_GAIN = 20.0
@@ -45,6 +47,18 @@ def _positive_vector(value: object, name: str, count: int) -> np.ndarray:
     if np.any(vector <= 0.0):
         raise InvalidParameterError(name, value, "every entry must be > 0")
     return vector
+
+
+def hold_margin_for(solver: object) -> float:
+    """The default hold margin (rad, model |q4|) for ``solver``: the edge of a
+    singularity-consistent solver's SC region, pi / 2^(n+1), where its scale b reaches 1, but
+    at least :data:`HOLD_MARGIN`; :data:`HOLD_MARGIN` for any other solver. Inside the region
+    b < 1 slows every motion (0.39 at |q4| = 0.1 for n = 2), so a hold inside it would make
+    the arm crawl along the hold."""
+    n = getattr(solver, "n", None)
+    if getattr(solver, "rule", None) != "singularity_consistent" or not isinstance(n, int):
+        return HOLD_MARGIN
+    return max(HOLD_MARGIN, math.asin(region_threshold(n)))
 
 
 class Servo:
@@ -69,7 +83,11 @@ class Servo:
             extension), ``"reflect"`` (the paper's reflection past S4 = 0) or ``"pass"``
             (onto the other elbow branch: the solver's followed branch is switched at the
             crossing; needs a solver that follows its start's branch).
-        hold_margin: The model elbow angle |q4| (rad, in (0, pi/2)) of the hold.
+        hold_margin: The model elbow angle |q4| (rad, in (0, pi/2)) of the hold. None
+            (default): :func:`hold_margin_for` the solver, the edge of its SC region
+            (pi / 2^(n+1): 0.39 rad for n = 2, 16 mm short of the iiwa 14's reach) but at least
+            :data:`HOLD_MARGIN`, so the arm moves at full speed (b = 1) all the way to the
+            hold and along it; ``SingularityConsistentSolver(arm, n=4)`` holds at 0.1 rad.
         hold_gain: 1/s, the exponential approach to the hold (hold_gain * dt <= 1).
         hold_slide_angle: rad, in [0, pi/4]: the slide band at the hold. With c the
             command's outward fraction at the wrist centre, c <= sin(angle) slides along the
@@ -101,7 +119,7 @@ class Servo:
         frame: str = "world",
         reference_point: ArrayLike | None = None,
         boundary: str = "hold",
-        hold_margin: float = HOLD_MARGIN,
+        hold_margin: float | None = None,
         hold_gain: float = HOLD_GAIN,
         hold_slide_angle: float = HOLD_SLIDE_ANGLE,
         position_margin: float = POSITION_MARGIN,
@@ -134,6 +152,8 @@ class Servo:
             self.acceleration_limits = _positive_vector(
                 acceleration_limits, "acceleration_limits", 7
             )
+        if hold_margin is None:
+            hold_margin = hold_margin_for(solver)
         margin = check_real(hold_margin, "hold_margin", minimum=0.0, maximum=0.5 * math.pi)
         gain = check_real(hold_gain, "hold_gain", minimum=0.0, unit=" 1/s")
         if gain * self.dt > 1.0:
