@@ -28,6 +28,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("paths", ("srsik.paths",)),
     ("motion", ("srsik.motion",)),
     ("ik", ("srsik.position_ik",)),
+    ("maps", ("srsik.maps",)),
     ("viewer", ("srsik.viewer",)),
     ("package", ("srsik", "srsik._compat")),
     ("reproduce", ("srsik.reproduce",)),
