@@ -153,7 +153,12 @@ _compat.install()
 
 
 def __getattr__(name: str) -> ModuleType:
-    """``srsik.boundary``, ``srsik.metrics``, ...: the old flat module names, as aliases."""
+    """``srsik.maps`` (workspace maps, imported on first use) and ``srsik.boundary``,
+    ``srsik.metrics``, ...: the old flat module names, as aliases."""
+    if name == "maps":
+        import srsik.maps
+
+        return srsik.maps
     if f"srsik.{name}" in _compat.MOVED:
         return _compat.moved(f"srsik.{name}")
     raise AttributeError(f"module 'srsik' has no attribute {name!r}")

@@ -3,10 +3,26 @@ feasible arm-angle sets of the position IK (``docs/maps.md``).
 
 :func:`compute` runs :func:`srsik.maps.records.pose_records` chunk by chunk over (N, 4, 4)
 poses or a :func:`pose_grid`, in memory or into a Zarr store it can resume from, on this
-machine's cores or a ``dask.distributed.Client``; the result is a :class:`PoseMap`. Dask and
-Zarr are imported only when a store or a client is used.
+machine's cores or a ``dask.distributed.Client``; the result is a :class:`PoseMap`
+(:func:`open` reads one back from its store). Dask and Zarr are imported only when a store or
+a client is used.
 """
 
+from srsik.maps.compute import DEFAULT_CHUNK_SIZE, compute
+from srsik.maps.grid import PoseGrid, pose_grid
+from srsik.maps.orientations import super_fibonacci_rotations
+from srsik.maps.posemap import PoseMap
+from srsik.maps.posemap import open_map as open  # noqa: A001 - the name the API fixes
 from srsik.maps.records import PoseRecords, pose_records
 
-__all__ = ["PoseRecords", "pose_records"]
+__all__ = [
+    "DEFAULT_CHUNK_SIZE",
+    "PoseGrid",
+    "PoseMap",
+    "PoseRecords",
+    "compute",
+    "open",
+    "pose_grid",
+    "pose_records",
+    "super_fibonacci_rotations",
+]
