@@ -21,3 +21,11 @@ def test_bench_ik_prints_its_table(capsys):
     table = capsys.readouterr().out
     assert "baseline: 73-sample arm-angle scan" in table
     assert "ik_batch, per pose" in table and "M poses/s" in table
+
+
+def test_bench_maps_prints_its_table(capsys):
+    arguments = ["--poses", "40", "--grid", "3", "--orientations", "2", "--repeats", "1"]
+    assert load("bench_maps").main(arguments) == 0
+    table = capsys.readouterr().out
+    assert "baseline: 73 sampled arm angles" in table and "pose_records, exact" in table
+    assert "compute into a Zarr store" in table and "load average" in table

@@ -165,8 +165,9 @@ def _run_dask(
         raise InvalidParameterError("client", client, "must be a dask.distributed.Client")
     if not pending:
         return
-    shared_arm = client.scatter(arm, broadcast=True)
-    shared = client.scatter(source, broadcast=True) if isinstance(source, PoseGrid) else None
+    shared_arm = client.scatter(arm, broadcast=True, hash=False)
+    grid = isinstance(source, PoseGrid)
+    shared = client.scatter(source, broadcast=True, hash=False) if grid else None
     futures = {}
     for index in pending:
         start, stop = index * size, (index + 1) * size
@@ -178,8 +179,9 @@ def _run_dask(
             for future in as_completed(futures):
                 target.write(futures[future], future.result())
                 bar.update(1)
-    finally:
+    except BaseException:  # a failed task or an interrupt: stop the others
         client.cancel(list(futures))
+        raise
 
 
 def _task(arm: SRSArm, source: np.ndarray | PoseGrid, start: int, stop: int) -> dict:
