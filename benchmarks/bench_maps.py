@@ -69,13 +69,15 @@ def sampled_records(arm: srsik.SRSArm, poses: np.ndarray) -> dict[str, np.ndarra
     repeated, angles = np.repeat(poses, SAMPLES, axis=0), np.tile(psi, count)
     lower, upper = np.array(arm.lower_limits), np.array(arm.upper_limits)
     width, best = np.zeros((count, 8)), np.full((count, 8), np.nan)
+    widest = np.zeros((count, 8))
     q = np.full((count, 8, 7), np.nan)
     for k, signs in enumerate(BRANCHES):
         solved = ik_batch(arm, repeated, angles, signs)
         inside = solved.ok & np.all((solved.q >= lower) & (solved.q <= upper), axis=1)
         feasible = inside.reshape(count, SAMPLES)
         width[:, k] = feasible.sum(axis=1) * spacing
-        run = _longest_run_middles(feasible)
+        run, length = _longest_run_middles(feasible)
+        widest[:, k] = length * spacing
         rows = np.flatnonzero(run >= 0)
         best[rows, k] = psi[run[rows]]
         q[rows, k] = solved.q.reshape(count, SAMPLES, 7)[rows, run[rows]]
@@ -85,12 +87,18 @@ def sampled_records(arm: srsik.SRSArm, poses: np.ndarray) -> dict[str, np.ndarra
     if len(rows):
         jacobians = arm.jacobian_batch(q[rows, branches])
         sigma[rows, branches] = records.smallest_singular_values(jacobians)
-    return {"reachable": reachable, "width": width, "arm_angle": best, "sigma_min": sigma}
+    return {
+        "reachable": reachable,
+        "width": width,
+        "widest": widest,
+        "arm_angle": best,
+        "sigma_min": sigma,
+    }
 
 
-def _longest_run_middles(feasible: np.ndarray) -> np.ndarray:
+def _longest_run_middles(feasible: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per row of samples (N, M) bool, the sample in the middle of the longest circular run of
-    True (-1 for none)."""
+    True (-1 for none) and the run's length."""
     count, samples = feasible.shape
     doubled = np.concatenate([feasible, feasible], axis=1).astype(np.int32)
     runs = np.zeros_like(doubled)
@@ -101,7 +109,7 @@ def _longest_run_middles(feasible: np.ndarray) -> np.ndarray:
     end = np.argmax(runs, axis=1)
     length = runs[np.arange(count), end]
     middle = (end - length + 1 + (length - 1) // 2) % samples
-    return np.where(length > 0, middle, -1)
+    return np.where(length > 0, middle, -1), length
 
 
 def stage_times(arm: srsik.SRSArm, poses: np.ndarray) -> dict[str, float]:
@@ -143,12 +151,25 @@ def compare(exact: records.PoseRecords, sampled: dict[str, np.ndarray]) -> list[
         f" {int((~reach & sampled['reachable']).sum())} false)",
         f"width error of the sampled sets: median {np.median(error):.3g} rad,"
         f" max {error.max():.3g} rad (sample spacing {2 * math.pi / SAMPLES:.3g} rad)",
-        f"best branch the same: {np.mean(exact.best_branch == _best(sampled)):.1%} of the poses",
+        *_best_lines(exact, sampled),
     ]
 
 
-def _best(sampled: dict[str, np.ndarray]) -> np.ndarray:
-    return records.best_branch(sampled["reachable"], sampled["width"], sampled["sigma_min"])
+def _best_lines(exact: records.PoseRecords, sampled: dict[str, np.ndarray]) -> list[str]:
+    """How the baseline's best branch and arm angle compare with the exact ones."""
+    chosen = records.best_branch(sampled["reachable"], sampled["widest"], sampled["sigma_min"])
+    rows = np.flatnonzero((exact.best_branch >= 0) & (chosen >= 0))
+    best = exact.widest[rows, exact.best_branch[rows]]
+    loss = best - exact.widest[rows, chosen[rows]]  # 0 for the same branch or an exact tie
+    both = exact.reachable & sampled["reachable"]
+    gap = np.abs(np.angle(np.exp(1j * (exact.arm_angle[both] - sampled["arm_angle"][both]))))
+    return [
+        "best branch as good as the exact one (the same, or an exact tie):"
+        f" {np.mean(loss == 0):.1%} of the poses; widest interval given up otherwise: median"
+        f" {np.median(loss[loss > 0]) if (loss > 0).any() else 0:.3g} rad",
+        f"best arm angle off the exact one: median {np.median(gap):.3g} rad,"
+        f" 90th percentile {np.quantile(gap, 0.9):.3g} rad",
+    ]
 
 
 def end_to_end(arm: srsik.SRSArm, grid: srsik.maps.PoseGrid, workers: list[int]) -> list[tuple]:
@@ -162,7 +183,46 @@ def end_to_end(arm: srsik.SRSArm, grid: srsik.maps.PoseGrid, workers: list[int])
     rows.append(("compute into a Zarr store, this process", seconds))
     for count in workers:
         rows.append((f"compute on Dask, {count} worker(s) x 1 thread", _on_dask(arm, grid, count)))
+    rows.append(("writing the fields into a Zarr store (the client's share)", _writes(grid)))
     return rows
+
+
+def _writes(grid: srsik.maps.PoseGrid) -> float:
+    """Seconds to write a grid's worth of fields chunk by chunk into a new Zarr store."""
+    from srsik.maps.store import FIELDS, ZarrStore
+
+    size = srsik.maps.DEFAULT_CHUNK_SIZE
+    metadata = {"format": "srsik.maps/1", "count": len(grid), "chunk_size": size}
+    chunk = {
+        name: np.zeros((size, 8) if wide else (size,), dtype=dtype)
+        for name, (dtype, wide) in FIELDS.items()
+    }
+    with tempfile.TemporaryDirectory() as folder:
+        store = ZarrStore.prepare(Path(folder) / "w.zarr", metadata, None)
+        start = time.perf_counter()
+        for index in store.pending():
+            rows = min(size, len(grid) - index * size)
+            store.write(index, {name: value[:rows] for name, value in chunk.items()})
+        return time.perf_counter() - start
+
+
+def projection(grid: srsik.maps.PoseGrid, totals: list[tuple]) -> list[str]:
+    """Projected throughput of n Dask workers: min(n r_1, r_write), r_1 the measured rate of
+    one worker, r_write that of the client's writes (one writer)."""
+    seconds = dict(totals)
+    one = seconds.get("compute on Dask, 1 worker(s) x 1 thread")
+    if one is None:
+        return []
+    write = seconds["writing the fields into a Zarr store (the client's share)"]
+    r_1, r_write = len(grid) / one, len(grid) / write
+    lines = [
+        "| workers (1 core each) | poses/s | 10^6 poses | 10^8 poses |",
+        "| ---: | ---: | ---: | ---: |",
+    ]
+    for n in (1, 2, 4, 8, 16, 32, 64, 128):
+        rate = min(n * r_1, r_write)
+        lines.append(f"| {n} | {rate:.3g} | {1e6 / rate:.3g} s | {1e8 / rate / 60:.3g} min |")
+    return lines
 
 
 def _on_dask(arm: srsik.SRSArm, grid: srsik.maps.PoseGrid, workers: int) -> float:
@@ -236,6 +296,12 @@ def _print(args, arm, poses, base, exact_time, stages, exact, sampled, grid, tot
     first = totals[0][1]
     for name, seconds in totals:
         print(f"| {name} | {seconds:.3g} | {len(grid) / seconds:.3g} | {seconds / first:.3g} |")
+    lines = projection(grid, totals)
+    if lines:
+        print(
+            "\nprojected for larger clusters: min(n x the 1-worker rate, the client's write rate)\n"
+        )
+        print("\n".join(lines))
 
 
 if __name__ == "__main__":
