@@ -197,6 +197,12 @@ def test_a_store_of_another_map_is_refused(tmp_path: Path) -> None:
         srsik.maps.compute(ARM, GRID, store=stray, progress=False)
     with pytest.raises(InvalidInputError, match="not a map store"):
         srsik.maps.open(tmp_path / "missing.zarr")
+    (tmp_path / "file.zarr").write_text("")
+    with pytest.raises(InvalidInputError, match="is a file"):
+        srsik.maps.compute(ARM, GRID, store=tmp_path / "file.zarr", progress=False)
+    with pytest.raises(InvalidParameterError, match="client"):
+        srsik.maps.compute(ARM, GRID, store=tmp_path / "new.zarr", client=3, progress=False)
+    assert not (tmp_path / "new.zarr").exists()  # refused before anything is written
 
 
 @pytest.mark.parametrize("size", [0, -3, 1.5, True, "64", 10**8])

@@ -65,6 +65,8 @@ def compute(
     """
     check_arm(arm)
     size = check_integer(chunk_size, "chunk_size", 1, MAX_CHUNK_SIZE)
+    if client is not None:
+        _check_client(client)
     source = _source(poses)
     count = len(source)
     explicit = None if isinstance(source, PoseGrid) else source
@@ -155,14 +157,8 @@ def _run_dask(
     progress: bool,
 ) -> None:
     """Every pending chunk as a task of ``client``; each result written here as it arrives."""
-    try:
-        from dask.distributed import Client, as_completed
-    except ImportError as error:  # pragma: no cover - the maps extra installs it
-        raise InvalidParameterError(
-            "client", client, "needs dask.distributed: pip install 'srsik[maps]'"
-        ) from error
-    if not isinstance(client, Client):
-        raise InvalidParameterError("client", client, "must be a dask.distributed.Client")
+    from dask.distributed import as_completed
+
     if not pending:
         return
     shared_arm = client.scatter(arm, broadcast=True, hash=False)
@@ -182,6 +178,18 @@ def _run_dask(
     except BaseException:  # a failed task or an interrupt: stop the others
         client.cancel(list(futures))
         raise
+
+
+def _check_client(client: object) -> None:
+    """Refuse anything but a ``dask.distributed.Client`` (naming ``client``)."""
+    try:
+        from dask.distributed import Client
+    except ImportError as error:  # pragma: no cover - the maps extra installs it
+        raise InvalidParameterError(
+            "client", client, "needs dask.distributed: pip install 'srsik[maps]'"
+        ) from error
+    if not isinstance(client, Client):
+        raise InvalidParameterError("client", client, "must be a dask.distributed.Client")
 
 
 def _task(arm: SRSArm, source: np.ndarray | PoseGrid, start: int, stop: int) -> dict:

@@ -75,7 +75,7 @@ class PoseMap:
 
         Raises:
             InvalidParameterError: the map is not of a grid.
-            ShapeError-like InvalidInputError: ``values`` has not N rows.
+            InvalidInputError: ``values`` has not N rows.
         """
         if self.grid is None:
             raise InvalidParameterError("posemap", "explicit poses", "has no grid to reshape to")

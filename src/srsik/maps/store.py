@@ -125,6 +125,8 @@ class ZarrStore:
         """
         zarr = _zarr()
         location = Path(path)
+        if location.exists() and not location.is_dir():
+            raise InvalidInputError("store", f"{path} is a file, not a map store")
         if location.exists() and any(location.iterdir()):
             store = cls.open(location)
             _check_same(store._group.attrs.asdict(), metadata, str(path))
@@ -189,6 +191,7 @@ class ZarrStore:
 def _check_same(stored: dict[str, Any], wanted: dict[str, Any], path: str) -> None:
     """Refuse to resume a store whose map differs from the one asked for."""
     for key, what in (
+        ("fields", "other fields (another srsik.maps format)"),
         ("arm", "another arm"),
         ("grid", "another grid"),
         ("poses_digest", "other poses"),
