@@ -158,3 +158,18 @@ def test_bad_poses_are_named() -> None:
         pose_records(ARM, bad)
     with pytest.raises(InvalidInputError, match="poses"):
         pose_records(ARM, np.full((2, 4, 4), np.nan))
+
+
+def test_without_limits_every_branch_has_the_whole_circle() -> None:
+    arm = srsik.SRSArm.paper()  # no joint limits: every arm angle but the undefined points
+    q = np.random.default_rng(6).uniform(-3, 3, (100, 7))
+    records = pose_records(arm, arm.fk_batch(q))
+    assert records.reachable.all()
+    np.testing.assert_allclose(records.width, 2 * math.pi, atol=1e-12)
+    np.testing.assert_allclose(records.widest, 2 * math.pi, atol=1e-12)
+    assert (records.interval_count == 1).all()
+    # All widths tie at 2 pi (exactly, where the circle is whole): the larger sigma_min decides.
+    whole = (records.widest == records.widest.max(axis=1, keepdims=True)).all(axis=1)
+    chosen = records.sigma_min[np.arange(100), records.best_branch]
+    assert whole.sum() > 50
+    np.testing.assert_array_equal(chosen[whole], records.sigma_min[whole].max(axis=1))

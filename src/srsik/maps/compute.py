@@ -27,7 +27,8 @@ from srsik.model.arm import SRSArm, check_arm
 from srsik.position_ik.batch import as_poses
 
 #: Poses per chunk by default: a chunk's working arrays (the Jacobians of its eight branches
-#: among them) stay near 40 MB, and a 10^6-pose map has 123 chunks to spread and resume.
+#: and their J J^T among them) stay under 100 MB, and a 10^6-pose map has 123 chunks to spread
+#: and resume.
 DEFAULT_CHUNK_SIZE = 8192
 #: The largest chunk :func:`compute` takes.
 MAX_CHUNK_SIZE = 10**7
