@@ -61,3 +61,18 @@ def test_grid_positions_follow_the_step_or_the_shape() -> None:
     np.testing.assert_array_equal(poses[4:8, :3, 3], [[0, 1, 0]] * 4)
     again = srsik.maps.PoseGrid.from_metadata(spread.metadata())
     assert again.same_as(spread) and not again.same_as(grid)
+
+
+def test_importing_the_maps_loads_neither_zarr_dask_nor_matplotlib() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, srsik; m = srsik.maps; m.pose_grid([0, 0, 0], [1, 1, 1], shape=(2, 2, 2));"
+        "heavy = ('zarr', 'dask', 'distributed', 'matplotlib');"
+        "print(sorted(k for k in heavy if k in sys.modules))"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert result.stdout.strip() == "[]"
