@@ -4,11 +4,12 @@ with the widest margins (``docs/placement.md``).
 A base B (4, 4) is the pose, in the task frame, of the frame the arm's poses are given in (its
 world frame; the base itself for an arm without ``base_pose``): the arm reaches the task pose T
 when ``arm.fk(q) == inv(B) @ T``. At each base and on each of the eight branches the exact
-feasible arm-angle arcs of every task sample (:func:`srsik.position_ik.feasible_arm_angles_batch`)
-are chained from sample to sample: consecutive arcs must overlap, so the arm angle can move
-continuously along the task without a branch change. The chain with the widest narrowest arc is
-kept; the arm angle held at a sample is, of HELD_CANDIDATES points spread over its arc, the one
-of the largest joint-limit margin. Three margins follow per sample:
+feasible arm-angle arcs of every task sample (the intervals of
+:func:`srsik.maps.records.pose_records`) are chained from sample to sample: consecutive arcs
+must overlap, so the arm angle can move continuously along the task without a branch change.
+The chain with the widest narrowest arc is kept; the arm angle held at a sample is, of
+HELD_CANDIDATES points spread over its arc, the one of the largest joint-limit margin. Three
+margins follow per sample:
 
 * ``width``: the arc's length, rad (2 pi: any arm angle);
 * ``elbow``: |S4| = |sin q4|, 0 on the elbow boundary, 1 at a right-angled elbow;
@@ -32,11 +33,12 @@ from scipy.optimize import minimize
 
 from srsik._validation import as_array, as_scalar, check_finite_rows, check_integer, check_real
 from srsik.exceptions import InvalidParameterError, ShapeError
+from srsik.maps.records import pose_records
 from srsik.maps.task import DEFAULT_SAMPLES, task_poses
 from srsik.model.arm import SRSArm, check_arm
 from srsik.model.rotations import wrap_angle
 from srsik.paths.flange import FlangePath
-from srsik.position_ik.batch import as_poses, feasible_arm_angles_batch, ik_batch
+from srsik.position_ik.batch import FeasibleBatch, as_poses, ik_batch
 from srsik.position_ik.closed_form import BRANCHES, Branch, inside_limits
 from srsik.position_ik.policy import arcs
 
@@ -195,12 +197,11 @@ def _local_poses(bases: np.ndarray, poses: np.ndarray) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ the arcs of every sample
-def _exact_arcs(arm: SRSArm, local: np.ndarray, branch: Branch) -> list[list[Arc]]:
-    """The feasible arcs of every row of ``local`` on ``branch``, exact."""
-    sets = feasible_arm_angles_batch(arm, local, branch)
+def _flat_arcs(sets: FeasibleBatch) -> list[list[Arc]]:
+    """The feasible arcs of every row of one branch's :class:`FeasibleBatch`."""
     starts, ends, offsets = sets.starts.tolist(), sets.ends.tolist(), sets.offsets.tolist()
     rows = []
-    for row in range(len(local)):
+    for row in range(len(offsets) - 1):
         span = range(offsets[row], offsets[row + 1])
         rows.append(arcs([(starts[j], ends[j]) for j in span]) if len(span) else [])
     return rows
@@ -350,13 +351,12 @@ def _chain_margins(
 
 
 # ------------------------------------------------------------------ scoring the bases
-def _branch_rows(
-    arm: SRSArm, local: np.ndarray, branch: Branch, samples: int | None
-) -> list[list[Arc]]:
-    """The arcs of every row on ``branch``: exact, or the baseline's at ``samples`` angles."""
+def _all_rows(arm: SRSArm, local: np.ndarray, samples: int | None) -> list[list[list[Arc]]]:
+    """The arcs of every row on each branch of BRANCHES: exact (the intervals of
+    :func:`srsik.maps.records.pose_records`), or the baseline's at ``samples`` angles."""
     if samples is None:
-        return _exact_arcs(arm, local, branch)
-    return _sampled_arcs(arm, local, branch, samples)
+        return [_flat_arcs(sets) for sets in pose_records(arm, local).intervals]
+    return [_sampled_arcs(arm, local, branch, samples) for branch in BRANCHES]
 
 
 def score_bases(
@@ -374,8 +374,7 @@ def score_bases(
     branches = np.zeros((total, 3), dtype=np.int64)
     worst = np.full((3, total), np.nan)
     margins: list[Margins | None] = [None] * total
-    for branch in BRANCHES:
-        rows = _branch_rows(arm, local, branch, samples)
+    for branch, rows in zip(BRANCHES, _all_rows(arm, local, samples), strict=True):
         chains: dict[int, list[int]] = {}
         for m in range(total):
             _, chain, reached = widest_chain(rows[m * count : (m + 1) * count])
