@@ -21,3 +21,11 @@ def test_bench_ik_prints_its_table(capsys):
     table = capsys.readouterr().out
     assert "baseline: 73-sample arm-angle scan" in table
     assert "ik_batch, per pose" in table and "M poses/s" in table
+
+
+def test_bench_placement_prints_its_table(capsys):
+    arguments = ["--grid", "2", "--yaws", "2", "--samples", "4", "--repeats", "1"]
+    assert load("bench_placement").main([*arguments, "--ik-bases", "1", "--narrow", "1"]) == 0
+    table = capsys.readouterr().out
+    assert "ratio to the srsik.ik loop" in table and "load average" in table
+    assert "thin feasible sets" in table
