@@ -374,3 +374,23 @@ def test_the_proposed_readme_snippet_runs() -> None:
     reached = result.base @ ARM.fk_batch(result.margins.q)
     assert np.allclose(reached, [line.pose(value) for value in s], atol=1e-9)
     assert np.all((LOWER <= result.margins.q) & (result.margins.q <= UPPER))
+
+
+def test_scoring_in_chunks_is_scoring_at_once(monkeypatch) -> None:
+    from srsik.maps import placement
+
+    _, task = _known_task(6)
+    grid = base_grid([0.2, 0.3], [-0.3, -0.2], [0.0, 0.5, 1.0])
+    whole, margins = score_bases(ARM, task, grid)
+    monkeypatch.setattr(placement, "CHUNK_ROWS", 7)  # one base per chunk
+    pieces, again = score_bases(ARM, task, grid)
+    assert np.array_equal(whole.scores, pieces.scores)
+    assert np.array_equal(whole.branches, pieces.branches)
+    assert all(
+        (a is None and b is None) or np.array_equal(a.q, b.q)
+        for a, b in zip(margins, again, strict=True)
+    )
+    with pytest.raises(InvalidParameterError, match="criterion"):
+        score_bases(ARM, task, grid, "most")
+    with pytest.raises(InvalidInputError, match="poses"):
+        score_bases(ARM, task[:, :3], grid)

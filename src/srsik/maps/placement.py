@@ -48,6 +48,8 @@ CRITERIA = ("combined", "width", "elbow", "limits")
 BASELINE_SAMPLES = 73
 #: Arm angles tried in each arc for the largest joint-limit margin.
 HELD_CANDIDATES = 15
+#: Task poses (bases times samples) scored at once.
+CHUNK_ROWS = 100_000
 #: Most candidate bases of one call.
 MAX_BASES = 1_000_000
 _TWO_PI = 2.0 * math.pi
@@ -361,13 +363,45 @@ def _all_rows(arm: SRSArm, local: np.ndarray, samples: int | None) -> list[list[
 
 def score_bases(
     arm: SRSArm,
+    poses: ArrayLike,
+    bases: ArrayLike,
+    criterion: str = "combined",
+    sampled: int | None = None,
+) -> tuple[Candidates, list[Margins | None]]:
+    """Every base (M, 4, 4) (or one (4, 4)) scored for the task ``poses`` (N, 4, 4) on its
+    best branch, as :func:`place` scores its grid (``sampled`` as there): the table and the
+    margins of each base (None where not executable). The bases go in chunks of about
+    CHUNK_ROWS task poses.
+
+    Raises:
+        InvalidInputError: a bad pose in ``poses`` or ``bases`` (the row named).
+        InvalidParameterError: a bad ``criterion`` or ``sampled``.
+    """
+    check_arm(arm)
+    name = check_criterion(criterion)
+    if sampled is not None:
+        sampled = check_integer(sampled, "sampled", 3, 100_000)
+    task, candidates = as_poses(poses, "poses"), _checked_bases(bases)
+    step = max(1, CHUNK_ROWS // len(task))
+    parts = [
+        _score_chunk(arm, task, candidates[k : k + step], name, sampled)
+        for k in range(0, len(candidates), step)
+    ]
+    tables = [table for table, _ in parts]
+    fields = ("scores", "executable", "branches", "width", "elbow", "limits")
+    joined = {field: np.concatenate([getattr(t, field) for t in tables]) for field in fields}
+    margins = [found for _, chunk in parts for found in chunk]
+    return Candidates(bases=candidates, **joined), margins
+
+
+def _score_chunk(
+    arm: SRSArm,
     poses: np.ndarray,
     bases: np.ndarray,
     criterion: str,
-    samples: int | None = None,
+    samples: int | None,
 ) -> tuple[Candidates, list[Margins | None]]:
-    """Every base (M, 4, 4) scored for the task ``poses`` (N, 4, 4) (both checked), on its
-    best branch: the table and the margins of each base (None where not executable)."""
+    """:func:`score_bases` on checked arguments, in one piece."""
     count, total = len(poses), len(bases)
     local = _local_poses(bases, poses)
     scores = np.full(total, -math.inf)
@@ -431,7 +465,7 @@ def _refine(
         return start @ base_pose(float(p[0]), float(p[1]), float(p[2]))
 
     def cost(p: np.ndarray) -> float:
-        table, margins = score_bases(arm, poses, moved(p)[None], criterion, samples)
+        table, margins = _score_chunk(arm, poses, moved(p)[None], criterion, samples)
         seen[tuple(p)] = (float(table.scores[0]), _branch(table.branches[0]), margins[0])
         return -float(table.scores[0])
 
@@ -492,8 +526,8 @@ def place(
     budget = check_integer(evaluations, "evaluations", 1, 100_000)
     step = _checked_step(refine_step)
     poses = task_poses(task, samples)
-    candidates = _checked_bases(bases)
-    table, margins = score_bases(arm, poses, candidates, name, sampled)
+    table, margins = score_bases(arm, poses, bases, name, sampled)
+    candidates = table.bases
     best = table.best
     base, score = candidates[best], float(table.scores[best])
     branch, found = _branch(table.branches[best]), margins[best]
