@@ -23,6 +23,14 @@ def test_bench_ik_prints_its_table(capsys):
     assert "ik_batch, per pose" in table and "M poses/s" in table
 
 
+def test_bench_maps_prints_its_table(capsys):
+    arguments = ["--poses", "40", "--grid", "3", "--orientations", "2", "--repeats", "1"]
+    assert load("bench_maps").main(arguments) == 0
+    table = capsys.readouterr().out
+    assert "baseline: 73 sampled arm angles" in table and "pose_records, exact" in table
+    assert "compute into a Zarr store" in table and "load average" in table
+
+
 def test_bench_placement_prints_its_table(capsys):
     arguments = ["--grid", "2", "--yaws", "2", "--samples", "4", "--repeats", "1"]
     assert load("bench_placement").main([*arguments, "--ik-bases", "1", "--narrow", "1"]) == 0
