@@ -103,6 +103,7 @@ def test_the_chosen_base_runs_the_task(placed) -> None:
         inside = feasible_arm_angles(ARM, pose, result.branch)
         psi = math.remainder(m.arm_angle[k], 2 * math.pi)
         assert any(low <= psi <= high for low, high in inside)
+    assert np.all((m.arc_start <= m.arm_angle) & (m.arm_angle <= m.arc_start + m.width))
     # The margins from their definitions, outside the placement's code.
     assert np.allclose(m.limits, _limit_margin(m.q), atol=1e-12)
     records = pose_records(ARM, local)

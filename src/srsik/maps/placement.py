@@ -66,6 +66,8 @@ class Margins:
             arc (for the sampled baseline, checked samples), the one of the largest joint-limit
             margin; unwrapped along the task.
         width: the length of the chain's arc, rad.
+        arc_start: where the chain's arc starts, rad: it is arc_start .. arc_start + width,
+            and holds ``arm_angle`` (same 2 pi turn).
         elbow: |S4| of the configuration.
         limits: the joint-limit margin of the configuration, in [0, 1].
         q: (N, 7) the robot joint angles at ``arm_angle``, rad.
@@ -73,6 +75,7 @@ class Margins:
 
     arm_angle: np.ndarray
     width: np.ndarray
+    arc_start: np.ndarray
     elbow: np.ndarray
     limits: np.ndarray
     q: np.ndarray
@@ -328,11 +331,12 @@ def _chain_margins(
         return {}
     bases = list(chains)
     count, tries = len(chains[bases[0]]), HELD_CANDIDATES
-    tried, widths = [], []
+    tried, widths, begins = [], [], []
     for m in bases:
         chain_arcs = [rows[m * count + k][i] for k, i in enumerate(chains[m])]
         tried.append(_candidate_angles(chain_arcs, samples))
         widths.append(np.minimum([length for _, length in chain_arcs], _TWO_PI))
+        begins.append(np.array([start for start, _ in chain_arcs]))
     index = np.concatenate([np.arange(m * count, (m + 1) * count) for m in bases])
     psi = np.concatenate(tried).ravel()
     batch = ik_batch(arm, np.repeat(local[index], tries, axis=0), wrap_angle(psi), branch)
@@ -348,7 +352,8 @@ def _chain_margins(
             continue
         q = rows_q[piece]
         angle = np.unwrap(held[piece])
-        found[m] = Margins(angle, widths[k], elbow_margin(arm, q), limits[piece], q)
+        start = begins[k] + _TWO_PI * np.floor((angle - begins[k]) / _TWO_PI)
+        found[m] = Margins(angle, widths[k], start, elbow_margin(arm, q), limits[piece], q)
     return found
 
 

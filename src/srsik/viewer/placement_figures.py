@@ -37,6 +37,9 @@ def placement_margins_figure(placement: Placement, *, title: str = "") -> Figure
         return figure
     m = result.margins
     k = np.arange(len(m.width))
+    axes[0].fill_between(
+        k, m.arc_start, m.arc_start + m.width, color="tab:blue", alpha=0.15, linewidth=0
+    )
     axes[0].plot(k, m.arm_angle, color="tab:blue", marker=".")
     axes[0].set_ylabel("arm angle held (rad)")
     for index, (name, values) in enumerate(
