@@ -67,3 +67,18 @@ def test_the_example_writes_its_figures(tmp_path: Path, capsys: pytest.CaptureFi
     assert (tmp_path / "workspace_map_slice_y0.png").stat().st_size > 1000
     assert (tmp_path / "workspace_map_top.png").stat().st_size > 1000
     assert "reached by some branch inside the limits" in capsys.readouterr().out
+
+
+def test_the_viewer_exports_the_map_and_placement_figures_on_use() -> None:
+    import importlib
+
+    import srsik.viewer
+
+    for name in srsik.viewer.__all__:
+        assert callable(getattr(srsik.viewer, name)), name
+    maps = importlib.import_module("srsik.viewer.map_figures")
+    placed = importlib.import_module("srsik.viewer.placement_figures")
+    assert srsik.viewer.map_slice_figure is maps.map_slice_figure
+    assert srsik.viewer.placement_score_figure is placed.placement_score_figure
+    with pytest.raises(AttributeError):
+        _ = srsik.viewer.no_such_figure

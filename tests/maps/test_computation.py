@@ -21,8 +21,7 @@ from srsik.exceptions import InvalidInputError, InvalidParameterError, ShapeErro
 from srsik.maps.records import pose_records
 from srsik.maps.store import FIELDS
 
-#: The module (the package's attribute ``compute`` is the function).
-compute_module = importlib.import_module("srsik.maps.compute")
+compute_module = importlib.import_module("srsik.maps.computation")
 ARM = srsik.SRSArm.kuka_iiwa14()
 GRID = srsik.maps.pose_grid([-0.9, -0.9, -0.2], [0.9, 0.9, 1.3], shape=(5, 5, 6), orientations=6)
 
@@ -129,7 +128,7 @@ CHILD = textwrap.dedent(
     """
     import importlib, sys, time
     import srsik, srsik.maps
-    module = importlib.import_module("srsik.maps.compute")
+    module = importlib.import_module("srsik.maps.computation")
     original, done = module.chunk_fields, []
     def slow(arm, poses, threads=None):
         if len(done) == 4:
@@ -243,3 +242,11 @@ def test_bad_poses_grids_and_clients_are_named() -> None:
         srsik.maps.pose_grid([0, 0, 0], [1, -1, 1], shape=(2, 2, 2))
     with pytest.raises(InvalidInputError, match="lower"):
         srsik.maps.pose_grid([0, np.nan, 0], [1, 1, 1], shape=(2, 2, 2))
+
+
+def test_the_function_and_its_module_are_both_reachable() -> None:
+    import srsik.maps.computation
+
+    assert callable(srsik.maps.compute) and srsik.maps.compute is compute_module.compute
+    assert srsik.maps.computation is compute_module
+    assert srsik.maps.computation.DEFAULT_CHUNK_SIZE == srsik.maps.DEFAULT_CHUNK_SIZE
