@@ -250,3 +250,15 @@ def test_the_function_and_its_module_are_both_reachable() -> None:
     assert callable(srsik.maps.compute) and srsik.maps.compute is compute_module.compute
     assert srsik.maps.computation is compute_module
     assert srsik.maps.computation.DEFAULT_CHUNK_SIZE == srsik.maps.DEFAULT_CHUNK_SIZE
+
+
+def test_a_store_is_refused_clearly_where_zarr_3_cannot_run() -> None:
+    from srsik.maps.store import check_zarr_support
+
+    check_zarr_support((3, 11, 0), "3.1.6")
+    with pytest.raises(InvalidParameterError, match="store.*Python >= 3.11"):
+        check_zarr_support((3, 10, 14), "2.18.3")
+    with pytest.raises(InvalidParameterError, match="store.*zarr >= 3"):
+        check_zarr_support((3, 12, 1), "2.18.3")
+    with pytest.raises(InvalidParameterError, match="store.*pip install"):
+        check_zarr_support((3, 12, 1), None)

@@ -14,6 +14,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import sys
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -213,12 +214,41 @@ def _without_name(value: Any, key: str) -> Any:
     return value
 
 
-def _zarr() -> Any:
-    """The zarr package (imported on use only)."""
-    try:
-        import zarr
-    except ImportError as error:  # pragma: no cover - the maps extra installs it
+#: The oldest Python zarr 3 (the store format) installs on.
+ZARR_PYTHON = (3, 11)
+
+
+def check_zarr_support(python: tuple[int, ...], zarr_version: str | None) -> None:
+    """Refuse a store where it cannot work: Python older than :data:`ZARR_PYTHON`, zarr missing
+    (None) or older than 3 (``zarr_version`` its ``__version__``).
+
+    Raises:
+        InvalidParameterError: naming ``store``; a map without a store works everywhere.
+    """
+    if tuple(python[:2]) < ZARR_PYTHON:
+        found = ".".join(str(part) for part in python[:2])
+        raise InvalidParameterError(
+            "store",
+            f"a Zarr store on Python {found}",
+            "needs zarr >= 3, which needs Python >= 3.11; compute without store= here",
+        )
+    if zarr_version is None:
         raise InvalidParameterError(
             "store", "zarr", "needs the zarr package: pip install 'srsik[maps]'"
-        ) from error
+        )
+    if int(zarr_version.split(".")[0]) < 3:
+        raise InvalidParameterError(
+            "store", f"zarr {zarr_version}", "needs zarr >= 3: pip install 'srsik[maps]'"
+        )
+
+
+def _zarr() -> Any:
+    """The zarr package (imported on use only), checked by :func:`check_zarr_support`."""
+    python = tuple(sys.version_info[:2])
+    try:
+        import zarr
+    except ImportError:  # pragma: no cover - the maps extra installs it
+        check_zarr_support(python, None)
+        raise
+    check_zarr_support(python, str(zarr.__version__))
     return zarr
