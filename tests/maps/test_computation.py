@@ -18,6 +18,7 @@ import pytest
 import srsik
 import srsik.maps
 from srsik.exceptions import InvalidInputError, InvalidParameterError, ShapeError, SrsikError
+from srsik.maps.compiled import record_fields
 from srsik.maps.records import pose_records
 from srsik.maps.store import FIELDS
 
@@ -36,10 +37,14 @@ def _same(first: srsik.maps.PoseMap, second: srsik.maps.PoseMap) -> None:
 def test_a_chunked_map_equals_the_records_of_all_poses_at_once() -> None:
     poses = ARM.fk_batch(np.random.default_rng(0).uniform(-2, 2, (333, 7)))
     whole = pose_records(ARM, poses)
+    fields = record_fields(ARM, poses)  # what a chunk computes
     chunked = srsik.maps.compute(ARM, poses, chunk_size=40, progress=False)
     assert len(chunked) == 333 and chunked.grid is None
     for name in FIELDS:
-        assert getattr(chunked, name).tobytes() == getattr(whole, name).tobytes(), name
+        assert getattr(chunked, name).tobytes() == fields[name].tobytes(), name
+        if name != "sigma_min":  # the reference's own Jacobian and eigenvalue solver
+            assert getattr(chunked, name).tobytes() == getattr(whole, name).tobytes(), name
+    np.testing.assert_allclose(chunked.sigma_min, whole.sigma_min, rtol=0, atol=1e-9)
     np.testing.assert_array_equal(chunked.poses, poses)
     k = int(chunked.best_branch[0])
     np.testing.assert_allclose(ARM.fk(chunked.configuration(0)), poses[0], atol=1e-10)

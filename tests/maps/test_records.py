@@ -10,7 +10,7 @@ import pytest
 
 import srsik
 from srsik.exceptions import InvalidInputError, ShapeError
-from srsik.maps.records import interval_summary, pose_records
+from srsik.maps.records import SIGMA_TIE, interval_summary, pose_records
 from srsik.position_ik import BRANCHES, FeasibleBatch, arm_angle, branch, ik_batch
 
 ARM = srsik.SRSArm.kuka_iiwa14()
@@ -168,8 +168,14 @@ def test_without_limits_every_branch_has_the_whole_circle() -> None:
     np.testing.assert_allclose(records.width, 2 * math.pi, atol=1e-12)
     np.testing.assert_allclose(records.widest, 2 * math.pi, atol=1e-12)
     assert (records.interval_count == 1).all()
-    # All widths tie at 2 pi (exactly, where the circle is whole): the larger sigma_min decides.
+    # All widths tie at 2 pi (exactly, where the circle is whole): the larger sigma_min decides,
+    # values within SIGMA_TIE of the largest (a wrist flip: the same singular values) the index.
     whole = (records.widest == records.widest.max(axis=1, keepdims=True)).all(axis=1)
     chosen = records.sigma_min[np.arange(100), records.best_branch]
     assert whole.sum() > 50
-    np.testing.assert_array_equal(chosen[whole], records.sigma_min[whole].max(axis=1))
+    largest = records.sigma_min[whole].max(axis=1)
+    assert (chosen[whole] >= largest - SIGMA_TIE * np.maximum(largest, 1.0)).all()
+    near = records.sigma_min[whole] >= (largest - SIGMA_TIE * np.maximum(largest, 1.0))[:, None]
+    np.testing.assert_array_equal(records.best_branch[whole], np.argmax(near, axis=1))
+    # A wrist flip (q5 + pi, -q6, q7 + pi) has the same singular values: a tie, the lower index.
+    assert (records.best_branch[whole] % 2 == 0).all()

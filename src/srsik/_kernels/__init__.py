@@ -63,6 +63,15 @@ def load() -> ModuleType:
     return module
 
 
+@lru_cache(maxsize=1)
+def load_map_kernels() -> ModuleType:
+    """``srsik._kernels.map_kernels``, the per-pose records of workspace maps (imports numba;
+    compiles or loads the cached machine code lazily)."""
+    from srsik._kernels import map_kernels as module
+
+    return module
+
+
 def resolve_backend(backend: object) -> str:
     """``"compiled"`` or ``"numpy"`` for a requested backend (one of :data:`BACKENDS`).
 

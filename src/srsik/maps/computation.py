@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 
 from srsik._validation import check_integer
 from srsik.exceptions import InvalidInputError, InvalidParameterError
-from srsik.maps import records
+from srsik.maps.compiled import record_fields
 from srsik.maps.grid import PoseGrid
 from srsik.maps.posemap import PoseMap
 from srsik.maps.store import (
@@ -122,8 +122,8 @@ def chunk_fields(
     arm: SRSArm, poses: np.ndarray, threads: int | None = None
 ) -> dict[str, np.ndarray]:
     """The stored fields (:data:`srsik.maps.store.FIELDS`) of one chunk of poses."""
-    found = records.pose_records(arm, poses, threads=threads)
-    return {name: getattr(found, name) for name in FIELDS}
+    found = record_fields(arm, poses, threads=threads)
+    return {name: found[name] for name in FIELDS}
 
 
 def _progress(total: int, enabled: bool) -> Any:

@@ -33,6 +33,8 @@ BRANCH_FIELDS = (
 #: The per-pose fields of :class:`PoseRecords`, each (N,).
 POSE_FIELDS = ("status", "elbow_margin", "elbow_distance", "best_branch")
 
+#: sigma_min within this much (relative, absolute below 1) of the largest is a tie.
+SIGMA_TIE = 1e-9
 _TWO_PI = 2.0 * math.pi
 
 
@@ -107,7 +109,7 @@ def pose_records(arm: SRSArm, poses: ArrayLike, *, threads: int | None = None) -
         InvalidParameterError: a bad ``threads``.
     """
     check_arm(arm)
-    array = _poses(poses)
+    array = poses_array(poses)
     count = len(array)
     fields = {name: np.zeros((count, 8)) for name in ("width", "widest")}
     start = np.full((count, 8), np.nan)
@@ -142,7 +144,7 @@ def pose_records(arm: SRSArm, poses: ArrayLike, *, threads: int | None = None) -
     )
 
 
-def _poses(poses: ArrayLike) -> np.ndarray:
+def poses_array(poses: ArrayLike) -> np.ndarray:
     """``poses`` as a C-contiguous float64 (N, 4, 4) array (the rows are checked by the IK)."""
     array = as_array(poses, "poses", "(N, 4, 4)")
     if array.ndim != 3 or array.shape[1:] != (4, 4):
@@ -253,9 +255,13 @@ def _inverse(transform: np.ndarray) -> np.ndarray:
 
 def best_branch(reachable: np.ndarray, widest: np.ndarray, sigma: np.ndarray) -> np.ndarray:
     """Per row, the index (int8) of the reachable branch with the widest interval, ties broken
-    by the larger sigma_min, then the lower index; -1 where none is reachable."""
+    by the larger sigma_min (values within :data:`SIGMA_TIE` of the largest count as equal:
+    branches a wrist or shoulder flip apart have the same singular values, and only round-off
+    tells them apart), then the lower index; -1 where none is reachable."""
     width = np.where(reachable, widest, -np.inf)
     top = reachable & (width == width.max(axis=1, keepdims=True))
     score = np.where(top, np.nan_to_num(sigma, nan=-1.0), -np.inf)
-    choice = np.argmax(score, axis=1).astype(np.int8)
+    high = score.max(axis=1, keepdims=True)
+    near = top & (score >= high - SIGMA_TIE * np.maximum(np.abs(high), 1.0))
+    choice = np.argmax(near, axis=1).astype(np.int8)
     return np.where(reachable.any(axis=1), choice, np.int8(-1)).astype(np.int8)
