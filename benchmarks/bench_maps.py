@@ -7,6 +7,10 @@ shared and the figures move with its load):
   arm-angle sets, the best arm angle, q and sigma_min there) on random reachable poses, with
   the time of each stage (the 8 interval kernels, the IK at the best arm angles, the Jacobians,
   sigma_min);
+* the same records from the compiled kernel ``compute`` runs
+  (``srsik.maps.compiled.record_fields``, ``srsik._kernels.map_kernels``) on the threads
+  ``srsik._kernels.batch_threads`` chooses and on one thread, against ``pose_records`` in the
+  same run, and its parts: the kernel alone, the NumPy glue (elbow measures, best branch);
 * the baseline: the same records from 73 sampled arm angles per pose and branch
   (``ik_batch`` at each sample, kept where every joint is inside its limits; width = kept
   samples x 2 pi / 73, the best arm angle the middle of the longest run), with its result
@@ -38,7 +42,9 @@ except ImportError:  # run from a checkout without installing: use its src/
     import srsik
 
 import srsik.maps
+from srsik._kernels import batch_threads
 from srsik.maps import records
+from srsik.maps.compiled import record_fields
 from srsik.position_ik import BRANCHES, feasible_arm_angles_batch, ik_batch
 
 SAMPLES = 73
@@ -137,6 +143,37 @@ def stage_times(arm: srsik.SRSArm, poses: np.ndarray) -> dict[str, float]:
     records.smallest_singular_values(jacobians)
     times["sigma_min (eigvalsh of J J^T)"] = time.perf_counter() - start
     return times
+
+
+def compiled_times(arm: srsik.SRSArm, poses: np.ndarray, repeats: int) -> dict[str, float]:
+    """Best wall time, s, of the compiled records (chosen threads, one thread) and their parts."""
+    chosen = batch_threads(len(poses))
+    times = {}
+    times[f"record_fields, compiled, {chosen} thread(s) (chosen)"] = timed(
+        lambda: record_fields(arm, poses), repeats
+    )[0]
+    times["record_fields, compiled, 1 thread"] = timed(
+        lambda: record_fields(arm, poses, threads=1), repeats
+    )[0]
+    found = record_fields(arm, poses)
+    times["part: NumPy glue (elbow_measures, best_branch)"] = timed(
+        lambda: (
+            records.elbow_measures(arm, poses),
+            records.best_branch(found["reachable"], found["widest"], found["sigma_min"]),
+        ),
+        repeats,
+    )[0]
+    return times
+
+
+def _print_compiled(count: int, reference: float, times: dict[str, float]) -> None:
+    print("\ncompiled records against pose_records (the reference), the same run\n")
+    print("| row | s | us per pose | poses/s | speed-up over pose_records |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    rows = [("pose_records (NumPy glue + 8 interval kernels)", reference), *times.items()]
+    for name, seconds in rows:
+        rate, ratio, per_pose = count / seconds, reference / seconds, seconds / count * 1e6
+        print(f"| {name} | {seconds:.3g} | {per_pose:.3g} | {rate:.3g} | {ratio:.3g} |")
 
 
 def compare(exact: records.PoseRecords, sampled: dict[str, np.ndarray]) -> list[str]:
@@ -255,6 +292,8 @@ def main(argv: list[str] | None = None) -> int:
     base, sampled = timed(lambda: sampled_records(arm, poses), args.repeats)
     exact_time, exact = timed(lambda: records.pose_records(arm, poses), args.repeats)
     stages = stage_times(arm, poses)
+    record_fields(arm, poses[:8])  # compile or load the map kernel
+    compiled = compiled_times(arm, poses, args.repeats)
     reach = 1.3
     shape = (args.grid,) * 3
     box = ([-reach, -reach, -0.6], [reach, reach, 1.6])
@@ -262,6 +301,7 @@ def main(argv: list[str] | None = None) -> int:
     totals = end_to_end(arm, grid, [1, 2] if args.dask else [])
     load_after = os.getloadavg()
     _print(args, arm, poses, base, exact_time, stages, exact, sampled, grid, totals)
+    _print_compiled(len(poses), exact_time, compiled)
     print(f"\nload average (1, 5, 15 min): {_load(load_before)} before, {_load(load_after)} after")
     return 0
 
