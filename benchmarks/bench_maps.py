@@ -42,10 +42,11 @@ except ImportError:  # run from a checkout without installing: use its src/
     import srsik
 
 import srsik.maps
-from srsik._kernels import batch_threads
+from srsik._kernels import batch_threads, load_map_kernels
 from srsik.maps import records
-from srsik.maps.compiled import record_fields
+from srsik.maps.compiled import jacobian_parameters, record_fields
 from srsik.position_ik import BRANCHES, feasible_arm_angles_batch, ik_batch
+from srsik.position_ik.compiled import parameters
 
 SAMPLES = 73
 
@@ -156,6 +157,16 @@ def compiled_times(arm: srsik.SRSArm, poses: np.ndarray, repeats: int) -> dict[s
         lambda: record_fields(arm, poses, threads=1), repeats
     )[0]
     found = record_fields(arm, poses)
+    module = load_map_kernels()
+    q = np.ascontiguousarray(found["q"][found["reachable"]])
+    p, jp = parameters(arm), jacobian_parameters(arm)
+    jacobians, sigma = np.empty((len(q), 6, 7)), np.empty(len(q))
+    module.jacobian_rows(q[:2], p, jp, jacobians[:2])
+    module.sigma_rows(q[:2], p, jp, sigma[:2])
+    jacobian = timed(lambda: module.jacobian_rows(q, p, jp, jacobians), repeats)[0]
+    both = timed(lambda: module.sigma_rows(q, p, jp, sigma), repeats)[0]
+    times["part, 1 thread: the Jacobians at the best arm angles (map_kernels)"] = jacobian
+    times["part, 1 thread: sigma_min, Jacobi eigenvalue of J J^T (map_kernels)"] = both - jacobian
     times["part: NumPy glue (elbow_measures, best_branch)"] = timed(
         lambda: (
             records.elbow_measures(arm, poses),

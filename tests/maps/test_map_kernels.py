@@ -120,3 +120,29 @@ def test_the_refusals() -> None:
         record_fields(arm, poses, threads=0)
     with pytest.raises(InvalidParameterError, match="backend"):
         record_fields(arm, poses, backend="fortran")
+
+
+def test_the_jacobi_eigenvalue_is_lapacks_on_hard_matrices() -> None:
+    from srsik._kernels import load_map_kernels
+
+    rng = np.random.default_rng(8)
+    matrices = []
+    for case in range(300):
+        basis = np.linalg.qr(rng.standard_normal((6, 6)))[0]
+        values = rng.uniform(0, 2, 6)
+        if case % 3 == 0:
+            values[:2] = values[0] + 1e-13 * rng.standard_normal(2)  # a cluster at the bottom
+        if case % 3 == 1:
+            values[0] = 0.0  # rank deficient, as a Jacobian at a singularity
+        if case % 5 == 0:
+            values[1:] *= 1e8  # badly scaled
+        matrices.append((basis * values) @ basis.T)
+    matrices.append(np.zeros((6, 6)))
+    matrices.append(np.diag([3.0, 1.0, 2.0, 5.0, 4.0, 6.0]))
+    stack = np.ascontiguousarray(matrices)
+    found = np.empty(len(stack))
+    load_map_kernels().smallest_eigenvalues(stack, found)
+    expected = np.linalg.eigvalsh(stack)[:, 0]
+    scale = np.abs(np.linalg.eigvalsh(stack)).max(axis=1)
+    assert (np.abs(found - expected) <= 1e-14 * np.maximum(scale, 1e-300) + 1e-300).all()
+    assert found[-1] == 1.0 and found[-2] == 0.0

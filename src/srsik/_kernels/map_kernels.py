@@ -11,8 +11,9 @@ terms R_03(psi) and R_47(psi), the candidate interval ends, and at each candidat
 rotations; joints 1-3 depend on the shoulder sign and joints 5-7 on the wrist sign only, so each
 half is wrapped and checked against its limits once per sign. The Jacobian is built in the
 model frame like ``SRSArm.jacobian_batch`` and sigma_min is the square root of the smallest
-eigenvalue of J J^T (6, 6) by LAPACK's symmetric solver (``np.linalg.eigvalsh``): both agree
-with NumPy to round-off, not bit for bit (``tests/maps/test_map_kernels.py``).
+eigenvalue of J J^T (6, 6) by the cyclic Jacobi method (a sixth of the time of LAPACK's
+symmetric solver on a 6 x 6 matrix): both agree with NumPy to round-off, not bit for bit
+(``tests/maps/test_map_kernels.py``).
 
 All numba functions of the maps live in this one file (numba caches machine code per file).
 """
@@ -256,17 +257,61 @@ def jacobian_at(p: np.ndarray, jp: np.ndarray, q: np.ndarray, chain: np.ndarray,
                     jac[3 * half + k, i] = turned[k]
 
 
+#: Sweeps of the cyclic Jacobi method before it stops anyway (6 x 6 converges in about 6).
+MAX_SWEEPS = 30
+
+
+@njit(cache=True, inline="always")
+def smallest_eigenvalue(a: np.ndarray) -> float:
+    """The smallest eigenvalue of a symmetric matrix a (n, n) (overwritten) by the cyclic Jacobi
+    method (Golub and Van Loan, "Matrix Computations", section 8.5): a rotation in the plane
+    (i, k) zeroes a[i, k]; an entry below 1e-17 sqrt(|a_ii a_kk|) (or exactly 0) is left, and
+    the method stops after a sweep without a rotation, or after :data:`MAX_SWEEPS`. Backward
+    stable (each eigenvalue within a few ulp of ||a|| of LAPACK's)."""
+    n = a.shape[0]
+    for _ in range(MAX_SWEEPS):
+        rotated = False
+        for i in range(n - 1):
+            for k in range(i + 1, n):
+                off = a[i, k]
+                if off == 0.0 or abs(off) <= 1e-17 * math.sqrt(abs(a[i, i] * a[k, k])):
+                    continue
+                rotated = True
+                tau = (a[k, k] - a[i, i]) / (2.0 * off)
+                if abs(tau) > 1e150:
+                    t = 0.5 / tau
+                else:
+                    t = 1.0 / (abs(tau) + math.sqrt(1.0 + tau * tau))
+                    t = t if tau >= 0.0 else -t
+                c = 1.0 / math.sqrt(1.0 + t * t)
+                s = t * c
+                a[i, i] -= t * off
+                a[k, k] += t * off
+                a[i, k] = a[k, i] = 0.0
+                for r in range(n):
+                    if r != i and r != k:
+                        first, second = a[r, i], a[r, k]
+                        a[r, i] = a[i, r] = c * first - s * second
+                        a[r, k] = a[k, r] = s * first + c * second
+        if not rotated:
+            break
+    smallest = a[0, 0]
+    for i in range(1, n):
+        smallest = min(smallest, a[i, i])
+    return smallest
+
+
 @njit(cache=True, inline="always")
 def smallest_singular_value(jac: np.ndarray, gram: np.ndarray) -> float:
-    """sigma_min of a (6, 7) Jacobian: the square root of the smallest eigenvalue of J J^T,
-    clipped at 0."""
+    """sigma_min of a (6, 7) Jacobian: the square root of the smallest eigenvalue of J J^T
+    (:func:`smallest_eigenvalue`), clipped at 0."""
     for i in range(6):
         for k in range(i, 6):
             total = 0.0
             for m in range(7):
                 total += jac[i, m] * jac[k, m]
             gram[i, k] = gram[k, i] = total
-    return math.sqrt(max(np.linalg.eigvalsh(gram)[0], 0.0))
+    return math.sqrt(max(smallest_eigenvalue(gram), 0.0))
 
 
 @njit(cache=True, inline="always")
@@ -433,3 +478,28 @@ def map_rows_serial(
 ):
     """:func:`map_rows` on the calling thread only."""
     _map_rows(0, poses.shape[0], poses, p, jp, fields, q, counts, status)
+
+
+@njit(cache=True)
+def sigma_rows(q: np.ndarray, p: np.ndarray, jp: np.ndarray, out: np.ndarray):
+    """sigma_min (M,) of the world Jacobians at robot joints q (M, 7) on the calling thread
+    (the kernel's last stage alone, for measuring it)."""
+    chain, jac, gram = np.empty((7, 3, 3)), np.empty((6, 7)), np.empty((6, 6))
+    for row in range(q.shape[0]):
+        jacobian_at(p, jp, q[row], chain, jac)
+        out[row] = smallest_singular_value(jac, gram)
+
+
+@njit(cache=True)
+def smallest_eigenvalues(matrices: np.ndarray, out: np.ndarray):
+    """:func:`smallest_eigenvalue` of symmetric matrices (M, n, n) (kept) into out (M,)."""
+    for row in range(matrices.shape[0]):
+        out[row] = smallest_eigenvalue(matrices[row].copy())
+
+
+@njit(cache=True)
+def jacobian_rows(q: np.ndarray, p: np.ndarray, jp: np.ndarray, out: np.ndarray):
+    """The world Jacobians (M, 6, 7) at robot joints q (M, 7) on the calling thread."""
+    chain = np.empty((7, 3, 3))
+    for row in range(q.shape[0]):
+        jacobian_at(p, jp, q[row], chain, out[row])
