@@ -153,9 +153,10 @@ def compiled_times(arm: srsik.SRSArm, poses: np.ndarray, repeats: int) -> dict[s
     times[f"record_fields, compiled, {chosen} thread(s) (chosen)"] = timed(
         lambda: record_fields(arm, poses), repeats
     )[0]
-    times["record_fields, compiled, 1 thread"] = timed(
-        lambda: record_fields(arm, poses, threads=1), repeats
-    )[0]
+    for count in sorted({1, min(2, os.cpu_count() or 1)}):
+        times[f"record_fields, compiled, {count} thread(s)"] = timed(
+            lambda count=count: record_fields(arm, poses, threads=count), repeats
+        )[0]
     found = record_fields(arm, poses)
     module = load_map_kernels()
     q = np.ascontiguousarray(found["q"][found["reachable"]])

@@ -348,7 +348,7 @@ def test_the_example_places_an_iiwa(tmp_path, capsys) -> None:
 README_SNIPPET = """
 import numpy as np
 import srsik
-from srsik.maps.placement import base_grid, place
+from srsik.maps import base_grid, place
 from srsik.paths import StraightPath
 
 arm = srsik.SRSArm.kuka_iiwa14()
