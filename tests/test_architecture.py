@@ -29,6 +29,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("motion", ("srsik.motion",)),
     ("ik", ("srsik.position_ik",)),
     ("servo", ("srsik.servo",)),
+    ("maps", ("srsik.maps",)),
     ("viewer", ("srsik.viewer",)),
     ("package", ("srsik", "srsik._compat")),
     ("reproduce", ("srsik.reproduce",)),

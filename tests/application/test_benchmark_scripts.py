@@ -36,3 +36,19 @@ def test_bench_servo_prints_its_table(capsys):
     table = capsys.readouterr().out
     assert "| call | median us | p90 us | median / solve |" in table
     assert "servo.step, world frame" in table and "load average" in table
+
+
+def test_bench_maps_prints_its_table(capsys):
+    arguments = ["--poses", "40", "--grid", "3", "--orientations", "2", "--repeats", "1"]
+    assert load("bench_maps").main(arguments) == 0
+    table = capsys.readouterr().out
+    assert "baseline: 73 sampled arm angles" in table and "pose_records, exact" in table
+    assert "compute into a Zarr store" in table and "load average" in table
+
+
+def test_bench_placement_prints_its_table(capsys):
+    arguments = ["--grid", "2", "--yaws", "2", "--samples", "4", "--repeats", "1"]
+    assert load("bench_placement").main([*arguments, "--ik-bases", "1", "--narrow", "1"]) == 0
+    table = capsys.readouterr().out
+    assert "ratio to the srsik.ik loop" in table and "load average" in table
+    assert "thin feasible sets" in table
