@@ -33,10 +33,11 @@ events inside them, are :mod:`srsik.motion.integrator`'s.
 With the solver's compiled backend, a constant speed and a path of the shipped segments
 (:class:`StraightPath`, :class:`ArcPath`, :class:`SplinePath`, a :class:`CompositePath` of
 them), :meth:`PathFollower.rates` and the RK4 step run compiled
-(:mod:`srsik._kernels.follow_kernels`, ~10 us per step of four stages instead of 30-60 us per
-stage): the twins of this module's rates and of :func:`srsik.motion.integrator.rk4_step`, the
-same results to ~1e-13. The events, the splits and the mode changes stay here; a solve that
-reports or raises (and any other path or speed profile) takes the Python path.
+(:mod:`srsik.motion.compiled_following` over :mod:`srsik._kernels.follow_kernels`, ~10 us
+per step of four stages instead of 30-60 us per stage): the twins of this module's rates and
+of :func:`srsik.motion.integrator.rk4_step`, the same results to ~1e-13. The events, the
+splits and the mode changes stay here; a solve that reports or raises (and any other path or
+speed profile) takes the Python path.
 """
 
 from __future__ import annotations
@@ -50,7 +51,6 @@ import numpy as np
 from numpy.typing import ArrayLike
 from tqdm import tqdm
 
-from srsik import _kernels as compiled
 from srsik._kernels import follow_layout
 from srsik._kernels import layout as results_layout
 from srsik._validation import MAX_MAGNITUDE, as_vector, check_integer, check_real, check_step_count
@@ -60,6 +60,7 @@ from srsik.method.roots import bracket_root
 from srsik.method.scaling import region_threshold
 from srsik.model.arm import SRSArm
 from srsik.model.rotations import cross, log_so3
+from srsik.motion.compiled_following import CompiledRates, compiled_rates
 from srsik.motion.events import LimitSignature, limit_policy, limit_signature
 from srsik.motion.integrator import Point, located_step, rk4_step
 from srsik.motion.modes import (
@@ -112,18 +113,6 @@ START_TOLERANCE = (0.05, 0.2)
 def _s4(arm: SRSArm, q: np.ndarray) -> float:
     """S4 = sin of the model's q4 at robot joints q."""
     return math.sin(float(arm.to_model(q)[3]))
-
-
-def _is_vector(q: object) -> bool:
-    """Whether q is a writable, contiguous float64 array (7,): what the compiled rates are
-    compiled for (another layout would compile them again)."""
-    return (
-        isinstance(q, np.ndarray)
-        and q.dtype == np.float64
-        and q.shape == (7,)
-        and q.flags.c_contiguous
-        and q.flags.writeable
-    )
 
 
 def _with_s(x: np.ndarray, s: float) -> np.ndarray:
@@ -228,146 +217,6 @@ class _Record:
             self.rows[name].append(value)
 
 
-_COMPILED_SEGMENTS = (StraightPath, ArcPath, SplinePath)
-
-
-def _compiled_forms(path: FlangePath) -> tuple[list[dict[str, object]], np.ndarray] | None:
-    """The segments' ``compiled_form()`` and their offsets in s of a path the compiled
-    follower evaluates (the shipped segments, alone or in a CompositePath of them), or None."""
-    if type(path) in _COMPILED_SEGMENTS:
-        return [path.compiled_form()], np.array([path.s_start, path.s_end])  # type: ignore[attr-defined]
-    if type(path) is CompositePath and all(
-        type(segment) in _COMPILED_SEGMENTS for segment in path.segments
-    ):
-        offsets = np.concatenate([[0.0], path.corners, [path.s_end]])
-        return [segment.compiled_form() for segment in path.segments], offsets  # type: ignore[attr-defined]
-    return None
-
-
-class _CompiledRates:
-    """The follower's rates and RK4 step, compiled (:mod:`srsik._kernels.follow_kernels`): the
-    twins of :meth:`PathFollower.rates` and of :func:`srsik.motion.integrator.rk4_step` over
-    it, for the shipped paths and a constant speed. A call returns None where the Python path
-    must take over (it reports or raises there)."""
-
-    def __init__(
-        self, follower: PathFollower, speed: float, forms: tuple[list, np.ndarray]
-    ) -> None:
-        arm, solver = follower.arm, follower.solver
-        self.kernels = compiled.load_follow()
-        windows = [window.factor.compiled_form() for window in follower.windows]
-        self.windows = {id(window): k for k, window in enumerate(follower.windows)}
-        self.path = (*follow_layout.path_table(*forms), follow_layout.window_table(windows))
-        self.settings = _settings(follower, speed)
-
-        def parameters(rule: str, sign: int) -> np.ndarray:
-            return compiled.step_parameters(
-                arm,
-                rule=rule,
-                n=solver.n,
-                elbow_sign=sign,
-                regularization=solver.regularization,
-                limits=solver.limits,
-            )
-
-        path_factor = parameters("path_factor", 1)
-        self.parameters = {
-            sign: (parameters("singularity_consistent", sign), path_factor) for sign in (1, -1)
-        }
-        self.turning = np.array(follower.turning, dtype=float)
-        self._unresolved: tuple[frozenset[float], np.ndarray] = (frozenset(), self.turning)
-
-    def refresh(self, follower: PathFollower) -> None:
-        """Read the follower's gain and pass tolerance again (at the start of a run)."""
-        self.settings = _settings(follower, float(self.settings[follow_layout.SPEED]))
-
-    def _mode(self, mode: FollowMode) -> tuple[np.ndarray, bool, int, int, float, float]:
-        """The mode as the kernels read it (``follow_kernels.follow_rates``)."""
-        turning = self.turning
-        if turning.size:
-            if self._unresolved[0] != mode.passed:
-                left = [c for c in self.turning if c not in mode.passed]
-                self._unresolved = (frozenset(mode.passed), np.array(left, dtype=float))
-            turning = self._unresolved[1]
-        segment = -1 if mode.segment is None else mode.segment
-        window = -1 if mode.window is None else self.windows[id(mode.window)]
-        return turning, mode.ends, segment, window, float(mode.sigma), float(mode.direction)
-
-    def rates(
-        self, q: np.ndarray, s: float, mode: FollowMode
-    ) -> tuple[int, np.ndarray, np.ndarray] | None:
-        """(status, d[q, s]/dt (8,), the solve's results) at q and s, or None (the Python
-        path); status SOLVER: the rates are for the solver to finish
-        (``follow_layout.SOLVER``)."""
-        results, rates = np.empty(results_layout.OUTPUT_SIZE), np.empty(8)
-        status: int = self.kernels.follow_rates(
-            q,
-            s,
-            self.path,
-            self.settings,
-            self._mode(mode),
-            self.parameters[mode.branch],
-            results,
-            rates,
-        )
-        return None if status == follow_layout.PYTHON else (status, rates, results)
-
-    def pose_errors(self, qs: np.ndarray, ss: np.ndarray) -> np.ndarray:
-        """:func:`pose_error` of the path's pose at each s against the flange at each q, (N, 6)."""
-        errors = np.empty((len(qs), 6))
-        self.kernels.pose_errors(qs, ss, self.path, self.settings, self.parameters[1][0], errors)
-        return errors
-
-    def rk4(
-        self, x: np.ndarray, h: float, k1: np.ndarray, mode: FollowMode
-    ) -> tuple[np.ndarray, np.ndarray] | None:
-        """(the RK4 step's end state (8,), its last stage's results), or None (Python)."""
-        results, x_next = np.empty(results_layout.OUTPUT_SIZE), np.empty(8)
-        status = self.kernels.follow_rk4(
-            x,
-            h,
-            k1,
-            self.path,
-            self.settings,
-            self._mode(mode),
-            self.parameters[mode.branch],
-            results,
-            x_next,
-        )
-        return None if status else (x_next, results)
-
-
-def _settings(follower: PathFollower, speed: float) -> np.ndarray:
-    """The follower's settings array (``srsik._kernels.follow_layout``)."""
-    arm, path = follower.arm, follower._path
-    st = np.zeros(follow_layout.SETTINGS_SIZE)
-    st[follow_layout.PATH_START], st[follow_layout.PATH_END] = path.s_start, path.s_end
-    st[follow_layout.SPEED], st[follow_layout.GAIN] = speed, follower.gain
-    st[follow_layout.PASS_TOLERANCE] = follower.pass_tolerance
-    st[follow_layout.COMPOSITE] = 1.0 if type(path) is CompositePath else 0.0
-    tool = None if arm.tool_pose is None else np.array(arm.tool_pose, dtype=float)
-    for flag, index, matrix in (
-        (follow_layout.HAS_TIP, follow_layout.TIP, arm.tip_rotation),
-        (follow_layout.HAS_TOOL, follow_layout.TOOL, tool),
-        (follow_layout.HAS_BASE, follow_layout.BASE, arm.base_pose),
-    ):
-        if matrix is not None:
-            values = np.array(matrix, dtype=float).ravel()
-            st[flag], st[index : index + values.size] = 1.0, values
-    if tool is not None:
-        inverse = np.eye(4)
-        inverse[:3, :3] = tool[:3, :3].T
-        inverse[:3, 3] = -tool[:3, :3].T @ tool[:3, 3]
-        st[follow_layout.TOOL_INVERSE : follow_layout.TOOL_INVERSE + 16] = inverse.ravel()
-    st[follow_layout.SHOULDER : follow_layout.SHOULDER + 3] = arm.shoulder
-    st[follow_layout.PRODUCT] = arm.d_se * arm.d_ew
-    st[follow_layout.OUTER_SQUARED] = arm.outer_reach**2
-    st[follow_layout.INNER_SQUARED] = arm.inner_reach**2
-    st[follow_layout.THRESHOLD] = follower.threshold
-    st.flags.writeable = False
-    return st
-
-
 class PathFollower:
     """Closed-loop following of a flange path through the elbow boundary (module docstring).
 
@@ -435,15 +284,19 @@ class PathFollower:
         # reversal report reads the side of the boundary of its last solve).
         self._unseen: dict[int, np.ndarray] = {}
 
-    def _compile(self, speed: object) -> _CompiledRates | None:
-        """The compiled rates and step, where they apply: the solver's backend is compiled,
-        the speed a number and the path made of the shipped segments (else None)."""
-        forms = _compiled_forms(self._path)
-        if self.solver.backend != "compiled" or callable(speed) or forms is None:
-            return None
-        if any(len(window.factor.compiled_form()["nodes"]) > 4 for window in self.windows):  # type: ignore[arg-type]
-            return None
-        return _CompiledRates(self, float(speed), forms)  # type: ignore[arg-type]
+    def _compile(self, speed: float | Callable[[float], float]) -> CompiledRates | None:
+        """The compiled rates and step, where they apply
+        (:func:`srsik.motion.compiled_following.compiled_rates`), else None."""
+        return compiled_rates(
+            self.solver,
+            self._path,
+            speed,
+            self.windows,
+            self.turning,
+            gain=self.gain,
+            pass_tolerance=self.pass_tolerance,
+            threshold=self.threshold,
+        )
 
     def _hand_over(self, branch: int) -> None:
         """The SC solver of ``branch`` takes the motion over across the boundary."""
@@ -579,7 +432,7 @@ class PathFollower:
     ) -> tuple[np.ndarray, float] | None:
         """The compiled rates (d[q, s]/dt (8,), the applied scale), or None where the Python
         path computes them."""
-        if self._compiled is None or not _is_vector(q):
+        if self._compiled is None:
             return None
         found = self._compiled.rates(q, s, mode)
         if found is None:
@@ -702,7 +555,7 @@ class PathFollower:
 
     def _rk4(self, x: np.ndarray, h: float, k1: np.ndarray, mode: FollowMode) -> np.ndarray:
         """:func:`srsik.motion.integrator.rk4_step` of x = [q, s] over h, compiled where the
-        rates are (:class:`_CompiledRates`)."""
+        rates are (:class:`srsik.motion.compiled_following.CompiledRates`)."""
         if self._compiled is not None:
             found = self._compiled.rk4(x, h, k1, mode)
             if found is not None:
@@ -923,7 +776,7 @@ class PathFollower:
         tie = (self.solver.elbow_sign or 1) * self.arm.joint_signs[3]  # model sign at S4 = 0
         self._unseen.clear()
         if self._compiled is not None:
-            self._compiled.refresh(self)
+            self._compiled.refresh(self.gain, self.pass_tolerance, self.threshold)
         for solver in self._sc.values():
             solver.start()
         return FollowMode(branch=tie if s4 == 0.0 else (1 if s4 > 0.0 else -1))
