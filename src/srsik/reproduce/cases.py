@@ -72,7 +72,7 @@ class FollowingCase:
         )
 
     def run(self, n: int = 2) -> FollowRun:
-        return self.follower(n).run(self.q0, self.duration, self.dt)
+        return self.follower(n).run(self.q0, self.duration, self.dt, progress=False)
 
 
 def unit(vector: ArrayLike) -> np.ndarray:

@@ -87,7 +87,7 @@ def run_group(group: str, folder: Path, dt: float = FOLLOW_DT) -> dict[str, Any]
     for case in cases:
         started = time.perf_counter()
         follower = case.follower()
-        run = follower.run(case.q0, case.duration, dt)
+        run = follower.run(case.q0, case.duration, dt, progress=False)  # one bar: the report's
         runs[case.key] = run
         entries[case.key] = case_metrics(
             replace(case, dt=dt),

@@ -278,7 +278,7 @@ def passage() -> dict[str, Any]:
         angle_after=p["angle"],
     )
     follower = srsik.PathFollower(srsik.SingularityConsistentSolver(arm), path, p["speed"])
-    run = follower.run(q0, duration=path.s_end / p["speed"], dt=p["dt"])
+    run = follower.run(q0, duration=path.s_end / p["speed"], dt=p["dt"], progress=False)
     s4 = run.elbow_index
     sign_changes = np.flatnonzero(np.sign(s4[1:]) != np.sign(s4[:-1])) + 1
     psi = np.array([srsik.arm_angle(arm, q) for q in run.q])
