@@ -54,20 +54,65 @@ def test_the_first_use_snippet_passes_the_elbow_boundary_on_the_line(tmp_path, m
     assert s4.min() * s4.max() < 0.0 or np.abs(s4).min() < 1e-6
 
 
-def test_every_snippet_runs(tmp_path, monkeypatch):
+@pytest.fixture(scope="module")
+def readme(tmp_path_factory) -> dict:
+    """The namespace after every snippet ran, in order, in an empty folder (the warnings a
+    snippet names and no others)."""
     pytest.importorskip("pybullet_data")
     pytest.importorskip("yourdfpy")
     pytest.importorskip("mujoco")
-    (tmp_path / "tests").symlink_to(Path(__file__).parent)
-    monkeypatch.chdir(tmp_path)
+    folder = tmp_path_factory.mktemp("readme")
+    (folder / "tests").symlink_to(Path(__file__).parent)
     namespace: dict = {}
-    for index, snippet in enumerate(SNIPPETS):
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            try:
-                exec(compile(snippet, f"README snippet {index + 1}", "exec"), namespace)
-            except Exception as error:  # name the snippet in the failure
-                raise AssertionError(f"README snippet {index + 1} fails:\n{snippet}") from error
-        kinds = {type(w.message).__name__ for w in caught}
-        expected = {"ReversalWarning"} if "ReversalWarning" in snippet else set()
-        assert kinds == expected, (index + 1, [str(w.message) for w in caught])
+    with pytest.MonkeyPatch.context() as patch:
+        patch.chdir(folder)
+        for index, snippet in enumerate(SNIPPETS):
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                try:
+                    exec(compile(snippet, f"README snippet {index + 1}", "exec"), namespace)
+                except Exception as error:  # name the snippet in the failure
+                    raise AssertionError(f"README snippet {index + 1} fails:\n{snippet}") from error
+            kinds = {type(w.message).__name__ for w in caught}
+            expected = {"ReversalWarning"} if "ReversalWarning" in snippet else set()
+            assert kinds == expected, (index + 1, [str(w.message) for w in caught])
+    namespace["folder"] = folder
+    return namespace
+
+
+def test_every_snippet_runs(readme):
+    assert "placed" in readme  # the last snippet ran
+
+
+def test_the_map_snippet_reaches_what_it_says_and_resumes_from_its_store(readme):
+    """The map's poses from in-limit configurations would be reached; here: its shapes, some
+    but not all poses reached, the best branch reached where there is one, and the store
+    reopened gives the same map."""
+    import numpy as np
+
+    import srsik.maps
+
+    posemap = readme["posemap"]
+    assert posemap.reachable.shape == (len(posemap), 8) == posemap.widest.shape
+    assert 0.0 < posemap.reachable.any(axis=1).mean() < 1.0
+    best = posemap.best_branch
+    rows = np.flatnonzero(best >= 0)
+    assert (
+        posemap.reachable[rows, best[rows]].all() and (best[~posemap.reachable.any(1)] == -1).all()
+    )
+    again = srsik.maps.open(readme["folder"] / "iiwa14-map.zarr")
+    assert np.array_equal(again.widest, posemap.widest, equal_nan=True)
+
+
+def test_the_placement_snippet_runs_the_whole_line_from_the_chosen_base(readme):
+    """Forward kinematics of the placement's joints, through its base, is the task line, and
+    every joint is inside its limits."""
+    import numpy as np
+
+    arm, placed = readme["arm"], readme["placed"]
+    line = readme["StraightPath"](readme["start"], readme["end"])
+    s = np.linspace(line.s_start, line.s_end, len(placed.margins.q))
+    reached = placed.base @ arm.fk_batch(placed.margins.q)
+    assert np.allclose(reached, [line.pose(value) for value in s], atol=1e-9)
+    lower, upper = np.array(arm.lower_limits), np.array(arm.upper_limits)
+    assert np.all((lower <= placed.margins.q) & (placed.margins.q <= upper))

@@ -344,39 +344,6 @@ def test_the_example_places_an_iiwa(tmp_path, capsys) -> None:
     assert "base" in capsys.readouterr().out
 
 
-#: The README section proposed for the placement, run as a user would paste it.
-README_SNIPPET = """
-import numpy as np
-import srsik
-from srsik.maps import base_grid, place
-from srsik.paths import StraightPath
-
-arm = srsik.SRSArm.kuka_iiwa14()
-start = np.diag([1.0, -1.0, -1.0, 1.0])      # the tool pointing down
-end = start.copy()
-start[:3, 3], end[:3, 3] = [0.55, -0.2, 0.35], [0.55, 0.2, 0.35]   # m, task frame
-line = StraightPath(start, end)
-
-yaws = np.radians(range(0, 360, 45))
-grid = base_grid(np.linspace(-0.3, 0.3, 5), np.linspace(-0.3, 0.3, 5), yaws)
-result = place(arm, line, grid, samples=20)   # 200 candidate bases, then Nelder-Mead
-assert result.executable                      # one branch runs the whole line
-x, y = result.base[:2, 3]                     # m, task frame
-width, elbow, limits = (result.margins.width, result.margins.elbow, result.margins.limits)
-assert result.score == min(np.minimum(np.minimum(width / (2 * np.pi), elbow), limits))
-"""
-
-
-def test_the_proposed_readme_snippet_runs() -> None:
-    namespace: dict = {}
-    exec(compile(README_SNIPPET, "README placement snippet", "exec"), namespace)
-    result, line = namespace["result"], namespace["line"]
-    s = np.linspace(line.s_start, line.s_end, 20)
-    reached = result.base @ ARM.fk_batch(result.margins.q)
-    assert np.allclose(reached, [line.pose(value) for value in s], atol=1e-9)
-    assert np.all((LOWER <= result.margins.q) & (result.margins.q <= UPPER))
-
-
 def test_scoring_in_chunks_is_scoring_at_once(monkeypatch) -> None:
     from srsik.maps import placement
 

@@ -94,35 +94,3 @@ def test_the_tolerance_is_the_documented_default_and_can_be_widened_or_dropped()
 def test_a_bad_tolerance_is_refused_by_name(tolerance):
     with pytest.raises(InvalidParameterError, match="start_tolerance"):
         _follower().run(Q0, 0.01, dt=1e-3, start_tolerance=tolerance, progress=False)
-
-
-SNIPPET = """
-import numpy as np
-import srsik
-from srsik.exceptions import InvalidParameterError
-
-arm = srsik.SRSArm.paper()
-q0 = np.radians([70.0, 20.0, 20.0, 50.0, 50.0, 20.0, 0.0])
-start = arm.fk(q0)
-end = start.copy()
-end[:3, 3] += [-0.1, 0.0, 0.05]  # 0.11 m along a line, orientation held
-solver = srsik.SingularityConsistentSolver(arm)
-follower = srsik.PathFollower(solver, srsik.StraightPath(start, end), 0.1)  # 0.1 m/s
-run = follower.run(q0, 1.5, dt=1e-3)
-print(f"s = {run.s[-1]:.4f} m, largest position error {run.position_error.max():.1e} m")
-
-far = np.radians([70.0, -8.0, 20.0, 50.0, 50.0, 20.0, 0.0])  # 0.44 m from the start
-try:
-    follower.run(far, 1.5, dt=1e-3)
-except InvalidParameterError as error:
-    print("refused:", str(error).split(": ", 1)[1])
-"""
-
-
-def test_the_proposed_readme_snippet_runs(capsys):
-    """A straight line followed to its end on the path; a start 0.44 m off refused."""
-    exec(compile(SNIPPET, "<snippet>", "exec"), {})
-    lines = capsys.readouterr().out.splitlines()
-    assert lines[0].startswith(f"s = {math.hypot(0.1, 0.05):.4f} m")
-    assert float(lines[0].split()[-2]) < 1e-9
-    assert lines[1].startswith("refused: puts the flange 0.439 m and ")
