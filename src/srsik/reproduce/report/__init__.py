@@ -538,8 +538,13 @@ def _build_documents(
         narrative.iiwa_section(doc, details, experiment, results["experiments"][key], made[key])
     following_section(doc, details, following)
     ik_section(doc, details, position_ik)
+    doc.heading(3, "Interactive views")
     if viewer_links:
-        doc.heading(3, "Interactive views")
         doc.bullets([f"[{label}]({path.as_posix()})" for label, path in viewer_links])
+    else:
+        doc.paragraph(
+            "Not written: the 3D pages need the viewer's extra (`pip install -e '.[view]'`, "
+            "viser); `srsik reproduce` then writes one self-contained page per experiment."
+        )
     narrative.closing(doc, details, checks)
     return doc, details
