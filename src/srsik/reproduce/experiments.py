@@ -222,7 +222,7 @@ def _simulate_run(run: Run, progress: bool = False) -> Trajectory:
 
 #: Wall time (s) of a first run's compilation of the kernels (:func:`warm_up` with an empty
 #: numba cache, measured on a 2-core x86_64 machine); later runs read numba's on-disk cache.
-COMPILE_SECONDS = 15
+COMPILE_SECONDS = 20
 
 
 def warm_up(experiments: list[Experiment], dt: float, method: str = "rk4") -> float:
