@@ -562,7 +562,7 @@ def _sc_rates(
 
 
 @njit(cache=True)
-def _rates(
+def follow_rates(
     q: np.ndarray,
     s: float,
     path: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
@@ -572,8 +572,22 @@ def _rates(
     out: np.ndarray,
     rates: np.ndarray,
 ) -> int:
-    """PathFollower.rates: qdot and s-dot into rates (8,), the solve's results into out;
-    FOLLOW_OK or PYTHON."""
+    """PathFollower.rates(q (7,), s, mode) into rates (8,): qdot (rad/s) and s-dot; out: the
+    solve's results (``srsik._kernels.layout``).
+
+    Args:
+        path: (rows, data, offsets) of :func:`srsik._kernels.follow_layout.path_table` and the
+            tangent windows' rows (``window_table``).
+        st: the follower's settings (``follow_layout``).
+        mode: (the turning contacts not yet resolved, sorted; ends; segment, -1 for none;
+            window, -1 for none; sigma; direction).
+        p: the solver parameters (``srsik._kernels.step_parameters``) of the followed
+            branch's SC rule and of the path-factor rule.
+
+    Returns:
+        FOLLOW_OK; SOLVER where the followed branch's solver must solve the command itself
+        (``follow_layout.SOLVER``); PYTHON where the Python follower must decide.
+    """
     rows, data, offsets, windows = path
     turning, ends, segment, window, sigma, direction = mode
     start, end = st[PATH_START], st[PATH_END]
@@ -610,36 +624,6 @@ def _rates(
 
 
 @njit(cache=True)
-def follow_rates(
-    q: np.ndarray,
-    s: float,
-    path: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
-    st: np.ndarray,
-    mode: tuple[np.ndarray, bool, int, int, float, float],
-    p: tuple[np.ndarray, np.ndarray],
-    out: np.ndarray,
-    rates: np.ndarray,
-) -> int:
-    """PathFollower.rates(q (7,), s, mode) into rates (8,): qdot (rad/s) and s-dot; out: the
-    solve's results (``srsik._kernels.layout``).
-
-    Args:
-        path: (rows, data, offsets) of :func:`srsik._kernels.follow_layout.path_table` and the
-            tangent windows' rows (``window_table``).
-        st: the follower's settings (``follow_layout``).
-        mode: (the turning contacts not yet resolved, sorted; ends; segment, -1 for none;
-            window, -1 for none; sigma; direction).
-        p: the solver parameters (``srsik._kernels.step_parameters``) of the followed
-            branch's SC rule and of the path-factor rule.
-
-    Returns:
-        FOLLOW_OK; SOLVER where the followed branch's solver must solve the command itself
-        (``follow_layout.SOLVER``); PYTHON where the Python follower must decide.
-    """
-    return _rates(q, s, path, st, mode, p, out, rates)
-
-
-@njit(cache=True)
 def follow_rk4(
     x: np.ndarray,
     h: float,
@@ -659,15 +643,15 @@ def follow_rk4(
     half = 0.5 * h
     for i in range(8):
         stage[i] = x[i] + half * k1[i]
-    if _rates(stage[:7], stage[7], path, st, mode, p, out, k2) != FOLLOW_OK:
+    if follow_rates(stage[:7], stage[7], path, st, mode, p, out, k2) != FOLLOW_OK:
         return PYTHON
     for i in range(8):
         stage[i] = x[i] + half * k2[i]
-    if _rates(stage[:7], stage[7], path, st, mode, p, out, k3) != FOLLOW_OK:
+    if follow_rates(stage[:7], stage[7], path, st, mode, p, out, k3) != FOLLOW_OK:
         return PYTHON
     for i in range(8):
         stage[i] = x[i] + h * k3[i]
-    if _rates(stage[:7], stage[7], path, st, mode, p, out, k4) != FOLLOW_OK:
+    if follow_rates(stage[:7], stage[7], path, st, mode, p, out, k4) != FOLLOW_OK:
         return PYTHON
     sixth = h / 6.0
     for i in range(8):
