@@ -464,6 +464,27 @@ def singular_points(terms: np.ndarray, edges: np.ndarray, count: int) -> int:
 
 
 @njit(cache=True, inline="always")
+def candidate_ends(
+    p: np.ndarray,
+    shoulder: np.ndarray,
+    after: np.ndarray,
+    edges: np.ndarray,
+    singular: np.ndarray,
+) -> tuple[np.ndarray, int]:
+    """The sorted distinct candidate interval ends in [-pi, pi] of one elbow sign (R_03's terms
+    ``shoulder``, R_47's ``after``) and the count of singular points in ``singular``: -pi, pi,
+    the singular points and the joint limits' breakpoints (``edges`` the scratch)."""
+    count = singular_points(shoulder, singular, 0)
+    count = singular_points(after, singular, count)
+    edges[0], edges[1] = -math.pi, math.pi
+    for k in range(count):
+        edges[2 + k] = singular[k]
+    total = joint_breakpoints(p, shoulder, 0, edges, 2 + count)
+    total = joint_breakpoints(p, after, 4, edges, total)
+    return np.unique(np.minimum(np.maximum(edges[:total], -math.pi), math.pi)), count
+
+
+@njit(cache=True, inline="always")
 def _feasible_middle(
     shoulder: np.ndarray,
     after: np.ndarray,
@@ -519,14 +540,7 @@ def _feasible_row(
     shoulder, after = terms[0], terms[1]
     shoulder_terms(frame, signs[1], cos_a, sin_a, shoulder)
     wrist_terms(shoulder, rotation, q4, after)
-    count = singular_points(shoulder, singular, 0)
-    count = singular_points(after, singular, count)
-    edges[0], edges[1] = -math.pi, math.pi
-    for k in range(count):
-        edges[2 + k] = singular[k]
-    total = joint_breakpoints(p, shoulder, 0, edges, 2 + count)
-    total = joint_breakpoints(p, after, 4, edges, total)
-    ordered = np.unique(np.minimum(np.maximum(edges[:total], -math.pi), math.pi))
+    ordered, count = candidate_ends(p, shoulder, after, edges, singular)
     intervals = 0
     for i in range(len(ordered) - 1):
         low, high = ordered[i], ordered[i + 1]

@@ -44,14 +44,13 @@ from srsik._kernels.ik_kernels import (
     UPPER_LIMITS,
     WRIST_SINGULAR,
     at_angle,
+    candidate_ends,
     euler_zyz,
-    joint_breakpoints,
     model_flange,
     pose_geometry,
     pose_is_valid,
     robot_joints,
     shoulder_terms,
-    singular_points,
     wrap_into_limits,
     wrist_terms,
 )
@@ -101,26 +100,6 @@ def _half_inside(p: np.ndarray, model: np.ndarray, start: int, theta: np.ndarray
 
 
 @njit(cache=True, inline="always")
-def _candidate_ends(
-    p: np.ndarray,
-    shoulder: np.ndarray,
-    after: np.ndarray,
-    edges: np.ndarray,
-    singular: np.ndarray,
-) -> tuple[np.ndarray, int]:
-    """The sorted distinct candidate interval ends in [-pi, pi] of one elbow sign and the
-    count of singular points in ``singular`` (``ik_kernels._feasible_row``'s construction)."""
-    count = singular_points(shoulder, singular, 0)
-    count = singular_points(after, singular, count)
-    edges[0], edges[1] = -math.pi, math.pi
-    for k in range(count):
-        edges[2 + k] = singular[k]
-    total = joint_breakpoints(p, shoulder, 0, edges, 2 + count)
-    total = joint_breakpoints(p, after, 4, edges, total)
-    return np.unique(np.minimum(np.maximum(edges[:total], -math.pi), math.pi)), count
-
-
-@njit(cache=True, inline="always")
 def _elbow_intervals(
     p: np.ndarray,
     elbow: int,
@@ -136,7 +115,7 @@ def _elbow_intervals(
 ):
     """The feasible intervals of the four branches of elbow number ``elbow`` (0: the branches
     0, 1, 4, 5; 1: 2, 3, 6, 7) into out[branch] (MAX_EDGES, 2) and counts[branch]."""
-    ordered, count = _candidate_ends(p, shoulder, after, edges, singular)
+    ordered, count = candidate_ends(p, shoulder, after, edges, singular)
     shoulders = (p[JOINT_SIGNS + 1], -p[JOINT_SIGNS + 1])
     wrists = (p[JOINT_SIGNS + 5], -p[JOINT_SIGNS + 5])
     first = 2 * elbow
