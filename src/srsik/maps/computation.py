@@ -3,6 +3,8 @@ a Dask cluster, in memory or into a Zarr store it resumes from (``docs/maps.md``
 
 from __future__ import annotations
 
+from collections.abc import Generator
+from contextlib import closing
 from pathlib import Path
 from typing import Any
 
@@ -86,10 +88,7 @@ def compute(
     else:
         target = ZarrStore.prepare(store, metadata, explicit)
     pending = target.pending()
-    if client is None:
-        _run_here(arm, source, size, pending, target, progress)
-    else:
-        _run_dask(client, arm, source, size, pending, target, progress)
+    _run(client, arm, source, size, pending, target, progress)
     return PoseMap(
         arm=arm,
         grid=None if explicit is not None else source,  # type: ignore[arg-type]
@@ -132,23 +131,7 @@ def _progress(total: int, enabled: bool) -> Any:
     return tqdm(total=total, disable=not enabled, unit="chunk", desc="srsik map")
 
 
-def _run_here(
-    arm: SRSArm,
-    source: np.ndarray | PoseGrid,
-    size: int,
-    pending: list[int],
-    target: ChunkStore,
-    progress: bool,
-) -> None:
-    """Every pending chunk in this process, in order."""
-    with _progress(len(pending), progress) as bar:
-        for index in pending:
-            poses = chunk_poses(source, index * size, (index + 1) * size)
-            target.write(index, chunk_fields(arm, poses))
-            bar.update(1)
-
-
-def _run_dask(
+def _run(
     client: Any,
     arm: SRSArm,
     source: np.ndarray | PoseGrid,
@@ -157,7 +140,31 @@ def _run_dask(
     target: ChunkStore,
     progress: bool,
 ) -> None:
-    """Every pending chunk as a task of ``client``; each result written here as it arrives."""
+    """Every pending chunk, in this process (``client`` None) or as the tasks of ``client``;
+    each chunk's fields written to ``target`` here as they arrive."""
+    if client is None:
+        results = _results_here(arm, source, size, pending)
+    else:
+        results = _results_dask(client, arm, source, size, pending)
+    with closing(results), _progress(len(pending), progress) as bar:
+        for index, fields in results:
+            target.write(index, fields)
+            bar.update(1)
+
+
+def _results_here(
+    arm: SRSArm, source: np.ndarray | PoseGrid, size: int, pending: list[int]
+) -> Generator[tuple[int, dict[str, np.ndarray]], None, None]:
+    """(chunk index, its fields) of every pending chunk, computed here in order."""
+    for index in pending:
+        yield index, chunk_fields(arm, chunk_poses(source, index * size, (index + 1) * size))
+
+
+def _results_dask(
+    client: Any, arm: SRSArm, source: np.ndarray | PoseGrid, size: int, pending: list[int]
+) -> Generator[tuple[int, dict[str, np.ndarray]], None, None]:
+    """(chunk index, its fields) of every pending chunk as a task of ``client``, in the order
+    they finish; a failed task, an interrupt or a closed iterator cancels the others."""
     from dask.distributed import as_completed
 
     if not pending:
@@ -172,11 +179,9 @@ def _run_dask(
         future = client.submit(_task, shared_arm, piece, start, stop, pure=False)
         futures[future] = index
     try:
-        with _progress(len(pending), progress) as bar:
-            for future in as_completed(futures):
-                target.write(futures[future], future.result())
-                bar.update(1)
-    except BaseException:  # a failed task or an interrupt: stop the others
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+    except BaseException:  # a failed task, an interrupt or the writer's error: stop the others
         client.cancel(list(futures))
         raise
 
