@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -68,3 +70,20 @@ def angular_velocity_fd(rotation_of, q: np.ndarray, qdot: np.ndarray, h: float =
     """Angular velocity (base frame) of rotation_of(q) moving along qdot, central differences."""
     plus, minus = rotation_of(q + h * qdot), rotation_of(q - h * qdot)
     return skew_to_vector((plus - minus) / (2 * h) @ rotation_of(q).T)
+
+
+def run_snippets(snippets: list[str], label: str, namespace: dict) -> None:
+    """Run the documentation's snippets in order in one ``namespace``, as a reader would paste
+    them: a failure names ``{label} snippet {n}`` and shows it; each snippet raises the warnings
+    it names (a ReversalWarning where it says so) and no others."""
+    for index, snippet in enumerate(snippets):
+        name = f"{label} snippet {index + 1}"
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                exec(compile(snippet, name, "exec"), namespace)
+            except Exception as error:  # name the snippet in the failure
+                raise AssertionError(f"{name} fails:\n{snippet}") from error
+        kinds = {type(w.message).__name__ for w in caught}
+        expected = {"ReversalWarning"} if "ReversalWarning" in snippet else set()
+        assert kinds == expected, (name, [str(w.message) for w in caught])

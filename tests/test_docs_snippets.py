@@ -6,10 +6,11 @@ the warnings a snippet names)."""
 from __future__ import annotations
 
 import re
-import warnings
 from pathlib import Path
 
 import pytest
+
+from conftest import run_snippets
 
 DOCS = Path(__file__).parents[1] / "docs"
 #: The pages whose snippets are a user's guide (derivation.md's are derivations, not usage).
@@ -35,14 +36,4 @@ def test_every_snippet_of_the_page_runs(page, tmp_path, monkeypatch):
             pytest.importorskip(module)
     (tmp_path / "tests").symlink_to(Path(__file__).parent)
     monkeypatch.chdir(tmp_path)
-    namespace: dict = {}
-    for index, snippet in enumerate(snippets(page)):
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            try:
-                exec(compile(snippet, f"{page} snippet {index + 1}", "exec"), namespace)
-            except Exception as error:  # name the snippet in the failure
-                raise AssertionError(f"{page} snippet {index + 1} fails:\n{snippet}") from error
-        kinds = {type(w.message).__name__ for w in caught}
-        expected = {"ReversalWarning"} if "ReversalWarning" in snippet else set()
-        assert kinds == expected, (page, index + 1, [str(w.message) for w in caught])
+    run_snippets(snippets(page), page, {})

@@ -8,10 +8,11 @@ the Menagerie file from there), and the warnings they are documented to raise ar
 from __future__ import annotations
 
 import re
-import warnings
 from pathlib import Path
 
 import pytest
+
+from conftest import run_snippets
 
 README = Path(__file__).parents[1] / "README.md"
 SNIPPETS = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.DOTALL)
@@ -66,16 +67,7 @@ def readme(tmp_path_factory) -> dict:
     namespace: dict = {}
     with pytest.MonkeyPatch.context() as patch:
         patch.chdir(folder)
-        for index, snippet in enumerate(SNIPPETS):
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                try:
-                    exec(compile(snippet, f"README snippet {index + 1}", "exec"), namespace)
-                except Exception as error:  # name the snippet in the failure
-                    raise AssertionError(f"README snippet {index + 1} fails:\n{snippet}") from error
-            kinds = {type(w.message).__name__ for w in caught}
-            expected = {"ReversalWarning"} if "ReversalWarning" in snippet else set()
-            assert kinds == expected, (index + 1, [str(w.message) for w in caught])
+        run_snippets(SNIPPETS, "README", namespace)
     namespace["folder"] = folder
     return namespace
 
