@@ -146,3 +146,27 @@ def test_the_jacobi_eigenvalue_is_lapacks_on_hard_matrices() -> None:
     scale = np.abs(np.linalg.eigvalsh(stack)).max(axis=1)
     assert (np.abs(found - expected) <= 1e-14 * np.maximum(scale, 1e-300) + 1e-300).all()
     assert found[-1] == 1.0 and found[-2] == 0.0
+
+
+def test_the_map_kernels_caches_are_stamped_with_the_position_ik_stages():
+    """numba checks a cache against its own file only: the map kernels inline the stages of
+    ik_kernels.py, so their caches carry the stamp of both files (an edit of either
+    recompiles them), while ik_kernels' own functions keep their own stamp."""
+    import hashlib
+    from pathlib import Path
+
+    from srsik._kernels import ik_kernels, load_map_kernels
+
+    module = load_map_kernels()
+    both = b"".join(Path(name).read_bytes() for name in (module.__file__, ik_kernels.__file__))
+    stamps = {}
+    for name, dispatcher in vars(module).items():
+        if getattr(getattr(dispatcher, "py_func", None), "__module__", None) != module.__name__:
+            continue
+        cache = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+        if cache is not None:
+            stamps[name] = cache._source_stamp
+    assert {"map_rows", "map_rows_serial"} <= set(stamps)
+    assert set(stamps.values()) == {hashlib.sha256(both).digest()}
+    own = ik_kernels.candidate_ends._cache._cache_file._source_stamp
+    assert own != hashlib.sha256(both).digest()

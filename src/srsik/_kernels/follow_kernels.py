@@ -19,20 +19,20 @@ computed here and the solver solves it (``SOLVER``), so that its reversal report
 
 The solve is :func:`srsik._kernels.kernels.solve_step` itself. numba caches machine code
 against the caller's source file only, so the cache of this module is stamped with
-``kernels.py`` too (:func:`_stamp_caches`): an edit of either file recompiles these kernels.
+``kernels.py`` too (:mod:`srsik._kernels.cache_stamp`): an edit of either file recompiles
+these kernels.
 
 Importing this module imports numba; ``srsik._kernels.load_follow`` does so on first use only.
 """
 
 from __future__ import annotations
 
-import hashlib
 import math
 
 import numpy as np
 from numba import njit
 
-from srsik._kernels import kernels
+from srsik._kernels import cache_stamp, kernels
 from srsik._kernels.follow_layout import (
     ALONG,
     ARC,
@@ -683,24 +683,8 @@ def pose_errors(
 
 def source_stamp() -> bytes:
     """SHA-256 of this file and kernels.py together: the stamp of this module's caches."""
-    digest = hashlib.sha256()
-    for name in (__file__, kernels.__file__):
-        with open(name, "rb") as source:
-            digest.update(source.read())
-    return digest.digest()
+    return cache_stamp.source_stamp((__file__, kernels.__file__))
 
 
-def _stamp_caches() -> None:
-    """Stamp the on-disk caches of this module's kernels with kernels.py as well as this file
-    (numba checks only the caller's file): an edit of the solve recompiles the follower's
-    kernels. Where numba keeps its stamp elsewhere (another version) nothing is changed."""
-    stamp = source_stamp()
-    for dispatcher in list(globals().values()):
-        if getattr(getattr(dispatcher, "py_func", None), "__module__", None) != __name__:
-            continue  # kernels.py's own functions keep their own stamp
-        cache = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
-        if cache is not None and hasattr(cache, "_source_stamp"):
-            cache._source_stamp = stamp
-
-
-_stamp_caches()
+# An edit of the solve (kernels.py) recompiles the follower's kernels.
+cache_stamp.stamp_caches(globals(), __name__, (__file__, kernels.__file__))

@@ -25,6 +25,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from srsik._kernels import cache_stamp, ik_kernels
 from srsik._kernels.ik_kernels import (
     D_BS,
     D_EW,
@@ -482,3 +483,7 @@ def jacobian_rows(q: np.ndarray, p: np.ndarray, jp: np.ndarray, out: np.ndarray)
     chain = np.empty((7, 3, 3))
     for row in range(q.shape[0]):
         jacobian_at(p, jp, q[row], chain, out[row])
+
+
+# These kernels inline the position IK's stages: an edit of ik_kernels.py recompiles them.
+cache_stamp.stamp_caches(globals(), __name__, (__file__, ik_kernels.__file__))
