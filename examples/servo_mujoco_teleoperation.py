@@ -247,7 +247,7 @@ class Run:
     held: np.ndarray  # (N,) the servo reported a deliberate hold at cycle k
     off_direction: np.ndarray  # (N,) it reported leaving the direction on purpose (braking)
     sensed: list[Sensed]  # (N + 1,) MuJoCo at the start of each cycle and after the last
-    reported_error: np.ndarray | None = None  # (N,) the servo's directional_error, rad
+    reported_error: np.ndarray | None = None  # (N,) the directional_error of a reported slide, rad
 
     def __len__(self) -> int:
         return len(self.time)
@@ -285,7 +285,7 @@ def run_loop(
         qdot = np.asarray(step.qdot, dtype=float)
         sim.actuate(q, np.asarray(step.q_next, dtype=float), previous, qdot)
         held[k], off[k] = flags(step)
-        reported[k] = getattr(step, "directional_error", 0.0)
+        reported[k] = _slide_error(step)
         q, previous = np.array(step.q_next, dtype=float), qdot
         commands.append(twist)
         rates.append(qdot)
@@ -438,6 +438,15 @@ def table(results: dict[str, dict[str, float]], columns: tuple = COLUMNS) -> str
         for name, m in results.items()
     ]
     return "\n".join([head, rule, *rows])
+
+
+def _slide_error(step: Any) -> float:
+    """The directional error a servo reports for a slide at the hold (rad), else 0 (a DLS
+    solver's own error, ``SOLVER_INEXACT``, is measured here, not taken from the servo)."""
+    status = getattr(step, "status", None)
+    if isinstance(status, srsik.ServoStatus) and srsik.ServoStatus.ELBOW_SLIDE in status:
+        return float(step.directional_error)
+    return 0.0
 
 
 def _srsik_flags(step: Any) -> tuple[bool, bool]:

@@ -1,12 +1,14 @@
-"""The servo example runs (a short version) and prints what it promises; the README section
-proposed for the servo runs as written."""
+"""The servo example runs (a short version) and prints what it promises; what the README's
+servo snippet promises holds."""
 
 from __future__ import annotations
 
 import importlib.util
+import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -25,19 +27,31 @@ def test_the_teleoperation_example_prints_its_table(capsys):
     for r in results:
         assert r["direction error (rad)"] < 1e-9 and r["inside position limits"]
         assert r["peak |qdot| / limit"] <= 1 + 1e-9 and r["peak |qddot| / limit"] <= 1 + 1e-9
-    assert hold["joint-4 sign changes, push"] == 0 and hold["smallest |S4|"] > 0.09
+    import srsik
+
+    solver = srsik.SingularityConsistentSolver(module.ARM)  # the example's solver (n = 2)
+    margin = srsik.Servo(solver, module.DT).hold_margin
+    assert margin == pytest.approx(math.pi / 8)
+    assert hold["joint-4 sign changes, push"] == 0
+    assert math.sin(margin) - 1e-9 <= hold["smallest |S4|"] <= math.sin(margin) + 1e-3
     assert reflect["smallest |S4|"] < 0.01 and passing["smallest |S4|"] < 0.01
 
 
-def test_the_proposed_readme_snippet_runs():
+def test_a_push_that_stops_arriving_ends_held_and_at_rest():
+    """What the README's servo snippet promises: pushed outwards for 2 s, then no packets
+    for 1 s: the command times out (COMMAND_TIMEOUT), the wrist stands at the hold
+    (hold_distance ~0, never past it) and the rates are zero."""
     import srsik
 
     arm = srsik.SRSArm.kuka_iiwa14()
-    servo = srsik.Servo(srsik.SingularityConsistentSolver(arm), dt=0.001, command_filter=0.02)
+    servo = srsik.Servo(srsik.SingularityConsistentSolver(arm, n=4), dt=0.001)
     q = np.radians([10.0, 40.0, 0.0, -60.0, 0.0, 40.0, 0.0])
-    for k in range(2000):  # 2 s at 1 kHz
-        twist = np.array([0.0, 0.0, 0.2, 0.0, 0.0, 0.0]) if k < 1500 else None  # m/s, rad/s
-        step = servo.step(q, twist)  # None: nothing arrived this cycle
-        q = step.q_next  # send q_next (or step.qdot) to the robot
-    print(step.status, step.scale, step.abs_s4, step.hold_distance)
-    assert srsik.ServoStatus.COMMAND_TIMEOUT in step.status and not step.qdot.any()
+    r_hold = arm.shoulder_wrist_distance(servo.hold_margin)
+    for k in range(3000):
+        outwards = arm.wrist_center(q) - arm.shoulder
+        push = np.r_[0.2 * outwards / np.linalg.norm(outwards), 0, 0, 0]
+        step = servo.step(q, push if k < 2000 else None)
+        q = step.q_next
+        assert np.linalg.norm(arm.wrist_center(q) - arm.shoulder) <= r_hold + 1e-9
+    assert step.status == srsik.ServoStatus.COMMAND_TIMEOUT
+    assert abs(step.hold_distance) < 1e-4 and not step.qdot.any()

@@ -204,46 +204,43 @@ def test_example_prints_the_tables(capsys):
     assert all(f"| {name} |" in out for name in results)
 
 
-# The README section proposed for the servo in MuJoCo (kinematic playback of the commands).
-README_SNIPPET = """
-import mujoco
+def test_an_outward_push_played_in_mujoco_stays_on_its_line(monkeypatch):
+    """The servo's position commands played kinematically in MuJoCo: 2.5 s of an outward
+    push stops at the hold (ELBOW_HOLD), short of full extension by the hold margin, and the
+    site never leaves the commanded line (MuJoCo's own forward kinematics)."""
+    import mujoco
 
-menagerie = "tests/data/menagerie/iiwa14_kinematics.xml"   # in this repository
-arm = srsik.from_mjcf(menagerie, "base", "attachment_site",
-                      velocity_limits=srsik.SRSArm.kuka_iiwa14().velocity_limits)
-model = mujoco.MjModel.from_xml_path(menagerie)
-data = mujoco.MjData(model)
-site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "attachment_site")
-servo = srsik.Servo(srsik.SingularityConsistentSolver(arm, n=4), dt=0.001)  # hold 0.1 rad
-
-q = np.radians([10, 40, 0, -70, 0, 60, 0])         # MuJoCo's qpos, rad
-outwards = arm.wrist_center(q) - arm.shoulder
-push = np.concatenate([0.15 * outwards / np.linalg.norm(outwards), np.zeros(3)])  # m/s
-data.qpos[:] = q
-mujoco.mj_kinematics(model, data)
-tcp = [data.site_xpos[site].copy()]
-for _ in range(2500):                              # 2.5 s at 1 kHz, pushing outwards
-    step = servo.step(q, push)
-    q = step.q_next                                # the position command for the next cycle
-    data.qpos[:] = q                               # played in MuJoCo
-    mujoco.mj_kinematics(model, data)
-    tcp.append(data.site_xpos[site].copy())
-moved = np.array(tcp) - tcp[0]
-along = moved @ push[:3] / 0.15
-off_line = np.linalg.norm(moved - np.outer(along, push[:3] / 0.15), axis=1)
-assert step.status == srsik.ServoStatus.ELBOW_HOLD      # stopped short of full extension
-assert arm.outer_reach - step.wrist_distance < 2e-3     # m: the hold margin
-assert off_line.max() < 1e-5                            # m, in MuJoCo's kinematics
-"""
-
-
-def test_readme_snippet_runs(monkeypatch):
     monkeypatch.chdir(EXAMPLE.parents[1])
-    import srsik
-
-    namespace = {"np": np, "srsik": srsik}
-    exec(compile(README_SNIPPET, "README snippet", "exec"), namespace)
-    assert namespace["off_line"].max() > 0.0  # measured, not skipped
+    menagerie = "tests/data/menagerie/iiwa14_kinematics.xml"
+    arm = srsik.from_mjcf(
+        menagerie,
+        "base",
+        "attachment_site",
+        velocity_limits=srsik.SRSArm.kuka_iiwa14().velocity_limits,
+    )
+    model = mujoco.MjModel.from_xml_path(menagerie)
+    data = mujoco.MjData(model)
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "attachment_site")
+    servo = srsik.Servo(srsik.SingularityConsistentSolver(arm, n=4), dt=0.001)
+    q = np.radians([10, 40, 0, -70, 0, 60, 0])
+    outwards = arm.wrist_center(q) - arm.shoulder
+    push = np.concatenate([0.15 * outwards / np.linalg.norm(outwards), np.zeros(3)])
+    data.qpos[:] = q
+    mujoco.mj_kinematics(model, data)
+    tcp = [data.site_xpos[site].copy()]
+    for _ in range(2500):
+        step = servo.step(q, push)
+        q = step.q_next
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        tcp.append(data.site_xpos[site].copy())
+    moved = np.array(tcp) - tcp[0]
+    along = moved @ push[:3] / 0.15
+    off_line = np.linalg.norm(moved - np.outer(along, push[:3] / 0.15), axis=1)
+    r_hold = arm.shoulder_wrist_distance(servo.hold_margin)
+    assert srsik.ServoStatus.ELBOW_HOLD in step.status
+    assert abs(step.wrist_distance - r_hold) < 1e-6
+    assert along[-1] > 0.05 and off_line.max() < 1e-5
 
 
 def test_srsik_servo_slides_along_the_hold_under_command_noise():

@@ -125,34 +125,28 @@ def test_a_bad_slide_angle_is_refused_by_name(value):
         srsik.Servo(srsik.SingularityConsistentSolver(ARM), DT, hold_slide_angle=value)
 
 
-# The README section proposed for the slide band at the elbow hold.
-README_SNIPPET = """
-arm = srsik.SRSArm.kuka_iiwa14()
-solver = srsik.SingularityConsistentSolver(arm, n=4)   # SC region inside the hold margin
-servo = srsik.Servo(solver, dt=0.001)                   # hold_slide_angle: 3 degrees
-q = np.radians([10, 40, 0, -60, 0, 40, 0])
+def test_a_noisy_sideways_command_at_the_hold_slides_at_the_commanded_speed():
+    """Pushed to the hold, then 1 s sideways with 1 mm/s of noise: the arm slides along the
+    hold sphere (ELBOW_SLIDE) within the band's angle, never past the hold, and covers the
+    commanded 0.15 m to within 15 %."""
+    servo = srsik.Servo(srsik.SingularityConsistentSolver(ARM, n=4), DT)
 
-def radial(q):
-    d = arm.wrist_center(q) - arm.shoulder
-    return d / np.linalg.norm(d)
+    def radial(q):
+        d = ARM.wrist_center(q) - ARM.shoulder
+        return d / np.linalg.norm(d)
 
-for _ in range(2500):                                   # push outwards to the hold
-    q = servo.step(q, np.r_[0.2 * radial(q), 0, 0, 0]).q_next
-start = arm.fk(q)[:3, 3]
-rng = np.random.default_rng(0)
-for _ in range(1000):                                   # 1 s sideways, 1 mm/s of noise
-    side = np.cross([0, 0, 1], radial(q))
-    v = 0.15 * side / np.linalg.norm(side) + rng.normal(0, 1e-3, 3)
-    step = servo.step(q, np.r_[v, 0, 0, 0])
-    q = step.q_next
-moved = np.linalg.norm(arm.fk(q)[:3, 3] - start)
-assert srsik.ServoStatus.ELBOW_SLIDE in step.status
-assert step.directional_error <= 2 * servo.hold_slide_angle
-assert step.hold_distance > -1e-9 and moved > 0.13       # m: at the commanded speed
-"""
-
-
-def test_readme_snippet_runs():
-    namespace = {"np": np, "srsik": srsik}
-    exec(compile(README_SNIPPET, "README snippet", "exec"), namespace)
-    assert namespace["moved"] > 0.0
+    q = Q0.copy()
+    for _ in range(2500):
+        q = servo.step(q, np.r_[0.2 * radial(q), 0, 0, 0]).q_next
+    start = ARM.fk(q)[:3, 3]
+    rng = np.random.default_rng(0)
+    for _ in range(1000):
+        side = np.cross([0, 0, 1], radial(q))
+        v = 0.15 * side / np.linalg.norm(side) + rng.normal(0, 1e-3, 3)
+        step = servo.step(q, np.r_[v, 0, 0, 0])
+        q = step.q_next
+        assert step.hold_distance > -1e-9
+    moved = np.linalg.norm(ARM.fk(q)[:3, 3] - start)
+    assert ServoStatus.ELBOW_SLIDE in step.status
+    assert step.directional_error <= 2 * servo.hold_slide_angle
+    assert moved > 0.13

@@ -1,6 +1,7 @@
 """Compiled (numba) twin of the servo cycle: :func:`servo_cycle`, the twin of
 ``srsik.servo.cycle.servo_cycle`` (the hold rule, the time scaling with its acceleration
-interval, velocity and braking-distance caps, the brake, the Euler step and the status), with
+interval, velocity and braking-distance caps, the brake, the Euler step (inline, the twin of
+``srsik.motion.integrator.euler_step``) and the status), with
 its stages twins of ``srsik.servo.boundary`` and ``srsik.servo.timescale`` functions of the
 same names. ``tests/servo/test_servo_backends.py`` compares them.
 
@@ -49,9 +50,11 @@ from srsik._kernels.servo_layout import (
     REDIRECTING,
     ROUND_OFF,
     SCALE,
+    SCALED_TOLERANCE,
     SIGN4,
     SLIDE,
     SLIDE_SIN2,
+    SOLVER_SCALED,
     SPEEDS,
     STATUS,
     TIME_SCALE,
@@ -190,7 +193,12 @@ def brake_factor(previous: np.ndarray, step: np.ndarray) -> float:
 
 @njit(cache=True)
 def _time_scale(
-    q: np.ndarray, target: np.ndarray, previous: np.ndarray, radial: float, p: np.ndarray
+    q: np.ndarray,
+    target: np.ndarray,
+    previous: np.ndarray,
+    radial: float,
+    r: float,
+    p: np.ndarray,
 ) -> tuple[float, int, int, bool]:
     """Twin of ``srsik.servo.cycle._time_scale``."""
     dt = p[DT]
@@ -202,7 +210,6 @@ def _time_scale(
     speed, speed_joint = velocity_cap(target, p[SPEEDS : SPEEDS + 7])
     hold = math.inf
     if p[HOLD_ON] != 0.0 and radial > 0.0:
-        r, _ = elbow_geometry(p[D_SE], p[D_EW], p[SIGN4] * q[3] + p[OFFSET4])
         hold = braking_speed(p[R_HOLD] - r, rho * radial, dt) / radial
     cap, flags, joint = 1.0, 0, -1
     if speed < cap:
@@ -279,6 +286,8 @@ def servo_cycle(
             out[SLIDE] = slide
         if h * factor < 1.0 - HOLD_FLAG_TOLERANCE:
             flags |= ELBOW_HOLD
+    if not stop and abs(solver_scale) < 1.0 - SCALED_TOLERANCE:
+        flags |= SOLVER_SCALED
     target = np.empty(7)
     moving, was_moving = False, False
     for i in range(7):
@@ -287,7 +296,7 @@ def servo_cycle(
         was_moving = was_moving or previous[i] != 0.0
     lam, scale, braking = 0.0, 0.0, True
     if moving:
-        lam, more, joint, braking = _time_scale(q, target, previous, radial * h, p)
+        lam, more, joint, braking = _time_scale(q, target, previous, radial * h, r, p)
         flags |= more
         scale = 0.0 if braking else solver_scale * factor * h * lam
     qdot = np.empty(7)
@@ -303,7 +312,7 @@ def servo_cycle(
     flags, joint = _bound_flags(q, u, qdot, p, flags, joint)
     for i in range(7):
         out[QDOT + i] = qdot[i]
-        out[Q_NEXT + i] = q[i] + dt * qdot[i]
+        out[Q_NEXT + i] = q[i] + dt * qdot[i]  # twin of srsik.motion.integrator.euler_step
         previous[i] = qdot[i]
     out[SCALE], out[STATUS], out[LIMITING_JOINT] = scale, flags, joint
     out[TIME_SCALE], out[HOLD] = lam, h * factor

@@ -39,9 +39,12 @@ OUTPUT_SIZE = 25
 # ------------------------------------------------------------------ status bits (ServoStatus)
 ACCELERATING, DECELERATING, VELOCITY_LIMITED, POSITION_LIMITED = 1, 2, 4, 8
 ELBOW_HOLD, COMMAND_TIMEOUT, REDIRECTING, ELBOW_SLIDE = 16, 32, 64, 128
+SOLVER_INEXACT, SOLVER_SCALED = 256, 512
 
 #: Relative margin under which a rate counts as at its bound (status flags only).
 AT_BOUND = 1e-9
+#: SOLVER_SCALED is reported where the solver's own |scale| is below 1 - this.
+SCALED_TOLERANCE = 1e-9
 #: A radial wrist speed at most this fraction of the wrist speed bound is tangential.
 ROUND_OFF = 1e-9
 #: ELBOW_HOLD is reported where the hold slows the motion below 1 - this (a slide cut to the

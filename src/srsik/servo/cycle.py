@@ -60,11 +60,13 @@ def servo_cycle(
             out[L.SLIDE] = slide
         if h * factor < 1.0 - L.HOLD_FLAG_TOLERANCE:
             flags |= L.ELBOW_HOLD
+    if not stop and abs(solver_scale) < 1.0 - L.SCALED_TOLERANCE:
+        flags |= L.SOLVER_SCALED
     target = np.zeros(7) if stop else (h * factor) * u
     accelerations = p[L.ACCELERATIONS : L.ACCELERATIONS + 7]
     lam, scale, braking = 0.0, 0.0, True
     if np.any(target != 0.0):
-        lam, more, joint, braking = _time_scale(q, target, previous, radial * h, p)
+        lam, more, joint, braking = _time_scale(q, target, previous, radial * h, r, p)
         flags |= more
         scale = 0.0 if braking else solver_scale * factor * h * lam
     if braking:
@@ -105,10 +107,16 @@ def _asks_slide(
 
 
 def _time_scale(
-    q: np.ndarray, target: np.ndarray, previous: np.ndarray, radial: float, p: np.ndarray
+    q: np.ndarray,
+    target: np.ndarray,
+    previous: np.ndarray,
+    radial: float,
+    r: float,
+    p: np.ndarray,
 ) -> tuple[float, int, int, bool]:
     """(lambda, flags, limiting joint, braking): the largest lambda inside the acceleration
-    interval and the caps (1, velocity, braking distance to the limits and to the hold);
+    interval and the caps (1, velocity, braking distance to the limits and, from the
+    shoulder-wrist distance r (m), to the hold);
     failing that the smallest the acceleration allows if it is within the safety caps
     (velocity, braking distance); failing that, braking (True)."""
     dt = p[L.DT]
@@ -120,7 +128,7 @@ def _time_scale(
     speed, speed_joint = velocity_cap(target, p[L.SPEEDS : L.SPEEDS + 7])
     hold = math.inf
     if p[L.HOLD_ON] != 0.0 and radial > 0.0:
-        hold = braking_speed(p[L.R_HOLD] - _distance(q, p), rho * radial, dt) / radial
+        hold = braking_speed(p[L.R_HOLD] - r, rho * radial, dt) / radial
     cap, flags, joint = 1.0, 0, -1
     for value, flag, index in (
         (speed, L.VELOCITY_LIMITED, speed_joint),
@@ -136,11 +144,6 @@ def _time_scale(
     if low <= high and low <= min(speed, position):
         return low, L.DECELERATING, -1, False
     return 0.0, 0, -1, True
-
-
-def _distance(q: np.ndarray, p: np.ndarray) -> float:
-    r, _ = elbow_geometry(p[L.D_SE], p[L.D_EW], p[L.SIGN4] * q[3] + p[L.OFFSET4])
-    return r
 
 
 def _bound_flags(

@@ -6,6 +6,7 @@ from __future__ import annotations
 import inspect
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -20,6 +21,7 @@ from srsik.servo.boundary import BOUNDARIES, inward_keep, slide_cut, slide_fade
 from srsik.servo.cycle import servo_cycle
 from srsik.servo.frames import FRAMES, tcp_twist
 from srsik.servo.step import ServoStep
+from srsik.solvers.singularity_consistent import PositioningSolver
 
 #: Without ``acceleration_limits``: each joint reaches its velocity limit from rest in this
 #: time (s). KUKA publishes no joint acceleration figures for the iiwa; this is a default.
@@ -41,12 +43,28 @@ _empty, _OUTPUT_SIZE = np.empty, L.OUTPUT_SIZE
 
 def _positive_vector(value: object, name: str, count: int) -> np.ndarray:
     """A scalar (broadcast) or a (count,) vector of finite values > 0."""
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        value = [value] * count
+    scalar = np.ndim(value) == 0  # type: ignore[arg-type]
+    if scalar and not isinstance(value, (bool, np.bool_, str, bytes)):
+        value = [value] * count  # a Python or NumPy scalar
     vector = as_vector(value, name, (count,))  # type: ignore[arg-type]
     if np.any(vector <= 0.0):
         raise InvalidParameterError(name, value, "every entry must be > 0")
     return vector
+
+
+def _checked_solver(solver: object) -> SRSArm:
+    """The arm of ``solver``, a solver of the full chain (flange twist (6,) in, 7 rates out)."""
+    arm = getattr(solver, "arm", None)
+    if not isinstance(arm, SRSArm) or not callable(getattr(solver, "solve", None)):
+        raise InvalidParameterError("solver", solver, "must be an srsik solver with an arm")
+    if isinstance(solver, PositioningSolver) or getattr(solver, "subchain", "full") != "full":
+        raise InvalidParameterError(
+            "solver",
+            solver,
+            "must solve for the flange twist (6,) of all seven joints, not the positioning "
+            "subchain's wrist velocity",
+        )
+    return arm
 
 
 def hold_margin_for(solver: object) -> float:
@@ -127,54 +145,15 @@ class Servo:
         velocity_scale: float = 1.0,
         command_filter: float = 0.0,
     ) -> None:
-        arm = getattr(solver, "arm", None)
-        if not isinstance(arm, SRSArm) or not callable(getattr(solver, "solve", None)):
-            raise InvalidParameterError("solver", solver, "must be an srsik solver with an arm")
-        self.solver, self.arm = solver, arm
+        self.solver, self.arm = solver, _checked_solver(solver)
         self.dt = check_real(dt, "dt", minimum=0.0, unit=" s")
         self.timeout = check_real(timeout, "timeout", minimum=0.0, allow_minimum=True)
-        if not isinstance(frame, str) or frame not in FRAMES:
-            raise InvalidParameterError("frame", frame, f"must be one of {FRAMES}")
-        if not isinstance(boundary, str) or boundary not in BOUNDARIES:
-            raise InvalidParameterError("boundary", boundary, f"must be one of {BOUNDARIES}")
-        if boundary == "pass" and not getattr(solver, "follows_start", False):
-            raise InvalidParameterError(
-                "boundary", boundary, "needs a solver that follows its start's elbow branch"
-            )
-        self.frame, self.boundary = frame, boundary
-        self.reference_point = (
-            None if reference_point is None else as_vector(reference_point, "reference_point", (3,))
-        )
-        self.velocity_limits = self._speeds(velocity_limits, velocity_scale)
-        if acceleration_limits is None:
-            self.acceleration_limits = self.velocity_limits / DEFAULT_RAMP_TIME
-        else:
-            self.acceleration_limits = _positive_vector(
-                acceleration_limits, "acceleration_limits", 7
-            )
-        if hold_margin is None:
-            hold_margin = hold_margin_for(solver)
-        margin = check_real(hold_margin, "hold_margin", minimum=0.0, maximum=0.5 * math.pi)
-        gain = check_real(hold_gain, "hold_gain", minimum=0.0, unit=" 1/s")
-        if gain * self.dt > 1.0:
-            raise InvalidParameterError(
-                "hold_gain", hold_gain, f"must be <= 1 / dt = {1 / self.dt:g}"
-            )
-        self.hold_margin, self.hold_gain = margin, gain
-        self.hold_slide_angle = check_real(
-            hold_slide_angle,
-            "hold_slide_angle",
-            minimum=0.0,
-            maximum=0.25 * math.pi,
-            allow_minimum=True,
-            unit=" rad",
-        )
+        self._set_frame(frame, reference_point)
+        self._set_boundary(boundary, hold_margin, hold_gain, hold_slide_angle)
+        self._set_limits(acceleration_limits, velocity_limits, velocity_scale, position_margin)
         tau = check_real(command_filter, "command_filter", minimum=0.0, allow_minimum=True)
         self.command_filter = tau
         self._filter = 0.0 if tau == 0.0 else 1.0 - math.exp(-self.dt / tau)
-        self.position_margin = check_real(
-            position_margin, "position_margin", minimum=0.0, allow_minimum=True, unit=" rad"
-        )
         try:
             parameters = inspect.signature(solver.solve).parameters  # type: ignore[attr-defined]
         except (TypeError, ValueError):
@@ -186,10 +165,67 @@ class Servo:
             compiled.load_servo().servo_cycle if self.backend == "compiled" else servo_cycle
         )
         function = getattr(solver, "flange_pose_function", None)
-        pose = function() if callable(function) else arm.fk
-        self._pose = None if frame == "world" and self.reference_point is None else pose
-        self._slide_pose, self._shoulder = pose, arm.shoulder
+        pose = function() if callable(function) else self.arm.fk
+        self._pose = None if self.frame == "world" and self.reference_point is None else pose
+        self._slide_pose, self._shoulder = pose, self.arm.shoulder
         self.reset()
+
+    def _set_frame(self, frame: str, reference_point: ArrayLike | None) -> None:
+        if not isinstance(frame, str) or frame not in FRAMES:
+            raise InvalidParameterError("frame", frame, f"must be one of {FRAMES}")
+        self.frame = frame
+        self.reference_point = (
+            None if reference_point is None else as_vector(reference_point, "reference_point", (3,))
+        )
+
+    def _set_boundary(
+        self, boundary: str, hold_margin: float | None, hold_gain: float, slide_angle: float
+    ) -> None:
+        if not isinstance(boundary, str) or boundary not in BOUNDARIES:
+            raise InvalidParameterError("boundary", boundary, f"must be one of {BOUNDARIES}")
+        if boundary == "pass" and not getattr(self.solver, "follows_start", False):
+            raise InvalidParameterError(
+                "boundary", boundary, "needs a solver that follows its start's elbow branch"
+            )
+        self.boundary = boundary
+        if hold_margin is None:
+            hold_margin = hold_margin_for(self.solver)
+        self.hold_margin = check_real(
+            hold_margin, "hold_margin", minimum=0.0, maximum=0.5 * math.pi, unit=" rad"
+        )
+        self.hold_gain = check_real(hold_gain, "hold_gain", minimum=0.0, unit=" 1/s")
+        if self.hold_gain * self.dt > 1.0:
+            raise InvalidParameterError(
+                "hold_gain",
+                hold_gain,
+                f"hold_gain * dt must be <= 1 (dt = {self.dt:g} s); give a smaller hold_gain or dt",
+            )
+        self.hold_slide_angle = check_real(
+            slide_angle,
+            "hold_slide_angle",
+            minimum=0.0,
+            maximum=0.25 * math.pi,
+            allow_minimum=True,
+            unit=" rad",
+        )
+
+    def _set_limits(
+        self,
+        acceleration_limits: ArrayLike | float | None,
+        velocity_limits: ArrayLike | float | None,
+        velocity_scale: float,
+        position_margin: float,
+    ) -> None:
+        self.velocity_limits = self._speeds(velocity_limits, velocity_scale)
+        if acceleration_limits is None:
+            self.acceleration_limits = self.velocity_limits / DEFAULT_RAMP_TIME
+        else:
+            self.acceleration_limits = _positive_vector(
+                acceleration_limits, "acceleration_limits", 7
+            )
+        self.position_margin = check_real(
+            position_margin, "position_margin", minimum=0.0, allow_minimum=True, unit=" rad"
+        )
 
     def _speeds(self, velocity_limits: object, velocity_scale: float) -> np.ndarray:
         scale = check_real(velocity_scale, "velocity_scale", minimum=0.0, maximum=1.0)
@@ -264,20 +300,17 @@ class Servo:
         """The servo's clock (s): the last step's time (dt per step, or its ``now``)."""
         return 0.0 if self._time is None else self._time
 
-    def _advance(self, now: float | None) -> float:
-        """This cycle's time: ``now``, or dt (counted, not summed) after the last ``now``."""
+    def _clock(self, now: float | None) -> tuple[float, float, int]:
+        """(t, origin, ticks) of this cycle, checked, not yet committed: ``now``, or dt
+        (counted, not summed) after the last ``now``."""
         if now is None:
-            self._ticks += 1
-            t = self._origin + self._ticks * self.dt if self._time is not None else 0.0
             if self._time is None:
-                self._origin, self._ticks = 0.0, 0
-        else:
-            t = check_real(now, "now", minimum=-math.inf, unit=" s")
-            if self._time is not None and t < self._time:
-                raise InvalidParameterError("now", now, f"must not go back (last {self._time:g} s)")
-            self._origin, self._ticks = t, 0
-        self._time = t
-        return t
+                return 0.0, 0.0, 0
+            return self._origin + (self._ticks + 1) * self.dt, self._origin, self._ticks + 1
+        t = check_real(now, "now", minimum=-math.inf, unit=" s")
+        if self._time is not None and t < self._time:
+            raise InvalidParameterError("now", now, f"must not go back (last {self._time:g} s)")
+        return t, t, 0
 
     # ------------------------------------------------------------------ one cycle
     def step(
@@ -306,72 +339,84 @@ class Servo:
         """
         if not (type(q) is _ndarray and q.dtype is _float64 and q.shape == _shape7):
             q = as_vector(q, "q", (7,))
-        t = self._advance(now)
-        command, rate, timed_out = self._command_at(t, twist, arm_angle_rate)
+        fresh = None if twist is None else self._checked(twist, arm_angle_rate)
+        t, origin, ticks = self._clock(now)
+        if fresh is None:
+            stale = self.timeout == 0.0 or t - self._command_time > self.timeout
+            command, rate, timed_out = self._command, self._arm_angle_rate, stale
+            timed_out = timed_out or command is None
+        else:
+            command, rate, timed_out = fresh, arm_angle_rate, False
         stop = timed_out or command is None or (not rate and _zero(command))
+        filtered, solution = _ZERO6, None
         if stop or command is None:
             q, u, scale, followed = as_vector(q, "q", (7,)), _ZERO, 0.0, _ZERO6
-            if self._filter:
-                self._filtered = np.zeros(6)
         else:
-            if self._filter:  # first order, towards the command
-                self._filtered = self._filtered + self._filter * (command - self._filtered)
-                command = self._filtered
-            u, scale, followed = self._solve(q, command, rate)
-        if twist is not None:  # solved (or a stop): a valid command
-            self._command, self._arm_angle_rate, self._command_time = command, rate, t
+            target = command
+            if self._filter:  # first order, towards the raw command, every cycle
+                target = filtered = self._filtered + self._filter * (command - self._filtered)
+            u, scale, followed, solution = self._solve(q, target, rate)
         out = _empty(_OUTPUT_SIZE)
+        commanded = followed
         self._cycle(q, u, scale, stop, self._previous, self._parameters, out, followed, -1.0)
         if out[_SLIDE] < 0.0:  # held, and the command may lie in the slide band
-            followed = self._slide(q, u, scale, followed, rate, out)
+            followed, solution = self._slide(q, u, scale, followed, rate, out, solution)
+        if solution is not None and not solution.exact and out[L.SCALE] != 0.0:
+            self._inexact(commanded, solution, out)
         if timed_out:
             out[L.STATUS] = int(out[L.STATUS]) | L.COMMAND_TIMEOUT
+        # the cycle succeeded: commit the clock, the command and the filter
+        self._time, self._origin, self._ticks, self._filtered = t, origin, ticks, filtered
+        if fresh is not None:  # the raw command, kept for the cycles without one
+            self._command, self._arm_angle_rate, self._command_time = fresh, rate, t
         return ServoStep(out, followed)
 
-    def _command_at(
-        self, t: float, twist: ArrayLike | None, arm_angle_rate: float | None
-    ) -> tuple[np.ndarray | None, float | None, bool]:
-        """(twist, arm-angle rate, timed out) to execute at time t: the new command, checked
-        (the solver checks an array's values; its errors name "twist"), or the last one."""
-        if twist is None:
-            stale = self.timeout == 0.0 or t - self._command_time > self.timeout
-            return self._command, self._arm_angle_rate, self._command is None or stale
+    def _checked(self, twist: ArrayLike, arm_angle_rate: float | None) -> np.ndarray:
+        """The new twist (6,), checked (shape, finite), and its arm-angle rate checked."""
         if type(twist) is _ndarray and twist.dtype is _float64 and twist.shape == _shape6:
             command = twist.copy()
+            if not math.isfinite(command.dot(command)):  # NaN, inf (or overflow): check all
+                command = as_vector(twist, "twist", (6,))
         else:
             command = as_vector(twist, "twist", (6,))
-        rate = arm_angle_rate
-        if rate is not None:
-            rate = check_real(rate, "arm_angle_rate", minimum=-math.inf, unit=" rad/s")
+        if arm_angle_rate is not None:
+            check_real(arm_angle_rate, "arm_angle_rate", minimum=-math.inf, unit=" rad/s")
             if not self._takes_arm_angle:
                 name = getattr(self.solver, "name", "the solver")
                 raise InvalidParameterError(
-                    "arm_angle_rate", rate, f"{name} takes no arm-angle rate"
+                    "arm_angle_rate", arm_angle_rate, f"{name} takes no arm-angle rate"
                 )
-        return command, rate, False
+        return command
+
+    @staticmethod
+    def _inexact(commanded: np.ndarray, solution: Any, out: np.ndarray) -> None:
+        """An inexact solve (``Solution.regularized``: a damping, a bounded inverse): the
+        motion's direction is the solver's, J u, measured against the commanded TCP twist
+        (pi where J u is negligible, below 1e-9 of the command)."""
+        achieved = solution.achieved
+        negligible = 1e-9 * math.sqrt(commanded.dot(commanded))
+        moving = math.sqrt(achieved.dot(achieved)) > negligible
+        out[L.DIRECTIONAL_ERROR] = _angle(achieved, commanded) if moving else math.pi
+        out[L.STATUS] = int(out[L.STATUS]) | L.SOLVER_INEXACT
 
     def _solve(
         self, q: np.ndarray, twist: np.ndarray, rate: float | None
-    ) -> tuple[np.ndarray, float, np.ndarray]:
-        """The solver's rates (7,) and scale for the command at q, and the TCP twist (6,),
-        world frame, it followed."""
+    ) -> tuple[np.ndarray, float, np.ndarray, Any]:
+        """The solver's rates (7,) and scale for the command at q, the TCP twist (6,), world
+        frame, it followed, and the solution."""
         if self._pose is not None:
             twist = tcp_twist(twist, self.frame, self._pose(q), self.reference_point)
         if self.boundary == "pass":
             self._follow_side(q)
-        u, scale = self._solve_world(q, twist, rate)
-        return u, scale, twist
+        solution = self._solve_world(q, twist, rate)
+        return solution.qdot, solution.scale, twist, solution
 
-    def _solve_world(
-        self, q: np.ndarray, twist: np.ndarray, rate: float | None
-    ) -> tuple[np.ndarray, float]:
-        """The solver's rates (7,) and scale for the TCP twist (6,), world frame, at q."""
+    def _solve_world(self, q: np.ndarray, twist: np.ndarray, rate: float | None) -> Any:
+        """The solver's solution for the TCP twist (6,), world frame, at q."""
         solver = self.solver
         if rate is None:
-            solution = solver.solve(q, twist)  # type: ignore[attr-defined]
-        else:
-            solution = solver.solve(q, twist, arm_angle_rate=rate)  # type: ignore[attr-defined]
-        return solution.qdot, solution.scale
+            return solver.solve(q, twist)  # type: ignore[attr-defined]
+        return solver.solve(q, twist, arm_angle_rate=rate)  # type: ignore[attr-defined]
 
     def _slide(
         self,
@@ -381,10 +426,11 @@ class Servo:
         twist: np.ndarray,
         rate: float | None,
         out: np.ndarray,
-    ) -> np.ndarray:
+        solution: Any,
+    ) -> tuple[np.ndarray, Any]:
         """The cycle at the hold for a command that may lie in the slide band (the cycle
         asked for it): the exact hold above the band, else the cut twist solved and moved at
-        the fade. Returns the TCP twist (6,), world frame, followed."""
+        the fade. Returns the TCP twist (6,), world frame, followed and its solution."""
         p = self._parameters
         pose = self._slide_pose(q)
         wrist = self.arm.wrist_center_from_tcp(pose)
@@ -402,13 +448,13 @@ class Servo:
             fade = slide_fade(outward, allowed / radial, sin1, sin2)
         if abs(outward) > sin2 or fade <= 0.0 or allowed == radial:  # the exact rule
             self._cycle(q, u, scale, False, self._previous, p, out, twist, 0.0)
-            return twist
+            return twist, solution
         cut = twist.copy()
         cut[:3] -= slide_cut(radial, allowed, fade, scale) * e_r
-        u, scale = self._solve_world(q, cut, rate)
-        self._cycle(q, u, scale, False, self._previous, p, out, cut, fade)
+        solution = self._solve_world(q, cut, rate)
+        self._cycle(q, solution.qdot, solution.scale, False, self._previous, p, out, cut, fade)
         out[L.DIRECTIONAL_ERROR] = _angle(cut, twist)
-        return cut
+        return cut, solution
 
     def _follow_side(self, q: np.ndarray) -> None:
         """boundary="pass": once the elbow is on the other branch, the solver follows it."""

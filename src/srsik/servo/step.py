@@ -7,7 +7,8 @@ import numpy as np
 from srsik._kernels import servo_layout as L
 from srsik.servo.status import ServoStatus
 
-_STATUS = {flag_value: ServoStatus(flag_value) for flag_value in range(256)}
+_WORDS = range(2 * max(flag.value for flag in ServoStatus))  # every status word
+_STATUS = {word: ServoStatus(word) for word in _WORDS}
 
 
 class ServoStep:
@@ -33,11 +34,15 @@ class ServoStep:
         twist: The TCP twist [v; omega] (6,), world frame, the cycle followed (the command
             converted from its frame and reference point, after the filter; in a slide
             (``ELBOW_SLIDE``) with its outward wrist component cut; zeros when no motion was
-            wanted): J(q) qdot = scale * twist.
-        directional_error: rad, the angle between :attr:`twist` and the commanded TCP twist
-            (world frame, after the filter): 0 except in a slide (at most about
-            2 * ``hold_slide_angle`` for a command without rotation). While the servo brakes
-            (scale 0) the motion follows the previous rates, not :attr:`twist`.
+            wanted): J(q) qdot = scale * twist, unless ``SOLVER_INEXACT`` is set (the
+            identity is then the solver's to keep, and it does not: a DLS solver's damping).
+        directional_error: rad, the angle between the motion and the commanded TCP twist
+            (world frame, after the filter), both as 6-vectors [v; omega] (for a command
+            with rotation it mixes m/s and rad/s): in a slide the angle between :attr:`twist`
+            and the command (at most about 2 * ``hold_slide_angle`` for a command without
+            rotation); with ``SOLVER_INEXACT`` the angle between J(q) qdot and the command,
+            measured from the solution; 0 otherwise. While the servo brakes (scale 0) the
+            motion follows the previous rates, not :attr:`twist`, and it is 0.
     """
 
     __slots__ = ("_out", "_twist")
