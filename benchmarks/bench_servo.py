@@ -4,7 +4,9 @@ The iiwa 14 with its limits runs a scripted teleoperation signal (slow sinusoids
 twist component) at 1 kHz; the configurations and twists of that run are replayed through
 each call. The baseline, measured in the same run, is ``SingularityConsistentSolver.solve``
 (compiled) on the same (q, twist) pairs; a servo step includes it, the hold rule, the time
-scaling, the braking bounds, the Euler step and the status.
+scaling, the braking bounds, the Euler step and the status. The slide row replays a run
+sliding along the elbow hold (every cycle an ``ELBOW_SLIDE``: the TCP pose, the cut and a
+second solve).
 
     python benchmarks/bench_servo.py                 # the table
     python benchmarks/bench_servo.py --cycles 2000 --blocks 100
@@ -58,6 +60,31 @@ def recorded(backend: str, twists: np.ndarray) -> np.ndarray:
     return np.array(rows)
 
 
+def held_slide(backend: str, cycles: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """(q (cycles, 7), twists (cycles, 6)) of a servo run sliding along the elbow hold: pushed
+    out to the hold (n = 4, the hold at |q4| = 0.1 rad), then sideways at 0.15 m/s with
+    4 mm/s outwards and 1 mm/s of noise, every cycle an ``ELBOW_SLIDE``."""
+    servo = srsik.Servo(srsik.SingularityConsistentSolver(ARM, n=4, backend=backend), DT)
+    rng = np.random.default_rng(seed)
+
+    def outwards(q: np.ndarray) -> np.ndarray:
+        d = ARM.wrist_center(q) - ARM.shoulder
+        return d / np.linalg.norm(d)
+
+    q = Q0.copy()
+    for _ in range(1500):
+        q = servo.step(q, np.r_[0.2 * outwards(q), 0.0, 0.0, 0.0]).q_next.copy()
+    qs, twists = [], []
+    for _ in range(cycles):
+        d = outwards(q)
+        side = np.cross([0.0, 0.0, 1.0], d)
+        v = 0.15 * side / np.linalg.norm(side) + 0.004 * d + rng.normal(0.0, 1e-3, 3)
+        qs.append(q)
+        twists.append(np.r_[v, 0.0, 0.0, 0.0])
+        q = servo.step(q, twists[-1]).q_next.copy()
+    return np.array(qs), np.array(twists)
+
+
 def time_rows(
     calls: list[tuple[str, Callable[[int], object], int]], count: int, blocks: int
 ) -> list[tuple[str, np.ndarray]]:
@@ -92,6 +119,8 @@ def rows(args: argparse.Namespace) -> list[tuple[str, np.ndarray]]:
     kept.step(Q0, twists[0])
     dls = srsik.Servo(srsik.DampedLeastSquaresSolver(ARM, backend=backend), DT)
     reference = srsik.Servo(srsik.SingularityConsistentSolver(ARM, backend="numpy"), DT)
+    slide_q, slide_twists = held_slide(backend, args.cycles, args.seed)
+    slider = srsik.Servo(srsik.SingularityConsistentSolver(ARM, n=4, backend=backend), DT)
     calls = [
         (f"solver.solve ({backend}, baseline)", lambda k: solver.solve(qs[k], twists[k]), 1),
         (f"servo.step, world frame ({backend})", lambda k: world.step(qs[k], twists[k]), 1),
@@ -102,6 +131,11 @@ def rows(args: argparse.Namespace) -> list[tuple[str, np.ndarray]]:
         ),
         (f"servo.step(q, None), command kept ({backend})", lambda k: kept.step(qs[k], None), 1),
         (f"servo.step, DLS baseline solver ({backend})", lambda k: dls.step(qs[k], twists[k]), 1),
+        (
+            f"servo.step, sliding along the hold, ELBOW_SLIDE ({backend})",
+            lambda k: slider.step(slide_q[k], slide_twists[k]),
+            1,
+        ),
         (
             f"servo.step, arm_angle_rate=0 ({backend} servo, numpy arm-angle solve)",
             lambda k: held.step(qs[k], twists[k], arm_angle_rate=0.0),

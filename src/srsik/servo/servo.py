@@ -1,5 +1,6 @@
 """The streaming servo: :class:`Servo` turns a stream of twists into joint rates and position
-commands at a fixed control period, with the direction exact (``docs/servo.md``)."""
+commands at a fixed control period, with the direction the solver's, exact for a
+singularity-consistent solver (``docs/servo.md``)."""
 
 from __future__ import annotations
 
@@ -85,11 +86,13 @@ class Servo:
     Each cycle the solver gives the rates u for the full command at q (its scale b, its
     limits' kappa); the servo applies the elbow ``boundary`` rule, scales the whole motion by
     one lambda in [0, 1] into the acceleration, velocity and braking-distance bounds (the
-    direction stays exact) and integrates q_next = q + dt qdot (``docs/servo.md``).
+    direction stays the solver's: the command's for an SC solver, else reported by
+    ``SOLVER_INEXACT``) and integrates q_next = q + dt qdot (``docs/servo.md``).
 
     Args:
-        solver: Any srsik solver (``solve(q, twist) -> Solution``), normally a
-            ``SingularityConsistentSolver`` with limits; the servo follows its backend.
+        solver: Any srsik solver of the full chain (``solve(q, twist) -> Solution``, twist
+            (6,)), normally a ``SingularityConsistentSolver`` with limits; the servo follows
+            its backend. A positioning-subchain solver is refused.
         dt: The control period, s (> 0).
         acceleration_limits: rad/s^2 per joint, (7,) or one number; None: each joint reaches
             its velocity limit in :data:`DEFAULT_RAMP_TIME`.
@@ -101,12 +104,13 @@ class Servo:
             extension), ``"reflect"`` (the paper's reflection past S4 = 0) or ``"pass"``
             (onto the other elbow branch: the solver's followed branch is switched at the
             crossing; needs a solver that follows its start's branch).
-        hold_margin: The model elbow angle |q4| (rad, in (0, pi/2)) of the hold. None
+        hold_margin: The model elbow angle |q4| (rad, in (0, pi/2]) of the hold. None
             (default): :func:`hold_margin_for` the solver, the edge of its SC region
             (pi / 2^(n+1): 0.39 rad for n = 2, 16 mm short of the iiwa 14's reach) but at least
             :data:`HOLD_MARGIN`, so the arm moves at full speed (b = 1) all the way to the
             hold and along it; ``SingularityConsistentSolver(arm, n=4)`` holds at 0.1 rad.
-        hold_gain: 1/s, the exponential approach to the hold (hold_gain * dt <= 1).
+        hold_gain: 1/s, the exponential approach to the hold (hold_gain * dt <= 1: a long
+            period needs a smaller gain).
         hold_slide_angle: rad, in [0, pi/4]: the slide band at the hold. With c the
             command's outward fraction at the wrist centre, c <= sin(angle) slides along the
             hold sphere at full speed (the outward wrist component cut to the approach
@@ -117,8 +121,9 @@ class Servo:
         velocity_limits: rad/s (7,) or one number; None: the arm's (required then).
         velocity_scale: The fraction (0, 1] of the velocity limits the servo uses.
         command_filter: Time constant (s, >= 0) of a first-order low-pass filter on the
-            commanded twist (in its frame) before the solve; 0 (default): none. The direction
-            is then exact for the filtered twist (:attr:`ServoStep.twist`). A noisy device
+            commanded twist (in its frame) before the solve, run every cycle towards the last
+            raw command (also on ``step(q, None)``); 0 (default): none. The direction is
+            then that of the filtered twist (:attr:`ServoStep.twist`). A noisy device
             needs it: a command whose joint-space direction jumps by more than the
             acceleration allows in one period makes the servo brake (``REDIRECTING``).
 
@@ -168,6 +173,9 @@ class Servo:
         pose = function() if callable(function) else self.arm.fk
         self._pose = None if self.frame == "world" and self.reference_point is None else pose
         self._slide_pose, self._shoulder = pose, self.arm.shoulder
+        rest = self.arm.fk(np.zeros(7))  # the wrist centre is fixed in the TCP frame
+        lever = self.arm.wrist_center_from_tcp(rest) - rest[:3, 3]
+        self._wrist_in_tcp = rest[:3, :3].T @ lever
         self.reset()
 
     def _set_frame(self, frame: str, reference_point: ArrayLike | None) -> None:
@@ -331,7 +339,11 @@ class Servo:
             now: The time of this cycle (s, non-decreasing), for callers running on real
                 time; None: the servo's clock advances by dt.
             arm_angle_rate: d psi / dt (rad/s) for the solver's arm-angle rate (0 holds the
-                arm angle; numpy arithmetic, ~40 us); kept with the command.
+                arm angle; numpy arithmetic, about 58 us, ``benchmarks/bench_servo.py``); kept
+                with the command.
+
+        A step that raises changes nothing: the clock, the kept command and the filter are
+        committed only after a successful cycle.
 
         Raises:
             InvalidInputError: bad shape or non-finite values of ``q`` or ``twist``.
@@ -361,15 +373,17 @@ class Servo:
         self._cycle(q, u, scale, stop, self._previous, self._parameters, out, followed, -1.0)
         if out[_SLIDE] < 0.0:  # held, and the command may lie in the slide band
             followed, solution = self._slide(q, u, scale, followed, rate, out, solution)
-        if solution is not None and not solution.exact and out[L.SCALE] != 0.0:
-            self._inexact(commanded, solution, out)
+        inexact = None
+        if solution is not None and out[L.SCALE] != 0.0 and not solution.exact:
+            out[L.STATUS] = int(out[L.STATUS]) | L.SOLVER_INEXACT
+            inexact = (solution, commanded)  # ServoStep measures the direction on demand
         if timed_out:
             out[L.STATUS] = int(out[L.STATUS]) | L.COMMAND_TIMEOUT
         # the cycle succeeded: commit the clock, the command and the filter
         self._time, self._origin, self._ticks, self._filtered = t, origin, ticks, filtered
         if fresh is not None:  # the raw command, kept for the cycles without one
             self._command, self._arm_angle_rate, self._command_time = fresh, rate, t
-        return ServoStep(out, followed)
+        return ServoStep(out, followed, inexact)
 
     def _checked(self, twist: ArrayLike, arm_angle_rate: float | None) -> np.ndarray:
         """The new twist (6,), checked (shape, finite), and its arm-angle rate checked."""
@@ -387,17 +401,6 @@ class Servo:
                     "arm_angle_rate", arm_angle_rate, f"{name} takes no arm-angle rate"
                 )
         return command
-
-    @staticmethod
-    def _inexact(commanded: np.ndarray, solution: Any, out: np.ndarray) -> None:
-        """An inexact solve (``Solution.regularized``: a damping, a bounded inverse): the
-        motion's direction is the solver's, J u, measured against the commanded TCP twist
-        (pi where J u is negligible, below 1e-9 of the command)."""
-        achieved = solution.achieved
-        negligible = 1e-9 * math.sqrt(commanded.dot(commanded))
-        moving = math.sqrt(achieved.dot(achieved)) > negligible
-        out[L.DIRECTIONAL_ERROR] = _angle(achieved, commanded) if moving else math.pi
-        out[L.STATUS] = int(out[L.STATUS]) | L.SOLVER_INEXACT
 
     def _solve(
         self, q: np.ndarray, twist: np.ndarray, rate: float | None
@@ -433,10 +436,10 @@ class Servo:
         the fade. Returns the TCP twist (6,), world frame, followed and its solution."""
         p = self._parameters
         pose = self._slide_pose(q)
-        wrist = self.arm.wrist_center_from_tcp(pose)
-        outwards = wrist - self._shoulder
+        lever = pose[:3, :3] @ self._wrist_in_tcp  # TCP to wrist centre, world, m
+        outwards = pose[:3, 3] + lever - self._shoulder
         e_r = outwards / math.sqrt(outwards.dot(outwards))
-        v_w = twist[:3] + np.cross(twist[3:], wrist - pose[:3, 3])
+        v_w = twist[:3] + _cross(twist[3:], lever)
         radial, distance = float(out[L.RADIAL]), float(out[L.HOLD_DISTANCE])
         speed = scale * math.sqrt(v_w.dot(v_w))
         outward, sin1, sin2 = radial / speed, p[L.SLIDE_SIN1], p[L.SLIDE_SIN2]
@@ -472,7 +475,14 @@ def _zero(twist: np.ndarray) -> bool:
 def _angle(a: np.ndarray, b: np.ndarray) -> float:
     """The angle (rad) between two non-zero vectors, accurate also when it is small."""
     a, b = a / math.sqrt(a.dot(a)), b / math.sqrt(b.dot(b))
-    return 2.0 * math.atan2(float(np.linalg.norm(a - b)), float(np.linalg.norm(a + b)))
+    d, s = a - b, a + b
+    return 2.0 * math.atan2(math.sqrt(d.dot(d)), math.sqrt(s.dot(s)))
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two (3,) vectors (np.cross costs about 10 us a call)."""
+    a0, a1, a2, b0, b1, b2 = float(a[0]), float(a[1]), float(a[2]), b[0], b[1], b[2]
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 _SLIDE = L.SLIDE

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+from typing import Any
+
 import numpy as np
 
 from srsik._kernels import servo_layout as L
@@ -18,9 +21,9 @@ class ServoStep:
         qdot: Joint rates to command this cycle, (7,), rad/s (robot convention).
         q_next: The joint angles one period later, q + dt qdot, (7,), rad: the position
             command for the next cycle.
-        scale: Achieved over commanded twist, the one factor along the exact direction
-            (solver scale b and kappa, hold factor, time scaling); 0 while the servo brakes
-            the previous motion (``DECELERATING`` to a stop, ``REDIRECTING``).
+        scale: Achieved over commanded twist, the one factor along the direction (solver
+            scale b and kappa, hold factor, time scaling); 0 while the servo brakes the
+            previous motion (``DECELERATING`` to a stop, ``REDIRECTING``) and at rest.
         status: :class:`ServoStatus` flags of what limited or stopped the motion.
         limiting_joint: The joint (0-based) whose bound set the motion, or None.
         abs_s4: |sin q4|, the elbow index (0 at full extension).
@@ -41,14 +44,18 @@ class ServoStep:
             with rotation it mixes m/s and rad/s): in a slide the angle between :attr:`twist`
             and the command (at most about 2 * ``hold_slide_angle`` for a command without
             rotation); with ``SOLVER_INEXACT`` the angle between J(q) qdot and the command,
-            measured from the solution; 0 otherwise. While the servo brakes (scale 0) the
+            measured from the solution on first access (a numpy Jacobian, about 50 us);
+            0 otherwise. While the servo brakes (scale 0) the
             motion follows the previous rates, not :attr:`twist`, and it is 0.
     """
 
-    __slots__ = ("_out", "_twist")
+    __slots__ = ("_out", "_twist", "_inexact")
 
-    def __init__(self, out: np.ndarray, twist: np.ndarray) -> None:
-        self._out, self._twist = out, twist  # out is the servo's no more: only read here
+    def __init__(
+        self, out: np.ndarray, twist: np.ndarray, inexact: tuple[Any, np.ndarray] | None = None
+    ) -> None:
+        self._out, self._twist = out, twist  # out is the servo's no more
+        self._inexact = inexact  # (the solution, the commanded TCP twist) of SOLVER_INEXACT
 
     def _view(self, start: int) -> np.ndarray:
         view = self._out[start : start + 7]
@@ -113,4 +120,19 @@ class ServoStep:
 
     @property
     def directional_error(self) -> float:
+        if self._inexact is not None:  # measured on first access: J(q) u, numpy, ~50 us
+            solution, commanded = self._inexact
+            self._out[L.DIRECTIONAL_ERROR] = measured_angle(solution.achieved, commanded)
+            self._inexact = None
         return float(self._out[L.DIRECTIONAL_ERROR])
+
+
+def measured_angle(achieved: np.ndarray, commanded: np.ndarray) -> float:
+    """The angle (rad) between the achieved and the commanded twist (6,) as 6-vectors; pi
+    where the achieved one is negligible (below 1e-9 of the command)."""
+    size, reference = math.sqrt(achieved.dot(achieved)), math.sqrt(commanded.dot(commanded))
+    if size <= 1e-9 * reference:
+        return math.pi
+    a, b = achieved / size, commanded / reference
+    d, s = a - b, a + b
+    return 2.0 * math.atan2(math.sqrt(d.dot(d)), math.sqrt(s.dot(s)))
