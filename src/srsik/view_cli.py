@@ -1,10 +1,12 @@
 """``srsik view``: open a recorded run (``RUN.npz``) live in the browser viewer, export it as
 one self-contained HTML file, or drive a model arm with the mouse.
 
-``srsik view RUN.npz`` serves the run on http://127.0.0.1:8080 (``--port``); ``--export
-FILE.html`` writes the file and exits; ``--drive`` adds the TCP gizmo and the arm-angle slider
-(without a run file: the ``--arm`` preset at a bent start). ``--host`` serves another
-interface, with a warning. The viewer only draws: nothing is sent to a robot.
+``srsik view RUN.npz`` serves the run on http://127.0.0.1:8080 (``--port``); a trajectory
+file of ``srsik reproduce`` (``report/trajectories/*.npz``) opens with the ``--arm`` preset
+that made it. ``--export FILE.html`` writes the file and exits; ``--drive`` adds the TCP gizmo
+and the arm-angle slider, through ``srsik.Servo`` at 1 ms (:func:`srsik.viewer.servo_drive`;
+without a run file: the ``--arm`` preset, default kuka_iiwa14, at a bent start). ``--host``
+serves another interface, with a warning. The viewer only draws: nothing is sent to a robot.
 """
 
 from __future__ import annotations
@@ -22,10 +24,20 @@ def register(sub: Any) -> None:
     view = sub.add_parser(
         "view", help="open a run (RUN.npz) in the browser viewer, or export it as HTML"
     )
-    view.add_argument("run", nargs="?", type=Path, help="a run file written by save_run")
+    view.add_argument(
+        "run",
+        nargs="?",
+        type=Path,
+        help="a run file written by save_run, or a trajectory file of srsik reproduce (with --arm)",
+    )
     view.add_argument("--export", type=Path, metavar="FILE.html", help="write one HTML file")
     view.add_argument("--drive", action="store_true", help="drive the model arm with the mouse")
-    view.add_argument("--arm", choices=PRESETS, default="kuka_iiwa14", help="arm for --drive")
+    view.add_argument(
+        "--arm",
+        choices=PRESETS,
+        default=None,
+        help="the arm of a trajectory file, or of --drive without a run (default kuka_iiwa14)",
+    )
     view.add_argument(
         "--host",
         default=None,
@@ -36,6 +48,25 @@ def register(sub: Any) -> None:
     view.set_defaults(func=run)
 
 
+def check_paths(args: argparse.Namespace) -> None:
+    """Refuse, by name, a run file that is not a readable file and an export path that is a
+    directory or lies in a missing one."""
+    from srsik.exceptions import InvalidParameterError
+
+    if args.run is not None and not args.run.is_file():
+        reason = "is a directory" if args.run.is_dir() else "does not exist"
+        raise InvalidParameterError("run", str(args.run), f"{reason}: give a RUN.npz file")
+    if args.export is not None:
+        if args.export.is_dir():
+            raise InvalidParameterError(
+                "--export", str(args.export), "is a directory: give a FILE.html to write"
+            )
+        if not args.export.parent.is_dir():
+            raise InvalidParameterError(
+                "--export", str(args.export), f"lies in a missing directory {args.export.parent}"
+            )
+
+
 def timeline_of(args: argparse.Namespace) -> Any:
     """The run file's timeline, or (no run) the ``--arm`` preset at a bent start."""
     import numpy as np
@@ -43,27 +74,29 @@ def timeline_of(args: argparse.Namespace) -> Any:
     from srsik.model.arm import SRSArm
     from srsik.viewer import Timeline, load_run
 
+    arm = None if args.arm is None else getattr(SRSArm, args.arm)()
     if args.run is not None:
-        return load_run(args.run)
-    arm = getattr(SRSArm, args.arm)()
+        return load_run(args.run, arm)
+    arm = SRSArm.kuka_iiwa14() if arm is None else arm
     q = np.radians([0.0, 30.0, 0.0, 60.0, 0.0, -60.0, 0.0])
     zeros = np.zeros((1, 7))
-    return Timeline(arm, np.zeros(1), q[None], zeros, np.ones(1), np.zeros((0, 3)), args.arm)
+    return Timeline(arm, np.zeros(1), q[None], zeros, np.ones(1), np.zeros((0, 3)), arm.name)
 
 
 def run(args: argparse.Namespace) -> int:
     """Carry out ``srsik view``; returns the exit status."""
     from srsik.exceptions import InvalidParameterError
-    from srsik.viewer import Drive, LiveViewer, export_html
+    from srsik.viewer import LiveViewer, export_html, servo_drive
 
     if args.run is None and not args.drive:
         raise InvalidParameterError("run", None, "is needed (a RUN.npz file) unless --drive")
+    check_paths(args)
     timeline = timeline_of(args)
     if args.export is not None:
         path = export_html(timeline, args.export, fps=args.fps)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
         return 0
-    drive = Drive(timeline.arm) if args.drive else None
+    drive = servo_drive(timeline.arm) if args.drive else None
     host = "127.0.0.1" if args.host is None else args.host
     viewer = LiveViewer(
         timeline, host=host, port=args.port, drive=drive, allow_remote=args.host is not None

@@ -12,7 +12,14 @@ from __future__ import annotations
 
 import importlib
 
-from srsik.viewer.drive import Drive, SolverStep, StepFunction, pose_twist, servo_step
+from srsik.viewer.drive import (
+    Drive,
+    SolverStep,
+    StepFunction,
+    pose_twist,
+    servo_drive,
+    servo_step,
+)
 from srsik.viewer.export import export_html
 from srsik.viewer.figures import following_figure
 from srsik.viewer.live import ExposedServerWarning, LiveViewer
@@ -49,6 +56,7 @@ __all__ = [
     "placement_score_figure",
     "pose_twist",
     "save_run",
+    "servo_drive",
     "servo_step",
 ]
 

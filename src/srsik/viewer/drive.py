@@ -1,12 +1,13 @@
 """Live drive: move a model arm towards a target TCP pose through a velocity-level IK step.
 
-The viewer's draggable gizmo and arm-angle slider set a :class:`Drive`'s target; each tick
-:meth:`Drive.update` turns the pose error into a TCP twist (proportional, speed-capped) and
-hands it to a step function ``step(q, twist) -> q_next`` (robot angles, rad; base-frame twist
-[v (m/s); omega (rad/s)]). Any object of that shape plugs in, for example a streaming servo
-through :func:`servo_step`. The default, :class:`SolverStep`, is one explicit Euler step of
-the singularity-consistent solver's joint rates (``srsik.motion.integrator.euler_step``),
-so a target beyond the elbow boundary pushes the arm through S4 = 0 as the solver does.
+The viewer's draggable gizmo and arm-angle slider set a :class:`Drive`'s target; each control
+period :meth:`Drive.update` turns the pose error into a TCP twist (proportional, speed-capped)
+and hands it to a step function ``step(q, twist) -> q_next`` (robot angles, rad; base-frame
+twist [v (m/s); omega (rad/s)]). Any object of that shape plugs in, for example a streaming
+servo through :func:`servo_step` (:func:`servo_drive`: the :class:`srsik.Servo` that
+``srsik view --drive`` uses). :class:`SolverStep` is one explicit Euler step of the
+singularity-consistent solver's joint rates (``srsik.motion.integrator.euler_step``), so a
+target beyond the elbow boundary pushes the arm through S4 = 0 as the solver does.
 
 Nothing here talks to a robot: the drive only returns joint angles to draw.
 """
@@ -25,9 +26,13 @@ from srsik._validation import as_pose, as_vector, check_real
 from srsik.exceptions import InvalidParameterError, SrsikError
 from srsik.model.arm import SRSArm, check_arm
 from srsik.model.arm_angle import arm_angle_feedback
-from srsik.model.rotations import log_so3
+from srsik.motion.following import pose_error
 from srsik.motion.integrator import euler_step
+from srsik.servo import Servo
 from srsik.solvers.singularity_consistent import SingularityConsistentSolver
+
+#: The control period of :func:`servo_drive`'s servo, s.
+SERVO_DT = 0.001
 
 
 class StepFunction(Protocol):
@@ -64,6 +69,8 @@ class _ServoStep:
 
     def __init__(self, servo: Any) -> None:
         self.servo = servo
+        dt = getattr(servo, "dt", None)
+        self.dt = None if dt is None else check_real(dt, "servo.dt", minimum=0.0, unit=" s")
         parameters = inspect.signature(servo.step).parameters
         self.takes_arm_angle_rate = "arm_angle_rate" in parameters
 
@@ -80,26 +87,46 @@ class _ServoStep:
 def servo_step(servo: Any) -> StepFunction:
     """A step function of a streaming servo whose ``step(q, twist)`` returns an object with
     ``q_next`` (rad, (7,)); an arm-angle rate is passed on where its ``step`` takes
-    ``arm_angle_rate``."""
+    ``arm_angle_rate``. Its control period is the servo's ``dt`` (s) where it has one."""
     if not callable(getattr(servo, "step", None)):
         raise InvalidParameterError("servo", servo, "must have a step(q, twist) method")
     return _ServoStep(servo)
+
+
+def _check_cap(value: float, name: str, unit: str) -> float:
+    """A speed cap: a real number >= 0 (inf: no cap)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise InvalidParameterError(name, value, "must be a real number")
+    if not float(value) >= 0.0:  # NaN fails too
+        raise InvalidParameterError(name, value, f"must be >= 0{unit} (inf: no cap)")
+    return float(value)
 
 
 def pose_twist(
     current: ArrayLike, target: ArrayLike, gain: float, max_speed: float, max_turn: float
 ) -> np.ndarray:
     """The TCP twist (6,), world frame, that closes the pose error from ``current`` to
-    ``target`` ((4, 4) each, m) at the rate ``gain`` (1/s), its linear part capped at
-    ``max_speed`` (m/s) and its angular part at ``max_turn`` (rad/s)."""
+    ``target`` ((4, 4) each, m; :func:`srsik.motion.following.pose_error`) at the rate
+    ``gain`` (1/s, >= 0), its linear part capped at ``max_speed`` (m/s) and its angular part
+    at ``max_turn`` (rad/s), both >= 0 (inf: no cap)."""
     current, target = as_pose(current, "current"), as_pose(target, "target")
-    linear = gain * (target[:3, 3] - current[:3, 3])
-    angular = gain * (current[:3, :3] @ log_so3(current[:3, :3].T @ target[:3, :3]))
-    for part, cap in ((linear, max_speed), (angular, max_turn)):
+    gain = check_real(gain, "gain", minimum=0.0, allow_minimum=True, unit=" 1/s")
+    caps = (_check_cap(max_speed, "max_speed", " m/s"), _check_cap(max_turn, "max_turn", " rad/s"))
+    twist = gain * pose_error(target, current)
+    for part, cap in zip((twist[:3], twist[3:]), caps, strict=True):
         norm = float(np.linalg.norm(part))
         if norm > cap:
             part *= cap / norm
-    return np.concatenate([linear, angular])
+    return twist
+
+
+def servo_drive(arm: SRSArm, **options: float) -> Drive:
+    """The live drive of ``srsik view --drive``: a :class:`Drive` through
+    :func:`servo_step` of ``srsik.Servo(SingularityConsistentSolver(arm, n=4),
+    dt=SERVO_DT)`` (the servo's time scaling keeps every joint inside its rate and
+    acceleration limits); ``options``: the Drive's gain, max_speed, max_turn."""
+    servo = Servo(SingularityConsistentSolver(arm, n=4), dt=SERVO_DT)
+    return Drive(arm, servo_step(servo), **options)
 
 
 class Drive:
@@ -109,8 +136,10 @@ class Drive:
     Args:
         step: a :class:`StepFunction` (default: :class:`SolverStep` of a
             :class:`SingularityConsistentSolver` with ``dt``).
-        dt: the control period, s (the default step's Euler step).
-        gain: pose-error gain, 1/s; max_speed: m/s; max_turn: rad/s.
+        dt: the control period, s: one :meth:`update` stands for ``dt`` of time. Default:
+            the step's own ``dt`` (a :class:`SolverStep` or :func:`servo_step` has one), else
+            0.01; a ``dt`` other than the step's is refused.
+        gain: pose-error gain, 1/s; max_speed: m/s; max_turn: rad/s (inf: no cap).
     """
 
     def __init__(
@@ -118,21 +147,26 @@ class Drive:
         arm: SRSArm,
         step: StepFunction | Callable[..., np.ndarray] | None = None,
         *,
-        dt: float = 0.01,
+        dt: float | None = None,
         gain: float = 4.0,
         max_speed: float = 0.3,
         max_turn: float = 1.0,
     ) -> None:
         check_arm(arm)
         self.arm = arm
-        self.dt = check_real(dt, "dt", minimum=0.0, maximum=1.0, unit=" s")
         self.gain = check_real(gain, "gain", minimum=0.0, unit=" 1/s")
-        self.max_speed = check_real(max_speed, "max_speed", minimum=0.0, unit=" m/s")
-        self.max_turn = check_real(max_turn, "max_turn", minimum=0.0, unit=" rad/s")
+        self.max_speed = _check_cap(max_speed, "max_speed", " m/s")
+        self.max_turn = _check_cap(max_turn, "max_turn", " rad/s")
+        if step is not None and not callable(step):
+            raise InvalidParameterError("step", step, "must be callable as step(q, twist)")
+        own = getattr(step, "dt", None)
+        if dt is None:
+            dt = 0.01 if own is None else own
+        self.dt = check_real(dt, "dt", minimum=0.0, maximum=1.0, unit=" s")
+        if own is not None and not math.isclose(self.dt, float(own), rel_tol=1e-12):
+            raise InvalidParameterError("dt", dt, f"must be the step's own dt, {own:g} s")
         if step is None:
             step = SolverStep(SingularityConsistentSolver(arm, n=2), self.dt)
-        if not callable(step):
-            raise InvalidParameterError("step", step, "must be callable as step(q, twist)")
         self.step: Callable[..., np.ndarray] = step
         self.target: np.ndarray | None = None
         self.arm_angle_target: float | None = None
@@ -143,9 +177,12 @@ class Drive:
         self.target = as_pose(pose, "pose")
 
     def set_arm_angle(self, psi: float | None, elbow: int = 1) -> None:
-        """The arm angle (rad) to hold, taken on elbow branch ``elbow``; None: no hold."""
+        """The arm angle (rad) to hold, taken on elbow branch ``elbow`` (+1 or -1,
+        ``arm.elbow_branch``); None: no hold."""
+        if isinstance(elbow, bool) or elbow not in (1, -1):
+            raise InvalidParameterError("elbow", elbow, "must be +1 or -1")
         self.arm_angle_target = None if psi is None else check_real(psi, "psi", minimum=-math.inf)
-        self.arm_angle_elbow = elbow
+        self.arm_angle_elbow = int(elbow)
 
     @property
     def steers_arm_angle(self) -> bool:
@@ -164,5 +201,7 @@ class Drive:
                 )
             except SrsikError:  # psi undefined here (elbow straight): no arm-angle request
                 rate = 0.0
-            return np.asarray(self.step(q, twist, arm_angle_rate=rate), dtype=float)
-        return np.asarray(self.step(q, twist), dtype=float)
+            q_next = self.step(q, twist, arm_angle_rate=rate)
+        else:
+            q_next = self.step(q, twist)
+        return np.array(as_vector(q_next, "step(q, twist)", (7,)))

@@ -68,7 +68,7 @@ def export_html(
             or the flange path a FollowRun followed: :meth:`Timeline.from_run`).
         fps: frames per second of run time (more frames, larger file).
         max_frames: at most this many frames (spread evenly over the run).
-        ghosts: draw the other IK branches' arms.
+        ghosts: draw the fins of the other IK branches (a bool).
 
     The file is viser's client (about 0.8 MB) plus the recording (a few hundred kB for a few
     hundred frames).
@@ -76,6 +76,12 @@ def export_html(
     timeline = as_timeline(run, arm, commanded)
     if not isinstance(path, (str, Path)):
         raise InvalidParameterError("path", path, "must be a str or pathlib.Path")
+    if Path(path).is_dir():
+        raise InvalidParameterError("path", str(path), "is a directory, not a file to write")
+    if not Path(path).parent.is_dir():
+        raise InvalidParameterError("path", str(path), "lies in a missing directory")
+    if not isinstance(ghosts, bool):
+        raise InvalidParameterError("ghosts", ghosts, "must be a bool")
     fps = check_real(fps, "fps", minimum=0.0, maximum=1000.0, unit=" 1/s")
     max_frames = check_integer(max_frames, "max_frames", 2, 100_000)
     duration = float(timeline.time[-1] - timeline.time[0])

@@ -16,6 +16,10 @@ entry          shape     content
 ``commanded``  (M, 3)    TCP positions of the commanded path, world, m (M may be 0)
 =============  ========  ===============================================================
 
+:func:`load_run` also reads the trajectory files of :meth:`srsik.Trajectory.save` (those of
+``srsik reproduce``, ``report/trajectories/*.npz``), given the arm that made them: they keep
+no arm, and the recorded wrist centres must be the arm's at the recorded joint angles.
+
 Everything else the viewer shows (TCP trail, S4, arm angle, sigma_min, rate ratios, the other
 IK branches) is computed again from these, so the file stays small and cannot disagree with
 the arm.
@@ -32,8 +36,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik.exceptions import InvalidParameterError, SrsikError
-from srsik.model.arm import SRSArm
+from srsik.exceptions import InvalidParameterError, SrsikError, TrajectoryFileError
+from srsik.model.arm import SRSArm, check_arm
 from srsik.motion.following import FollowRun
 from srsik.motion.simulation import Trajectory
 from srsik.viewer.timeline import Timeline
@@ -66,9 +70,15 @@ def as_timeline(
     arm: SRSArm | None = None,
     commanded: ArrayLike | None = None,
 ) -> Timeline:
-    """``run`` as a :class:`Timeline`: itself, or a Trajectory / FollowRun of ``arm`` (needed
-    then: neither keeps its arm) with the ``commanded`` path ((M, 3), m) if given."""
+    """``run`` as a :class:`Timeline`: itself (then ``arm`` and ``commanded`` are refused: a
+    Timeline has both), or a Trajectory / FollowRun of ``arm`` (needed then: neither keeps its
+    arm) with the ``commanded`` path ((M, 3), m) if given."""
     if isinstance(run, Timeline):
+        for name, value in (("arm", arm), ("commanded", commanded)):
+            if value is not None:
+                raise InvalidParameterError(
+                    name, type(value).__name__, "must be None for a Timeline (it has its own)"
+                )
         return run
     if arm is None:
         raise InvalidParameterError(
@@ -106,12 +116,15 @@ def save_run(
     return path
 
 
-def load_run(path: str | Path) -> Timeline:
-    """Read a file written by :func:`save_run`.
+def load_run(path: str | Path, arm: SRSArm | None = None) -> Timeline:
+    """Read a run file written by :func:`save_run`, or, with the ``arm`` that made it, a
+    trajectory file of :meth:`srsik.Trajectory.save` (``srsik reproduce`` writes them).
 
     Raises:
         InvalidParameterError: ``path`` is not a str or Path, or the file is not a run file
-            (not an ``.npz`` archive, another format, entries missing or inconsistent).
+            (not an ``.npz`` archive, another format, entries missing or inconsistent); a
+            trajectory file without ``arm``, or one ``arm`` did not make; an ``arm`` other
+            than a run file's own.
         OSError: the file cannot be read.
     """
     if not isinstance(path, (str, Path)):
@@ -119,17 +132,62 @@ def load_run(path: str | Path) -> Timeline:
     with Path(path).open("rb") as handle:
         try:
             data = np.load(handle, allow_pickle=False)
-        except (ValueError, EOFError, OSError, zipfile.BadZipFile) as error:
-            raise _not_a_run(path, f"not an .npz archive ({error})") from None
+        except (ValueError, EOFError, OSError, zipfile.BadZipFile):
+            raise _not_a_run(path, "not an .npz archive") from None
         if not isinstance(data, np.lib.npyio.NpzFile):
             raise _not_a_run(path, "a single .npy array, not an .npz archive")
         with data:
-            missing = [name for name in _ENTRIES if name not in data.files]
-            if missing:
-                raise _not_a_run(path, f"missing {missing}")
-            if str(data["format"][()]) != FORMAT:
-                raise _not_a_run(path, f"format {str(data['format'][()])!r}, not {FORMAT!r}")
-            return _timeline(path, {name: data[name] for name in _ENTRIES})
+            if "format" not in data.files and "meta" in data.files:
+                is_trajectory = True
+            else:
+                is_trajectory = False
+                missing = [name for name in _ENTRIES if name not in data.files]
+                if missing:
+                    raise _not_a_run(path, f"missing {missing}")
+                if str(data["format"][()]) != FORMAT:
+                    raise _not_a_run(path, f"format {str(data['format'][()])!r}, not {FORMAT!r}")
+                entries = {name: data[name] for name in _ENTRIES}
+    if is_trajectory:
+        return _trajectory_timeline(path, arm)
+    timeline = _timeline(path, entries)
+    if arm is not None and arm != timeline.arm:
+        raise InvalidParameterError(
+            "arm", arm.name, f"is not the arm of the run file {path} ({timeline.arm.name})"
+        )
+    return timeline
+
+
+def _trajectory_timeline(path: str | Path, arm: SRSArm | None) -> Timeline:
+    """The timeline of a :meth:`Trajectory.save` file made by ``arm``."""
+    if arm is None:
+        raise InvalidParameterError(
+            "arm",
+            None,
+            f"is needed for {path}: a trajectory file (Trajectory.save, as srsik reproduce "
+            "writes) keeps no arm; pass the arm that made it (srsik view FILE --arm PRESET), "
+            "or write a run file with srsik.viewer.save_run(path, trajectory, arm)",
+        )
+    check_arm(arm)
+    try:
+        trajectory = Trajectory.load(path)
+    except TrajectoryFileError as error:
+        raise _not_a_run(path, str(error)) from None
+    if trajectory.q.ndim != 2 or trajectory.q.shape[1] != 7:
+        raise _not_a_run(path, f"joint angles of shape {trajectory.q.shape}, not (N, 7)")
+    finite = np.all(np.isfinite(trajectory.q), axis=1)
+    wrist = arm.wrist_center_batch(trajectory.q[finite])
+    gap = np.abs(wrist - trajectory.wrist_center[finite]).max(initial=0.0)
+    if not gap <= 1e-6:
+        raise InvalidParameterError(
+            "arm",
+            arm.name,
+            f"did not make {path}: its wrist centres are up to {gap:.3g} m from the "
+            "recorded ones",
+        )
+    try:
+        return Timeline.from_run(trajectory, arm)
+    except SrsikError as error:
+        raise _not_a_run(path, f"unreadable ({error})") from None
 
 
 def _timeline(path: str | Path, entries: dict[str, Any]) -> Timeline:

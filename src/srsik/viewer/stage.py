@@ -72,19 +72,24 @@ def elbow_circle(arm: SRSArm, q: np.ndarray, angles: np.ndarray) -> np.ndarray:
     return shoulder + along + cos * radial + sin * np.cross(u, radial)
 
 
+def rate_text(ratio: np.ndarray) -> str:
+    """The busiest joint of one sample's rate ratios ((7,), NaN for a joint without a limit):
+    the largest among the limited joints, or "no rate limits" when none is limited."""
+    if not np.any(np.isfinite(ratio)):
+        return "fastest joint: no rate limits"
+    worst = int(np.nanargmax(ratio))
+    return f"fastest joint: {worst + 1} at {100 * ratio[worst]:.0f} % of its limit"
+
+
 def readout(timeline: Timeline, index: int) -> str:
     """The text readout of sample ``index``: time, S4, b, psi, sigma_min, the busiest joint."""
-    ratio = timeline.rate_ratio[index]
-    worst = int(np.argmax(ratio))
-    unit = "of its limit" if timeline.arm.max_joint_rates is not None else "rad/s"
-    share = f"{100 * ratio[worst]:.0f} %" if unit != "rad/s" else f"{ratio[worst]:.2f}"
     psi = timeline.arm_angle[index]
     psi_text = "undefined" if math.isnan(psi) else f"{math.degrees(psi):+.1f} deg"
     return (
         f"{timeline.label}   t = {timeline.time[index]:.3f} s\n"
         f"S4 = {timeline.s4[index]:+.4f}   b = {timeline.scale[index]:+.3f}\n"
         f"arm angle = {psi_text}   sigma_min = {timeline.sigma_min[index]:.4f}\n"
-        f"fastest joint: {worst + 1} at {share} {unit}"
+        f"{rate_text(timeline.rate_ratio[index])}"
     )
 
 
@@ -192,6 +197,7 @@ class RunStage:
     def _show_arm_angles(self, q: np.ndarray) -> None:
         """The ghosts of the other branches and the feasible band, where psi is defined."""
         arm = self.timeline.arm
+        self.fins.points = branch_fins(arm, q).astype(np.float32)  # defined at every pose
         try:
             psi = arm_angle(arm, q)
             pose = arm.fk(q)
@@ -204,7 +210,6 @@ class RunStage:
             self.band.visible = False
             self.branch_text = "arm angle undefined: no IK branches shown"
             return
-        self.fins.points = branch_fins(arm, q).astype(np.float32)
         if self.ghosts and others:
             segments = np.zeros((GHOST_SEGMENTS, 2, 3))
             segments[:] = arm.shoulder

@@ -71,8 +71,9 @@ class Timeline:
         set_(self, "qdot", _rows(self.qdot, "qdot", 7, count))
         set_(self, "scale", _rows(self.scale, "scale", None, count))
         set_(self, "commanded", _rows(self.commanded, "commanded", 3, None))
-        if not np.all(np.isfinite(self.q)):
-            raise InvalidParameterError("q", "non-finite", "must be finite")
+        for name in ("q", "qdot", "scale", "commanded"):
+            if not np.all(np.isfinite(getattr(self, name))):
+                raise InvalidParameterError(name, "non-finite", "must be finite")
         if not isinstance(self.label, str):
             raise InvalidParameterError("label", self.label, "must be a str")
 
@@ -103,7 +104,7 @@ class Timeline:
     @property
     def arm_angle(self) -> np.ndarray:
         """(N,) the arm angle psi, rad, NaN where it is undefined."""
-        return self._memo("psi", lambda: np.array([_psi(self.arm, q) for q in self.q]))
+        return self._memo("psi", lambda: np.array([arm_angle_or_nan(self.arm, q) for q in self.q]))
 
     @property
     def sigma_min(self) -> np.ndarray:
@@ -115,13 +116,14 @@ class Timeline:
 
     @property
     def rate_ratio(self) -> np.ndarray:
-        """(N, 7) |qdot| over each joint's rate limit (1: at the limit); |qdot| in rad/s for
-        a joint without a limit."""
+        """(N, 7) |qdot| over each joint's rate limit (1: at the limit); NaN for a joint
+        without a limit."""
         limits = self.arm.max_joint_rates
         if limits is None:
-            return np.abs(self.qdot)
-        finite = np.where(np.isfinite(limits), limits, 1.0)
-        return np.abs(self.qdot) / finite
+            return np.full(self.qdot.shape, np.nan)
+        limits = np.asarray(limits, dtype=float)
+        bounded = np.where(np.isfinite(limits), limits, np.nan)
+        return np.abs(self.qdot) / bounded
 
     def frames(self, count: int) -> np.ndarray:
         """Indices of at most ``count`` samples spread evenly over the run (first and last
@@ -171,12 +173,13 @@ class Timeline:
             q=run.q,
             qdot=run.qdot,
             scale=scale,
-            commanded=np.asarray(commanded, dtype=float).reshape(-1, 3),
+            commanded=np.asarray(commanded, dtype=float),
             label=name if label is None else label,
         )
 
 
-def _psi(arm: SRSArm, q: np.ndarray) -> float:
+def arm_angle_or_nan(arm: SRSArm, q: np.ndarray) -> float:
+    """The arm angle psi (rad) at ``q`` ((7,), rad), NaN where it is undefined."""
     try:
         return arm_angle(arm, q)
     except InvalidInputError:
