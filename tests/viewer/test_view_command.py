@@ -12,7 +12,7 @@ import pytest
 import srsik
 from srsik.cli import main
 from srsik.exceptions import InvalidParameterError
-from srsik.viewer import ExposedServerWarning, LiveViewer, Timeline, save_run
+from srsik.viewer import ExposedServerWarning, LiveViewer, SolverStep, Timeline, save_run
 from srsik.viewer.live import check_host
 
 pytest.importorskip("viser", reason="viser (srsik[view]) is missing")
@@ -106,3 +106,54 @@ def test_a_drive_only_view_needs_no_run_file() -> None:
     timeline = timeline_of(build_parser().parse_args(["view", "--drive", "--arm", "paper"]))
     assert isinstance(timeline, Timeline) and len(timeline) == 1
     assert timeline.arm == srsik.SRSArm.paper()
+
+
+def test_view_refuses_missing_files_and_directories_with_a_message(
+    tmp_path, run_file, capsys
+) -> None:
+    assert main(["view", str(tmp_path / "nope.npz")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["view", str(tmp_path)]) == 2
+    assert "is a directory" in capsys.readouterr().err
+    assert main(["view", str(run_file), "--export", str(tmp_path)]) == 2
+    assert "--export" in capsys.readouterr().err
+    assert main(["view", str(run_file), "--export", str(tmp_path / "no" / "x.html")]) == 2
+    assert "missing directory" in capsys.readouterr().err
+    page = tmp_path / "page.html"
+    page.write_text("<!doctype html>")
+    assert main(["view", str(page)]) == 2
+    err = capsys.readouterr().err
+    assert "not an .npz archive" in err and "allow_pickle" not in err
+
+
+def test_view_opens_a_trajectory_file_of_srsik_reproduce_with_its_arm(tmp_path, capsys) -> None:
+    arm = srsik.SRSArm.kuka_iiwa14()
+    q = np.radians([10, 40, -20, 70, 10, -50, 30])
+    solver = srsik.SingularityConsistentSolver(arm, backend="numpy")
+    twist = srsik.ConstantTwist(np.array([0.05, 0.0, 0.0, 0.0, 0.0, 0.1]))
+    path = srsik.simulate(solver, q, twist, 0.2, 0.01, progress=False).save(tmp_path / "t.npz")
+    out = tmp_path / "t.html"
+    assert main(["view", str(path), "--export", str(out)]) == 2
+    assert "--arm" in capsys.readouterr().err
+    assert main(["view", str(path), "--export", str(out), "--arm", "kuka_iiwa14"]) == 0
+    assert out.stat().st_size > 0.5e6
+    assert main(["view", str(path), "--export", str(out), "--arm", "paper"]) == 2
+    assert "did not make" in capsys.readouterr().err
+
+
+def test_view_drive_runs_the_real_servo_at_1_ms(monkeypatch, capsys) -> None:
+    seen = []
+
+    def run_once(viewer: LiveViewer, period: float = 1 / 30) -> None:
+        seen.append(viewer.drive)
+        viewer.close()
+
+    monkeypatch.setattr(LiveViewer, "run", run_once)
+    assert main(["view", "--drive", "--arm", "kuka_med7", "--port", "0"]) == 0
+    assert main(["view", "--drive", "--arm", "paper", "--port", "0"]) == 0
+    servo = seen[0].step.servo
+    assert isinstance(servo, srsik.Servo) and servo.dt == seen[0].dt == 0.001
+    assert servo.arm == srsik.SRSArm.kuka_med7()
+    # The paper's arm has no rate limits for the servo to scale against: the solver's step.
+    assert isinstance(seen[1].step, SolverStep) and seen[1].dt == 0.01
+    assert "http://127.0.0.1:" in capsys.readouterr().out

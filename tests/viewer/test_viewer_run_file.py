@@ -124,9 +124,10 @@ def test_bad_files_and_arguments_are_refused_by_name(tmp_path, crossing) -> None
     text.write_text("not an archive")
     with pytest.raises(InvalidParameterError, match="not an .npz archive"):
         load_run(text)
-    trajectory_file = trajectory.save(tmp_path / "trajectory.npz")
+    partial = tmp_path / "partial.npz"
+    np.savez(partial, format=np.array(FORMAT), time=np.zeros(1))
     with pytest.raises(InvalidParameterError, match="missing"):
-        load_run(trajectory_file)
+        load_run(partial)
     other = tmp_path / "other.npz"
     good = load_run(save_run(tmp_path / "good.npz", trajectory, arm))
     np.savez(

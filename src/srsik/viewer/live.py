@@ -136,8 +136,9 @@ class LiveViewer:
         gui, timeline = self.server.gui, self.timeline
         with gui.add_folder("Readouts"):
             self.text = gui.add_markdown("")
+            self.plots: dict[str, Any] = {}
             for name, values in _plot_data(timeline).items():
-                gui.add_uplot(
+                self.plots[name] = gui.add_uplot(
                     (timeline.time, values),
                     ({"label": "t (s)"}, {"label": name, "stroke": "#e0701f", "width": 2}),
                     title=name,

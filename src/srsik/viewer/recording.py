@@ -181,8 +181,7 @@ def _trajectory_timeline(path: str | Path, arm: SRSArm | None) -> Timeline:
         raise InvalidParameterError(
             "arm",
             arm.name,
-            f"did not make {path}: its wrist centres are up to {gap:.3g} m from the "
-            "recorded ones",
+            f"did not make {path}: its wrist centres are up to {gap:.3g} m from the recorded ones",
         )
     try:
         return Timeline.from_run(trajectory, arm)
