@@ -120,20 +120,22 @@ def pose_twist(
     return twist
 
 
-def servo_drive(arm: SRSArm, **options: float) -> Drive:
+def servo_drive(
+    arm: SRSArm, *, gain: float = 4.0, max_speed: float = 0.3, max_turn: float = 1.0
+) -> Drive:
     """The live drive of ``srsik view --drive``: a :class:`Drive` through
     :func:`servo_step` of ``srsik.Servo(SingularityConsistentSolver(arm, n=4),
     dt=SERVO_DT)`` (the servo's time scaling keeps every joint inside its rate and
-    acceleration limits); ``options``: the Drive's gain, max_speed, max_turn.
+    acceleration limits); ``gain``, ``max_speed``, ``max_turn``: as for :class:`Drive`.
 
     An arm without finite velocity limits (``SRSArm.paper()``) has nothing for the servo to
     scale against: it gets the :class:`SolverStep` drive at 10 ms instead."""
     check_arm(arm)
     limits = arm.max_joint_rates
     if limits is None or not np.all(np.isfinite(limits)):
-        return Drive(arm, **options)
+        return Drive(arm, gain=gain, max_speed=max_speed, max_turn=max_turn)
     servo = Servo(SingularityConsistentSolver(arm, n=4), dt=SERVO_DT)
-    return Drive(arm, servo_step(servo), **options)
+    return Drive(arm, servo_step(servo), gain=gain, max_speed=max_speed, max_turn=max_turn)
 
 
 class Drive:
