@@ -13,7 +13,14 @@ import pytest
 
 DOCS = Path(__file__).parents[1] / "docs"
 #: The pages whose snippets are a user's guide (derivation.md's are derivations, not usage).
-PAGES = ("guide.md", "real_arms.md", "following.md", "start_configurations.md", "performance.md")
+PAGES = (
+    "guide.md",
+    "real_arms.md",
+    "following.md",
+    "start_configurations.md",
+    "performance.md",
+    "viewer.md",
+)
 
 
 def snippets(page: str) -> list[str]:

@@ -1,32 +1,17 @@
-"""The viewer's documented snippet (docs/viewer.md, also the README section) and its example
-run as written, and what they write is what they say."""
+"""The viewer's example (examples/view_through_the_elbow.py) runs as docs/viewer.md describes
+it, and what it writes is what it says (the page's snippets run in tests/test_docs_snippets.py)."""
 
 from __future__ import annotations
 
 import importlib.util
-import re
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from srsik.viewer import load_run
 
 pytest.importorskip("viser", reason="viser (srsik[view]) is missing")
 ROOT = Path(__file__).resolve().parents[2]
-SNIPPETS = re.findall(r"```python\n(.*?)```", (ROOT / "docs" / "viewer.md").read_text(), re.S)
-
-
-def test_the_quick_start_snippet_runs_and_writes_both_files(tmp_path, monkeypatch) -> None:
-    assert len(SNIPPETS) == 1
-    monkeypatch.chdir(tmp_path)
-    namespace: dict = {}
-    exec(compile(SNIPPETS[0], "docs/viewer.md quick start", "exec"), namespace)
-    timeline = load_run(tmp_path / "through_the_elbow.npz")
-    assert np.array_equal(timeline.q, namespace["run"].q)
-    assert timeline.s4.min() < 0 < timeline.s4.max()  # it does pass full extension
-    html = (tmp_path / "through_the_elbow.html").read_text()
-    assert "window.__VISER_EMBED_DATA__=" in html
 
 
 def test_the_example_passes_the_elbow_and_writes_a_run_and_a_page(tmp_path, capsys) -> None:
