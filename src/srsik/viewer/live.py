@@ -32,6 +32,8 @@ from srsik.viewer.stage import RunStage, rate_text
 from srsik.viewer.timeline import Timeline, arm_angle_or_nan
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
+#: The plot colours of joints 1..7.
+JOINT_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2")
 #: The most drive time one tick catches up on, s (a slower tick drops the rest).
 MAX_DRIVE_LAG = 0.1
 
@@ -151,7 +153,13 @@ class LiveViewer:
             ratio = timeline.rate_ratio
             gui.add_uplot(
                 (timeline.time, *ratio.T),
-                ({"label": "t (s)"}, *({"label": f"joint {k + 1}"} for k in range(7))),
+                (
+                    {"label": "t (s)"},
+                    *(
+                        {"label": f"joint {k + 1}", "stroke": color, "width": 1.5}
+                        for k, color in enumerate(JOINT_COLORS)
+                    ),
+                ),
                 title="|qdot| / limit (none: no limit)",
                 scales={"x": {"time": False}, "y": _y_range(ratio)},
                 axes=({}, {"size": 56}),

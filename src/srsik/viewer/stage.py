@@ -42,6 +42,8 @@ TRAIL_COLOR = (240, 140, 0)
 GHOST_COLOR = (150, 150, 150)
 FEASIBLE_COLOR = (30, 170, 60)
 INFEASIBLE_COLOR = (210, 40, 40)
+#: The initial camera's position from the shoulder, in outer reaches (world frame).
+CAMERA_OFFSET = np.array([1.3, -1.9, 0.55])
 #: Points on the elbow circle.
 CIRCLE_POINTS = 72
 #: Samples of the achieved trail (the node keeps its size; later points sit at the TCP).
@@ -139,10 +141,12 @@ class RunStage:
             thickness=4.0,
             thickness_units="screen",
         )
-        self.label = scene.add_label("/srsik/readout", "", position=self._label_position())
+        self.label = scene.add_label(
+            "/srsik/readout", "", position=self._label_position(), anchor="top-left"
+        )
         self.index = -1
         reach, shoulder = arm.outer_reach, arm.shoulder
-        server.initial_camera.position = shoulder + reach * np.array([1.3, -1.9, 0.55])
+        server.initial_camera.position = shoulder + reach * CAMERA_OFFSET
         server.initial_camera.look_at = shoulder - np.array([0.0, 0.0, 0.2 * reach])
 
     def _add_static(self, scene: Any, arm: SRSArm, timeline: Timeline) -> None:
@@ -168,8 +172,13 @@ class RunStage:
                 )
 
     def _label_position(self) -> np.ndarray:
+        """Left of the arm and below the shoulder as the initial camera sees it (the live
+        viewer's side panel covers the right of the view), the text growing right and down
+        from there."""
         arm = self.timeline.arm
-        return arm.shoulder + arm.outer_reach * np.array([0.75, -0.75, -0.55])
+        right = np.cross(-CAMERA_OFFSET, [0.0, 0.0, 1.0])
+        right /= np.linalg.norm(right)
+        return arm.shoulder + arm.outer_reach * (-1.5 * right + np.array([0.0, 0.0, 0.45]))
 
     def show(self, index: int) -> None:
         """Put every moving node at sample ``index`` of the timeline."""
