@@ -118,3 +118,24 @@ def test_load_run_gives_its_own_reason_for_a_file_that_is_no_archive(tmp_path) -
     with pytest.raises(InvalidParameterError, match="not an .npz archive") as caught:
         load_run(page)
     assert "pickle" not in str(caught.value)
+
+
+#: The README section this package proposes ("See it in the browser"), run on the README's
+#: first run (an iiwa 14 run of the singularity-consistent solver) in a scratch directory.
+README_SNIPPET = """
+from srsik.viewer import export_html, load_run, save_run
+
+save_run("through_the_elbow.npz", run, arm)  # the first snippet's run: `srsik view` reads it
+export_html(run, "through_the_elbow.html", arm)  # one file that plays offline in any browser
+timeline = load_run(run.save("trajectory.npz"), arm)  # a Trajectory.save file, with its arm
+"""
+
+
+def test_the_proposed_readme_section_runs(arm, trajectory, tmp_path, monkeypatch) -> None:
+    pytest.importorskip("viser", reason="viser (srsik[view]) is missing")
+    monkeypatch.chdir(tmp_path)
+    namespace = {"run": trajectory, "arm": arm}
+    exec(compile(README_SNIPPET, "README viewer section", "exec"), namespace)
+    assert np.array_equal(namespace["timeline"].q, trajectory.q)
+    assert np.array_equal(load_run(tmp_path / "through_the_elbow.npz").q, trajectory.q)
+    assert (tmp_path / "through_the_elbow.html").stat().st_size > 0.5e6

@@ -7,7 +7,7 @@ and sigma_min over the run, and one bar per joint of its rate against its limit.
 ``drive`` it adds a draggable TCP gizmo and an arm-angle slider that move the arm live
 through a :class:`srsik.viewer.drive.Drive` (off unless asked for; it only draws): each tick
 runs as many of the drive's control periods as the wall time passed (at most
-:data:`MAX_DRIVE_LAG` of them), so a 1 ms servo moves in real time.
+:data:`MAX_DRIVE_LAG` seconds of them), so a 1 ms servo moves in real time.
 
 It serves on 127.0.0.1; another ``host`` is refused unless ``allow_remote`` is set, and then
 warns (:class:`ExposedServerWarning`): the viewer is meant to run next to a robot.
