@@ -21,6 +21,7 @@ PAGES = (
     "start_configurations.md",
     "performance.md",
     "servo.md",
+    "viewer.md",
 )
 
 

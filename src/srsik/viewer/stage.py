@@ -42,6 +42,8 @@ TRAIL_COLOR = (240, 140, 0)
 GHOST_COLOR = (150, 150, 150)
 FEASIBLE_COLOR = (30, 170, 60)
 INFEASIBLE_COLOR = (210, 40, 40)
+#: The initial camera's position from the shoulder, in outer reaches (world frame).
+CAMERA_OFFSET = np.array([1.3, -1.9, 0.55])
 #: Points on the elbow circle.
 CIRCLE_POINTS = 72
 #: Samples of the achieved trail (the node keeps its size; later points sit at the TCP).
@@ -72,19 +74,24 @@ def elbow_circle(arm: SRSArm, q: np.ndarray, angles: np.ndarray) -> np.ndarray:
     return shoulder + along + cos * radial + sin * np.cross(u, radial)
 
 
+def rate_text(ratio: np.ndarray) -> str:
+    """The busiest joint of one sample's rate ratios ((7,), NaN for a joint without a limit):
+    the largest among the limited joints, or "no rate limits" when none is limited."""
+    if not np.any(np.isfinite(ratio)):
+        return "fastest joint: no rate limits"
+    worst = int(np.nanargmax(ratio))
+    return f"fastest joint: {worst + 1} at {100 * ratio[worst]:.0f} % of its limit"
+
+
 def readout(timeline: Timeline, index: int) -> str:
     """The text readout of sample ``index``: time, S4, b, psi, sigma_min, the busiest joint."""
-    ratio = timeline.rate_ratio[index]
-    worst = int(np.argmax(ratio))
-    unit = "of its limit" if timeline.arm.max_joint_rates is not None else "rad/s"
-    share = f"{100 * ratio[worst]:.0f} %" if unit != "rad/s" else f"{ratio[worst]:.2f}"
     psi = timeline.arm_angle[index]
     psi_text = "undefined" if math.isnan(psi) else f"{math.degrees(psi):+.1f} deg"
     return (
         f"{timeline.label}   t = {timeline.time[index]:.3f} s\n"
         f"S4 = {timeline.s4[index]:+.4f}   b = {timeline.scale[index]:+.3f}\n"
         f"arm angle = {psi_text}   sigma_min = {timeline.sigma_min[index]:.4f}\n"
-        f"fastest joint: {worst + 1} at {share} {unit}"
+        f"{rate_text(timeline.rate_ratio[index])}"
     )
 
 
@@ -134,10 +141,12 @@ class RunStage:
             thickness=4.0,
             thickness_units="screen",
         )
-        self.label = scene.add_label("/srsik/readout", "", position=self._label_position())
+        self.label = scene.add_label(
+            "/srsik/readout", "", position=self._label_position(), anchor="top-left"
+        )
         self.index = -1
         reach, shoulder = arm.outer_reach, arm.shoulder
-        server.initial_camera.position = shoulder + reach * np.array([1.3, -1.9, 0.55])
+        server.initial_camera.position = shoulder + reach * CAMERA_OFFSET
         server.initial_camera.look_at = shoulder - np.array([0.0, 0.0, 0.2 * reach])
 
     def _add_static(self, scene: Any, arm: SRSArm, timeline: Timeline) -> None:
@@ -163,8 +172,13 @@ class RunStage:
                 )
 
     def _label_position(self) -> np.ndarray:
+        """Left of the arm and below the shoulder as the initial camera sees it (the live
+        viewer's side panel covers the right of the view), the text growing right and down
+        from there."""
         arm = self.timeline.arm
-        return arm.shoulder + arm.outer_reach * np.array([0.75, -0.75, -0.55])
+        right = np.cross(-CAMERA_OFFSET, [0.0, 0.0, 1.0])
+        right /= np.linalg.norm(right)
+        return arm.shoulder + arm.outer_reach * (-1.5 * right + np.array([0.0, 0.0, 0.45]))
 
     def show(self, index: int) -> None:
         """Put every moving node at sample ``index`` of the timeline."""
@@ -192,6 +206,7 @@ class RunStage:
     def _show_arm_angles(self, q: np.ndarray) -> None:
         """The ghosts of the other branches and the feasible band, where psi is defined."""
         arm = self.timeline.arm
+        self.fins.points = branch_fins(arm, q).astype(np.float32)  # defined at every pose
         try:
             psi = arm_angle(arm, q)
             pose = arm.fk(q)
@@ -204,7 +219,6 @@ class RunStage:
             self.band.visible = False
             self.branch_text = "arm angle undefined: no IK branches shown"
             return
-        self.fins.points = branch_fins(arm, q).astype(np.float32)
         if self.ghosts and others:
             segments = np.zeros((GHOST_SEGMENTS, 2, 3))
             segments[:] = arm.shoulder
