@@ -104,6 +104,15 @@ def regularized(results: np.ndarray) -> tuple[str, ...]:
     return tuple(name for index, name in _FILTERS if results[index] != 0.0)
 
 
+def exact(results: np.ndarray) -> bool:
+    """No bounded inverse acted (``regularized`` is empty), without building the names."""
+    return (
+        results[layout.PLANAR_ACTIVE] == 0.0
+        and results[layout.SHOULDER_ACTIVE] == 0.0
+        and results[layout.WRIST_ACTIVE] == 0.0
+    )
+
+
 def limit_status(results: np.ndarray) -> LimitStatus:
     """What the joint-limit handling did."""
     joints = tuple(

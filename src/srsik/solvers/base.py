@@ -316,6 +316,10 @@ class CompiledSolution(Solution):
         return compiled_results.regularized(self._results)
 
     @property
+    def exact(self) -> bool:
+        return compiled_results.exact(self._results)
+
+    @property
     def wrist_sigma_min(self) -> float | None:
         if self._command_size != 6:
             return None  # positioning only: no wrist
