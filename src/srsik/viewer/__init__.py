@@ -4,8 +4,8 @@ placements (matplotlib).
 ``import srsik`` loads neither this package, matplotlib nor viser; ``from srsik.viewer import
 following_figure`` loads matplotlib, and viser is imported only when a viewer server starts
 (:func:`export_html`, :class:`LiveViewer`). ``save_run`` / ``load_run`` need neither. The map
-and placement figures are loaded when first named (``srsik.viewer.map_slice_figure``), with
-their modules.
+and placement figures and the map in the browser viewer (``map_scene``, ``export_map_html``)
+are loaded when first named (``srsik.viewer.map_slice_figure``), with their modules.
 """
 
 from __future__ import annotations
@@ -29,7 +29,9 @@ from srsik.viewer.timeline import Timeline
 
 #: Public figure names loaded on first use, and the module of each.
 _LAZY = {
+    "export_map_html": "srsik.viewer.map_view",
     "map_projection_figure": "srsik.viewer.map_figures",
+    "map_scene": "srsik.viewer.map_view",
     "map_slice_figure": "srsik.viewer.map_figures",
     "placement_margins_figure": "srsik.viewer.placement_figures",
     "placement_score_figure": "srsik.viewer.placement_figures",
@@ -48,9 +50,11 @@ __all__ = [
     "arm_points",
     "capsule_mesh",
     "export_html",
+    "export_map_html",
     "following_figure",
     "load_run",
     "map_projection_figure",
+    "map_scene",
     "map_slice_figure",
     "placement_margins_figure",
     "placement_score_figure",
