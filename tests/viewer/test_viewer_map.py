@@ -71,8 +71,8 @@ def _by_position(handle) -> dict[tuple, np.ndarray]:
 
 
 def test_the_points_are_the_grid_positions_and_grey_marks_the_unreached(posemap, server):
-    everything = _by_position(map_scene(server, posemap, unreachable=True))
-    reached = _by_position(map_scene(server, posemap))
+    everything = _by_position(map_scene(server, posemap, unreachable=True, cutaway=False))
+    reached = _by_position(map_scene(server, posemap, cutaway=False))
     cells = list(_cells(posemap))
     assert set(everything) == {tuple(np.round(p, 6)) for p, _ in cells}
     hit = {tuple(np.round(p, 6)) for p, rows in cells if posemap.reachable[rows].any()}
@@ -88,16 +88,20 @@ def test_the_points_are_the_grid_positions_and_grey_marks_the_unreached(posemap,
 def test_nothing_beyond_the_outer_reach_of_the_wrist_is_shown(posemap, server):
     arm = posemap.arm
     lever = np.linalg.norm(arm.fk(np.zeros(7))[:3, 3] - arm.wrist_center(np.zeros(7)))
-    points = np.asarray(map_scene(server, posemap, value="width").points, dtype=float)
+    points = np.asarray(
+        map_scene(server, posemap, value="width", cutaway=False).points, dtype=float
+    )
     distance = np.linalg.norm(points - arm.shoulder, axis=1)
     assert distance.max() <= arm.outer_reach + lever + 1e-6
-    everything = np.asarray(map_scene(server, posemap, unreachable=True).points, dtype=float)
+    everything = np.asarray(
+        map_scene(server, posemap, unreachable=True, cutaway=False).points, dtype=float
+    )
     assert (np.linalg.norm(everything - arm.shoulder, axis=1) > arm.outer_reach + lever).any()
 
 
 def test_width_and_sigma_min_colours_follow_the_best_branch(posemap, server):
-    width = _by_position(map_scene(server, posemap, value="width"))
-    sigma = _by_position(map_scene(server, posemap, value="sigma_min"))
+    width = _by_position(map_scene(server, posemap, value="width", cutaway=False))
+    sigma = _by_position(map_scene(server, posemap, value="sigma_min", cutaway=False))
     means = {}
     for position, rows in _cells(posemap):
         best = posemap.best_branch[rows]
@@ -113,6 +117,15 @@ def test_width_and_sigma_min_colours_follow_the_best_branch(posemap, server):
     top = max(means.values())
     for key, mean in means.items():
         assert np.abs(sigma[key] - _viridis(mean / top)).max() <= 1, key
+
+
+def test_the_cutaway_drops_exactly_the_near_half(posemap, server):
+    y = posemap.arm.shoulder[1]
+    whole = _by_position(map_scene(server, posemap, cutaway=False))
+    cut = _by_position(map_scene(server, posemap))
+    assert set(cut) == {key for key in whole if key[1] >= y - 1e-6}
+    assert 0 < len(cut) < len(whole)
+    assert all(np.array_equal(cut[key], whole[key]) for key in cut)
 
 
 def test_the_cap_thins_the_grid_by_one_stride(posemap):
@@ -137,6 +150,8 @@ def test_bad_input_is_named(posemap, server, tmp_path):
         map_scene(server, posemap, value="manipulability")
     with pytest.raises(InvalidParameterError, match="server_or_scene"):
         map_scene(object(), posemap)
+    with pytest.raises(InvalidParameterError, match="cutaway"):
+        map_scene(server, posemap, cutaway="yes")
     with pytest.raises(InvalidParameterError, match="max_points"):
         map_scene(server, posemap, max_points=0)
     with pytest.raises(InvalidParameterError, match="point_scale"):

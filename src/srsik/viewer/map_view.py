@@ -77,34 +77,37 @@ def map_points(
     value: str = "reachability",
     *,
     unreachable: bool = False,
+    cutaway: bool = False,
     max_points: int = MAX_POINTS,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """The shown positions: (points (M, 3), world, m; values (M,); reached (M,) bool; the
-    stride s >= 1 of the thinning, module docstring).
+    stride s >= 1 of the thinning, module docstring). ``cutaway`` leaves out the positions in
+    front of the plane y = the shoulder's y (y smaller: the side the initial camera looks
+    from).
 
     Raises:
         InvalidParameterError: a map without a grid, an unknown ``value``, a non-bool
-            ``unreachable``, or ``max_points`` < 1.
+            ``unreachable`` or ``cutaway``, or ``max_points`` < 1.
     """
-    if not isinstance(unreachable, bool):
-        raise InvalidParameterError("unreachable", unreachable, "must be a bool")
+    for name, flag in (("unreachable", unreachable), ("cutaway", cutaway)):
+        if not isinstance(flag, bool):
+            raise InvalidParameterError(name, flag, "must be a bool")
     max_points = check_integer(max_points, "max_points", 1, 10**8)
     values, reached = map_values(posemap, value)
     grid = posemap.grid
     assert grid is not None
+    shown = np.ones_like(reached) if unreachable else reached.copy()
+    if cutaway:
+        shown &= (grid.axes[1] >= posemap.arm.shoulder[1] - 1e-9)[None, :, None]
     stride = 1
-    while True:
-        shown = reached[::stride, ::stride, ::stride]
-        count = shown.size if unreachable else int(shown.sum())
-        if count <= max_points:
-            break
+    while int(shown[::stride, ::stride, ::stride].sum()) > max_points:
         stride += 1
     axes = [axis[::stride] for axis in grid.axes]
     mesh = np.meshgrid(*axes, indexing="ij")
     points = np.stack([m.ravel() for m in mesh], axis=1)
+    keep = shown[::stride, ::stride, ::stride].ravel()
     picked_values = values[::stride, ::stride, ::stride].ravel()
-    picked = shown.ravel()
-    keep = np.ones_like(picked) if unreachable else picked
+    picked = reached[::stride, ::stride, ::stride].ravel()
     return points[keep], picked_values[keep], picked[keep], stride
 
 
@@ -120,7 +123,7 @@ def colors_of(values: np.ndarray, reached: np.ndarray, high: float) -> np.ndarra
 
 
 def _high(posemap: PoseMap, value: str, values: np.ndarray) -> float:
-    """The top of the colour scale: 1, 2 pi, or the largest sigma_min shown."""
+    """The top of the colour scale: 1, 2 pi, or the map's largest (position) sigma_min."""
     if value == "reachability":
         return 1.0
     if value == "width":
@@ -156,8 +159,9 @@ def map_scene(
     value: str = "reachability",
     q: ArrayLike | None = None,
     unreachable: bool = False,
+    cutaway: bool = True,
     max_points: int = MAX_POINTS,
-    point_scale: float = 0.45,
+    point_scale: float = 0.3,
 ) -> Any:
     """Add ``posemap`` to a viser server (or its ``scene``) under ``/srsik_map``; returns the
     point cloud's handle (``.points`` (M, 3) float32, world, m; ``.colors`` (M, 3) uint8).
@@ -167,6 +171,8 @@ def map_scene(
         q: the arm's reference configuration ((7,), rad; default: zero, clipped into the
             limits).
         unreachable: draw unreachable positions grey (default: hidden).
+        cutaway: leave out the positions with y below the shoulder's (the near half as the
+            initial camera sees it), so the arm and the map's inside show.
         max_points: the cap on shown positions (beyond it the grid is thinned).
         point_scale: a point's size as a share of the smallest grid spacing (shown).
 
@@ -182,11 +188,12 @@ def map_scene(
     if not isinstance(point_scale, (int, float)) or not 0.0 < point_scale <= 10.0:
         raise InvalidParameterError("point_scale", point_scale, "must be a number in (0, 10]")
     points, values, reached, stride = map_points(
-        posemap, value, unreachable=unreachable, max_points=max_points
+        posemap, value, unreachable=unreachable, cutaway=cutaway, max_points=max_points
     )
     arm = posemap.arm
     joints = reference_configuration(arm, q)
-    high = _high(posemap, value, values[reached])
+    every, every_reached = map_values(posemap, value)
+    high = _high(posemap, value, every[every_reached])
     spacing = _spacing(posemap, stride)
     cloud = scene.add_point_cloud(
         "/srsik_map/points",
@@ -258,23 +265,23 @@ def legend_text(value: str, high: float, stride: int, count: int, orientations: 
     unit = f" ({_UNITS[value]})" if _UNITS[value] else ""
     lines = [
         f"{value}{unit} over {orientations} orientations",
-        f"colour bar: 0 (bottom, dark blue) to {high:.3g} (top, yellow)",
+        f"colour bar above: 0 (bottom, dark blue) to {high:.3g} (top, yellow)",
         f"{count} positions shown; unreachable: hidden or grey",
     ]
     if stride > 1:
-        lines.append(f"grid thinned: every {stride}th coordinate per axis")
+        lines.append(f"grid thinned: one coordinate in {stride} per axis")
     return "\n".join(lines)
 
 
 def _add_legend(
     scene: Any, posemap: PoseMap, value: str, high: float, stride: int, count: int
 ) -> None:
-    """A vertical colour bar left of the shoulder with its ends labelled, and the legend."""
+    """A vertical colour bar left of the shoulder with its ends labelled, the legend below."""
     arm = posemap.arm
     reach = arm.outer_reach
     right = np.cross(-CAMERA_OFFSET, [0.0, 0.0, 1.0])
     right /= np.linalg.norm(right)
-    base = arm.shoulder - 1.4 * reach * right - np.array([0.0, 0.0, 0.5 * reach])
+    base = arm.shoulder - 2.0 * reach * right - np.array([0.0, 0.0, 0.6 * reach])
     heights = np.linspace(0.0, reach, BAR_SWATCHES)
     bar = base + heights[:, None] * np.array([0.0, 0.0, 1.0])
     levels = np.linspace(0.0, high, BAR_SWATCHES)
@@ -291,7 +298,10 @@ def _add_legend(
     scene.add_label("/srsik_map/legend/high", f"{high:.3g}", position=bar[-1], anchor="center-left")
     text = legend_text(value, high, stride, count, len(posemap.grid.rotations))  # type: ignore[union-attr]
     scene.add_label(
-        "/srsik_map/legend/text", text, position=bar[-1] + [0, 0, 0.15 * reach], anchor="top-left"
+        "/srsik_map/legend/text",
+        text,
+        position=bar[0] - [0.0, 0.0, 0.12 * reach],
+        anchor="top-left",
     )
 
 
@@ -302,11 +312,13 @@ def export_map_html(
     value: str = "reachability",
     q: ArrayLike | None = None,
     unreachable: bool = False,
+    cutaway: bool = True,
     max_points: int = MAX_POINTS,
 ) -> Path:
     """Write the scene of :func:`map_scene` as one self-contained HTML file at ``path``
     (viser's client with the scene inlined, as :func:`srsik.viewer.export_html`; no network);
-    returns the path. About 0.8 MB plus about 20 bytes per shown position.
+    returns the path. Viser compresses the scene (zstd): a grid's positions and colours cost
+    little beside the client's 0.8 MB (``docs/maps.md`` section 7 has measured sizes).
 
     Raises:
         InvalidParameterError: a bad ``path`` (a directory, or in a missing one) or any
@@ -318,10 +330,17 @@ def export_map_html(
         raise InvalidParameterError("path", str(path), "is a directory, not a file to write")
     if not Path(path).parent.is_dir():
         raise InvalidParameterError("path", str(path), "lies in a missing directory")
-    map_points(posemap, value, unreachable=unreachable, max_points=max_points)  # refuse early
     server = start_server()
     try:
-        map_scene(server, posemap, value=value, q=q, unreachable=unreachable, max_points=max_points)
+        map_scene(
+            server,
+            posemap,
+            value=value,
+            q=q,
+            unreachable=unreachable,
+            cutaway=cutaway,
+            max_points=max_points,
+        )
         html = server.get_scene_serializer().as_html()
     finally:
         stop_server(server)
