@@ -23,6 +23,7 @@ from srsik.viewer.drive import (
 from srsik.viewer.export import export_html
 from srsik.viewer.figures import following_figure
 from srsik.viewer.live import ExposedServerWarning, LiveViewer
+from srsik.viewer.meshes import MAX_TRIANGLES, MissingMeshesWarning, UrdfGeometry
 from srsik.viewer.recording import FORMAT, load_run, save_run
 from srsik.viewer.scene import Capsule, arm_capsules, arm_points, capsule_mesh
 from srsik.viewer.timeline import Timeline
@@ -58,6 +59,9 @@ __all__ = [
     "save_run",
     "servo_drive",
     "servo_step",
+    "MAX_TRIANGLES",
+    "MissingMeshesWarning",
+    "UrdfGeometry",
 ]
 
 

@@ -22,6 +22,7 @@ from srsik.exceptions import InvalidParameterError
 from srsik.model.arm import SRSArm
 from srsik.motion.following import FollowRun
 from srsik.motion.simulation import Trajectory
+from srsik.viewer.meshes import UrdfGeometry
 from srsik.viewer.recording import as_timeline
 from srsik.viewer.timeline import Timeline
 
@@ -59,6 +60,7 @@ def export_html(
     fps: float = 20.0,
     max_frames: int = 300,
     ghosts: bool = True,
+    urdf: UrdfGeometry | None = None,
 ) -> Path:
     """Write ``run`` as one HTML file at ``path`` that plays it in real time; returns the path.
 
@@ -69,11 +71,14 @@ def export_html(
         fps: frames per second of run time (more frames, larger file).
         max_frames: at most this many frames (spread evenly over the run).
         ghosts: draw the fins of the other IK branches (a bool).
+        urdf: draw the arm with the meshes of this :class:`srsik.viewer.UrdfGeometry` (checked
+            against the arm; default: the Timeline's own, else capsules). The meshes are
+            stored once, each link's pose once per frame.
 
     The file is viser's client (about 0.8 MB) plus the recording (a few hundred kB for a few
     hundred frames).
     """
-    timeline = as_timeline(run, arm, commanded)
+    timeline = as_timeline(run, arm, commanded, urdf)
     if not isinstance(path, (str, Path)):
         raise InvalidParameterError("path", path, "must be a str or pathlib.Path")
     if Path(path).is_dir():

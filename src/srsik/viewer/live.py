@@ -15,6 +15,7 @@ warns (:class:`ExposedServerWarning`): the viewer is meant to run next to a robo
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
 import time
@@ -27,6 +28,7 @@ from srsik.exceptions import InvalidParameterError
 from srsik.model.arm import SRSArm
 from srsik.viewer.drive import Drive
 from srsik.viewer.export import start_server, stop_server
+from srsik.viewer.meshes import UrdfGeometry
 from srsik.viewer.scene import matrix_from_wxyz, wxyz_from_matrix
 from srsik.viewer.stage import RunStage, rate_text
 from srsik.viewer.timeline import Timeline, arm_angle_or_nan
@@ -82,7 +84,8 @@ def _y_range(values: np.ndarray) -> dict[str, Any]:
 
 class LiveViewer:
     """A run (``timeline``) in a live viser server; :meth:`tick` advances it once,
-    :meth:`run` ticks until interrupted, :meth:`close` stops the server."""
+    :meth:`run` ticks until interrupted, :meth:`close` stops the server. ``urdf``: draw the
+    arm with the meshes of this :class:`srsik.viewer.UrdfGeometry` (default: the timeline's)."""
 
     def __init__(
         self,
@@ -92,8 +95,13 @@ class LiveViewer:
         port: int = 8080,
         drive: Drive | None = None,
         allow_remote: bool = False,
+        urdf: UrdfGeometry | None = None,
     ) -> None:
         check_host(host, allow_remote)
+        if not isinstance(timeline, Timeline):
+            raise InvalidParameterError("timeline", type(timeline).__name__, "must be a Timeline")
+        if urdf is not None:  # checked against the arm by the Timeline
+            timeline = dataclasses.replace(timeline, urdf=urdf)
         self.timeline, self.drive = timeline, drive
         self.server = start_server(host, port)
         self.lock = threading.RLock()

@@ -14,7 +14,14 @@ entry          shape     content
 ``qdot``       (N, 7)    joint rates, rad/s
 ``scale``      (N,)      the scale b the solver applied
 ``commanded``  (M, 3)    TCP positions of the commanded path, world, m (M may be 0)
+``urdf``       ()        optional: JSON ``{"path", "base_link", "tip_link"}`` of the
+                         :class:`~srsik.viewer.UrdfGeometry` that draws the arm; the path
+                         relative to the run file's folder where it lies below it
 =============  ========  ===============================================================
+
+:func:`load_run` loads the meshes of a recorded ``urdf`` again (a relative path from the run
+file's folder); where that fails (the file moved, unreadable, not the run's arm) it warns
+(:class:`MissingMeshesWarning`) and the viewer draws capsules.
 
 :func:`load_run` also reads the trajectory files of :meth:`srsik.Trajectory.save` (those of
 ``srsik reproduce``, ``report/trajectories/*.npz``), given the arm that made them: they keep
@@ -29,6 +36,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import warnings
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -40,11 +48,40 @@ from srsik.exceptions import InvalidParameterError, SrsikError, TrajectoryFileEr
 from srsik.model.arm import SRSArm, check_arm
 from srsik.motion.following import FollowRun
 from srsik.motion.simulation import Trajectory
+from srsik.viewer.meshes import MissingMeshesWarning, UrdfGeometry
 from srsik.viewer.timeline import Timeline
 
 #: The value of the ``format`` entry this version writes and reads.
 FORMAT = "srsik-run/1"
 _ENTRIES = ("format", "arm", "label", "time", "q", "qdot", "scale", "commanded")
+
+
+def urdf_to_json(urdf: UrdfGeometry, folder: Path) -> str:
+    """The source of ``urdf`` as JSON, its path relative to ``folder`` where it lies below."""
+    try:
+        path = str(urdf.path.relative_to(folder.resolve()))
+    except ValueError:
+        path = str(urdf.path)
+    return json.dumps({"path": path, "base_link": urdf.base_link, "tip_link": urdf.tip_link})
+
+
+def urdf_from_json(text: str, folder: Path, arm: SRSArm) -> UrdfGeometry | None:
+    """The geometry of :func:`urdf_to_json` for ``arm``, a relative path taken from
+    ``folder``; None, with a :class:`MissingMeshesWarning`, where it cannot be had."""
+    try:
+        fields = json.loads(text)
+        path = folder / str(fields["path"])
+        geometry = UrdfGeometry(path, fields["base_link"], fields["tip_link"])
+        geometry.check_arm(arm)
+    except (SrsikError, ValueError, KeyError, TypeError) as error:
+        warnings.warn(
+            MissingMeshesWarning(
+                f"the run's URDF meshes are not drawn (capsules instead): {error}"
+            ),
+            stacklevel=3,
+        )
+        return None
+    return geometry
 
 
 def arm_to_json(arm: SRSArm) -> str:
@@ -69,22 +106,25 @@ def as_timeline(
     run: Timeline | Trajectory | FollowRun,
     arm: SRSArm | None = None,
     commanded: ArrayLike | None = None,
+    urdf: UrdfGeometry | None = None,
 ) -> Timeline:
     """``run`` as a :class:`Timeline`: itself (then ``arm`` and ``commanded`` are refused: a
     Timeline has both), or a Trajectory / FollowRun of ``arm`` (needed then: neither keeps its
-    arm) with the ``commanded`` path ((M, 3), m) if given."""
+    arm) with the ``commanded`` path ((M, 3), m) if given; drawn with the meshes of ``urdf``
+    if given (:class:`UrdfGeometry`, checked against the arm)."""
     if isinstance(run, Timeline):
         for name, value in (("arm", arm), ("commanded", commanded)):
             if value is not None:
                 raise InvalidParameterError(
                     name, type(value).__name__, "must be None for a Timeline (it has its own)"
                 )
-        return run
+        return run if urdf is None else dataclasses.replace(run, urdf=urdf)
     if arm is None:
         raise InvalidParameterError(
             "arm", None, f"is needed with a {type(run).__name__} (it does not keep its arm)"
         )
-    return Timeline.from_run(run, arm, commanded)
+    timeline = Timeline.from_run(run, arm, commanded)
+    return timeline if urdf is None else dataclasses.replace(timeline, urdf=urdf)
 
 
 def save_run(
@@ -93,17 +133,23 @@ def save_run(
     arm: SRSArm | None = None,
     *,
     commanded: ArrayLike | None = None,
+    urdf: UrdfGeometry | None = None,
 ) -> Path:
     """Write ``run`` (a :class:`Timeline`, or a Trajectory / FollowRun with its ``arm``) as
-    ``RUN.npz`` (module docstring); returns the path written (``.npz`` added if missing)."""
+    ``RUN.npz`` (module docstring); returns the path written (``.npz`` added if missing).
+    ``urdf`` (or the Timeline's own) is recorded by its path, base and tip link."""
     if not isinstance(path, (str, Path)):
         raise InvalidParameterError("path", path, "must be a str or pathlib.Path")
-    timeline = as_timeline(run, arm, commanded)
+    timeline = as_timeline(run, arm, commanded, urdf)
     path = Path(path)
     if path.suffix != ".npz":
         path = path.with_suffix(path.suffix + ".npz")
+    extra: dict[str, Any] = {}
+    if timeline.urdf is not None:
+        extra["urdf"] = np.array(urdf_to_json(timeline.urdf, path.parent))
     np.savez_compressed(
         path,
+        **extra,
         format=np.array(FORMAT),
         arm=np.array(arm_to_json(timeline.arm)),
         label=np.array(timeline.label),
@@ -147,6 +193,7 @@ def load_run(path: str | Path, arm: SRSArm | None = None) -> Timeline:
                 if str(data["format"][()]) != FORMAT:
                     raise _not_a_run(path, f"format {str(data['format'][()])!r}, not {FORMAT!r}")
                 entries = {name: data[name] for name in _ENTRIES}
+                urdf = str(data["urdf"][()]) if "urdf" in data.files else None
     if is_trajectory:
         return _trajectory_timeline(path, arm)
     timeline = _timeline(path, entries)
@@ -154,7 +201,10 @@ def load_run(path: str | Path, arm: SRSArm | None = None) -> Timeline:
         raise InvalidParameterError(
             "arm", arm.name, f"is not the arm of the run file {path} ({timeline.arm.name})"
         )
-    return timeline
+    if urdf is None:
+        return timeline
+    geometry = urdf_from_json(urdf, Path(path).parent, timeline.arm)
+    return timeline if geometry is None else dataclasses.replace(timeline, urdf=geometry)
 
 
 def _trajectory_timeline(path: str | Path, arm: SRSArm | None) -> Timeline:

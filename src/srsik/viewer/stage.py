@@ -2,14 +2,17 @@
 
 :class:`RunStage` adds the nodes once (world frame, metres) and :meth:`RunStage.show` moves
 them to one configuration. The same stage feeds the live viewer and the recorded HTML export.
-Drawn: the arm as capsules (:mod:`srsik.viewer.scene`), the commanded TCP path (blue) and the
-achieved TCP trail up to now (orange), the wrist centre and the wrist's workspace boundaries
-(spheres about the shoulder of radius d_se + d_ew and |d_se - d_ew|, where S4 = 0), the other
-IK branches at the current pose and arm angle (:func:`ik_all`; they share every link segment,
-so each is drawn by its grey fins, :func:`srsik.viewer.scene.branch_fins`, beside the arm's
-dark ones, and the readout counts the branches inside the joint limits), the
-elbow circle of the current branch (the elbow's positions over all arm angles: green where
-:func:`feasible_arm_angles` keeps every joint in its limits, red elsewhere) and a text readout.
+Drawn: the arm as capsules (:mod:`srsik.viewer.scene`) or, with the timeline's
+:class:`~srsik.viewer.meshes.UrdfGeometry`, as the URDF's link meshes (a mesh node per link,
+moved by one transform per frame; a tool beyond the flange stays a capsule), the commanded
+TCP path (blue) and the achieved TCP trail up to now (orange), the wrist centre and the
+wrist's workspace boundaries (spheres about the shoulder of radius d_se + d_ew and
+|d_se - d_ew|, where S4 = 0), the other IK branches at the current pose and arm angle
+(:func:`ik_all`; they share every link segment, so each is drawn by its grey fins,
+:func:`srsik.viewer.scene.branch_fins`, beside the arm's dark ones, and the readout counts the
+branches inside the joint limits), the elbow circle of the current branch (the elbow's
+positions over all arm angles: green where :func:`feasible_arm_angles` keeps every joint in
+its limits, red elsewhere) and a text readout.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from srsik.viewer.scene import (
     branch_fins,
     capsule_mesh,
     segment_pose,
+    wxyz_from_matrix,
 )
 from srsik.viewer.timeline import Timeline
 
@@ -101,8 +105,11 @@ class RunStage:
     def __init__(self, server: Any, timeline: Timeline, *, ghosts: bool = True) -> None:
         self.server, self.timeline, self.ghosts = server, timeline, ghosts
         arm, scene = timeline.arm, server.scene
+        self.meshes = self._add_meshes(scene, timeline)
         self.links: dict[str, Any] = {}
         for capsule in arm_capsules(arm, timeline.q[0]):
+            if self.meshes and capsule.name != "tool":
+                continue  # the URDF's meshes draw the links; a tool stays a capsule
             vertices, faces = capsule_mesh(capsule.length, capsule.radius)
             self.links[capsule.name] = scene.add_mesh_simple(
                 f"/srsik/arm/{capsule.name}", vertices, faces, color=ARM_COLOR
@@ -110,7 +117,7 @@ class RunStage:
         radius = 1.25 * arm_capsules(arm, timeline.q[0])[0].radius
         self.joints = {
             name: scene.add_icosphere(f"/srsik/arm/{name}_joint", radius, color=JOINT_COLOR)
-            for name in JOINTS
+            for name in ([] if self.meshes else JOINTS)
         }
         self._add_static(scene, arm, timeline)
         self.trail_samples = timeline.frames(TRAIL_POINTS)
@@ -148,6 +155,18 @@ class RunStage:
         reach, shoulder = arm.outer_reach, arm.shoulder
         server.initial_camera.position = shoulder + reach * CAMERA_OFFSET
         server.initial_camera.look_at = shoulder - np.array([0.0, 0.0, 0.2 * reach])
+
+    @staticmethod
+    def _add_meshes(scene: Any, timeline: Timeline) -> dict[str, Any]:
+        """A mesh node per link of the timeline's URDF geometry (none: capsules)."""
+        if timeline.urdf is None:
+            return {}
+        return {
+            link.name: scene.add_mesh_simple(
+                f"/srsik/arm/mesh/{link.name}", link.vertices, link.faces, color=link.color
+            )
+            for link in timeline.urdf.links
+        }
 
     def _add_static(self, scene: Any, arm: SRSArm, timeline: Timeline) -> None:
         scene.add_grid("/srsik/floor", width=2.0, height=2.0, cell_size=0.1)
@@ -195,9 +214,14 @@ class RunStage:
         arm = self.timeline.arm
         points = arm_points(arm, q)
         for capsule in arm_capsules(arm, q):
-            wxyz, position = segment_pose(capsule.start, capsule.end)
-            handle = self.links[capsule.name]
-            handle.wxyz, handle.position = wxyz, position
+            if capsule.name in self.links:
+                wxyz, position = segment_pose(capsule.start, capsule.end)
+                handle = self.links[capsule.name]
+                handle.wxyz, handle.position = wxyz, position
+        if self.meshes and self.timeline.urdf is not None:
+            for name, pose in self.timeline.urdf.link_poses(q).items():
+                handle = self.meshes[name]
+                handle.wxyz, handle.position = wxyz_from_matrix(pose[:3, :3]), pose[:3, 3]
         for name, handle in self.joints.items():
             handle.position = points[name]
         self._show_arm_angles(np.asarray(q, dtype=float))

@@ -24,6 +24,7 @@ from srsik.model.arm import SRSArm, check_arm
 from srsik.model.arm_angle import arm_angle
 from srsik.motion.following import FollowRun
 from srsik.motion.simulation import Trajectory
+from srsik.viewer.meshes import UrdfGeometry
 
 
 def _rows(value: ArrayLike, name: str, width: int | None, count: int | None) -> np.ndarray:
@@ -48,6 +49,8 @@ class Timeline:
         scale: (N,) the scale b the solver applied (1: the command at full speed).
         commanded: (M, 3) TCP positions of the commanded path, world, m (M may be 0).
         label: a title for the viewer.
+        urdf: the :class:`~srsik.viewer.meshes.UrdfGeometry` whose meshes draw the arm, or
+            None (capsules).
     """
 
     arm: SRSArm
@@ -57,6 +60,7 @@ class Timeline:
     scale: np.ndarray
     commanded: np.ndarray
     label: str = "run"
+    urdf: UrdfGeometry | None = None
     _cache: dict = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -76,6 +80,12 @@ class Timeline:
                 raise InvalidParameterError(name, "non-finite", "must be finite")
         if not isinstance(self.label, str):
             raise InvalidParameterError("label", self.label, "must be a str")
+        if self.urdf is not None:
+            if not isinstance(self.urdf, UrdfGeometry):
+                raise InvalidParameterError(
+                    "urdf", type(self.urdf).__name__, "must be a srsik.viewer.UrdfGeometry or None"
+                )
+            self.urdf.check_arm(self.arm)
 
     def __len__(self) -> int:
         return int(self.time.shape[0])
