@@ -6,7 +6,9 @@ file of ``srsik reproduce`` (``report/trajectories/*.npz``) opens with the ``--a
 that made it. ``--export FILE.html`` writes the file and exits; ``--drive`` adds the TCP gizmo
 and the arm-angle slider, through ``srsik.Servo`` at 1 ms (:func:`srsik.viewer.servo_drive`;
 without a run file: the ``--arm`` preset, default kuka_iiwa14, at a bent start). ``--host``
-serves another interface, with a warning. The viewer only draws: nothing is sent to a robot.
+serves another interface, with a warning. ``--urdf ROBOT.urdf`` (``--base-link``,
+``--tip-link``) draws the arm with that URDF's meshes (a run file that records its URDF finds
+them by itself). The viewer only draws: nothing is sent to a robot.
 """
 
 from __future__ import annotations
@@ -43,6 +45,18 @@ def register(sub: Any) -> None:
         default=None,
         help="serve on this interface instead of 127.0.0.1 (warns: others can reach it)",
     )
+    view.add_argument(
+        "--urdf",
+        type=Path,
+        metavar="ROBOT.urdf",
+        help="draw the arm with this URDF's meshes (and, with --drive and no run, drive its arm)",
+    )
+    view.add_argument(
+        "--base-link", default=None, help="the URDF chain's base link (default: its root)"
+    )
+    view.add_argument(
+        "--tip-link", default=None, help="the URDF chain's tip link (default: after joint 7)"
+    )
     view.add_argument("--port", type=int, default=8080, help="port (the next free one is used)")
     view.add_argument("--fps", type=float, default=20.0, help="frames per second of an export")
     view.set_defaults(func=run)
@@ -68,19 +82,33 @@ def check_paths(args: argparse.Namespace) -> None:
 
 
 def timeline_of(args: argparse.Namespace) -> Any:
-    """The run file's timeline, or (no run) the ``--arm`` preset at a bent start."""
+    """The run file's timeline, or (no run) the ``--arm`` preset (or the ``--urdf`` arm) at a
+    bent start; drawn with the ``--urdf`` meshes if given."""
+    import dataclasses
+
     import numpy as np
 
     from srsik.model.arm import SRSArm
-    from srsik.viewer import Timeline, load_run
+    from srsik.viewer import Timeline, UrdfGeometry, load_run
 
+    urdf = getattr(args, "urdf", None)
+    geometry = None
+    if urdf is not None:
+        geometry = UrdfGeometry(urdf, args.base_link, args.tip_link)
     arm = None if args.arm is None else getattr(SRSArm, args.arm)()
     if args.run is not None:
-        return load_run(args.run, arm)
+        timeline = load_run(args.run, arm)
+        return timeline if geometry is None else dataclasses.replace(timeline, urdf=geometry)
+    if arm is None and geometry is not None:
+        from srsik.model.urdf import from_urdf
+
+        arm = from_urdf(geometry.path, geometry.base_link, geometry.tip_link)
     arm = SRSArm.kuka_iiwa14() if arm is None else arm
     q = np.radians([0.0, 30.0, 0.0, 60.0, 0.0, -60.0, 0.0])
     zeros = np.zeros((1, 7))
-    return Timeline(arm, np.zeros(1), q[None], zeros, np.ones(1), np.zeros((0, 3)), arm.name)
+    return Timeline(
+        arm, np.zeros(1), q[None], zeros, np.ones(1), np.zeros((0, 3)), arm.name, urdf=geometry
+    )
 
 
 def run(args: argparse.Namespace) -> int:

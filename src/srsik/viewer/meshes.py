@@ -109,6 +109,32 @@ def _load(path: Path) -> Any:
         quiet.setLevel(level)
 
 
+def _chain_ends(robot: Any, base_link: str | None, tip_link: str | None) -> tuple[str, str]:
+    """``base_link`` (default: the URDF's root link) and ``tip_link`` (default: the child of
+    the seventh revolute joint down from the base, where the links do not branch before it)."""
+    if base_link is None:
+        children = {joint.child for joint in robot.joints}
+        roots = [link.name for link in robot.links if link.name not in children]
+        if len(roots) != 1:
+            raise InvalidParameterError("base_link", None, f"is needed: the roots are {roots}")
+        base_link = roots[0]
+    if tip_link is not None:
+        return base_link, tip_link
+    below: dict[str, list[Any]] = {}
+    for joint in robot.joints:
+        below.setdefault(joint.parent, []).append(joint)
+    link, count = base_link, 0
+    while count < 7:
+        joints = below.get(link, [])
+        if len(joints) != 1:
+            raise InvalidParameterError(
+                "tip_link", None, f"is needed: link {link!r} has {len(joints)} child joints"
+            )
+        count += joints[0].type in ("revolute", "continuous")
+        link = joints[0].child
+    return base_link, link
+
+
 def _chain_joints(robot: Any, base_link: str, tip_link: str) -> tuple[str, ...]:
     """The names of the revolute joints from ``base_link`` down to ``tip_link``, in order."""
     links = {link.name for link in robot.links}
@@ -146,8 +172,9 @@ def _color(visual: Any, named: dict[str, Any]) -> tuple[int, int, int]:
     return red, green, blue
 
 
-def _link_meshes(urdf: Any, links: set[str]) -> tuple[LinkMesh, ...]:
-    """One merged mesh per link of ``links`` with visual geometry, in the link's frame."""
+def _link_meshes(urdf: Any, links: set[str], urdf_path: Path) -> tuple[LinkMesh, ...]:
+    """One merged mesh per link of ``links`` with visual geometry, in the link's frame; a
+    mesh file that cannot be loaded is refused by name."""
     graph = urdf.scene.graph
     parts: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
     for node in graph.nodes_geometry:
@@ -162,6 +189,17 @@ def _link_meshes(urdf: Any, links: set[str]) -> tuple[LinkMesh, ...]:
     colors = {
         link.name: _color(link.visuals[0], named) for link in urdf.robot.links if link.visuals
     }
+    lost = [
+        visual.geometry.mesh.filename
+        for link in urdf.robot.links
+        if link.name in links and link.name not in parts
+        for visual in link.visuals
+        if visual.geometry is not None and visual.geometry.mesh is not None
+    ]
+    if lost:
+        raise RobotDescriptionError(
+            "urdf", str(urdf_path), f"has visual meshes that could not be loaded: {lost}"
+        )
     meshes = []
     for link in sorted(parts):
         offsets = np.cumsum([0] + [v.shape[0] for v, _ in parts[link]])
@@ -188,7 +226,9 @@ def _below(robot: Any, base_link: str) -> set[str]:
 
 class UrdfGeometry:
     """The visual meshes of the URDF at ``path`` for the chain ``base_link`` -> ``tip_link``
-    (the links and the seven revolute joints :func:`srsik.from_urdf` imports).
+    (the links and the seven revolute joints :func:`srsik.from_urdf` imports). Without
+    ``base_link``: the URDF's root link; without ``tip_link``: the child link of the seventh
+    revolute joint below the base (refused where the links branch before it).
 
     Attributes:
         path: the URDF file (resolved). base_link, tip_link: the chain's ends.
@@ -197,21 +237,25 @@ class UrdfGeometry:
             capsules).
 
     Raises:
-        RobotDescriptionError: ``path`` is missing or not a readable URDF.
+        RobotDescriptionError: ``path`` is missing or not a readable URDF, or a visual mesh
+            file of the chain's links cannot be loaded.
         InvalidParameterError: unknown links, or no chain of seven revolute joints between them.
     """
 
-    def __init__(self, path: str | Path, base_link: str, tip_link: str) -> None:
+    def __init__(
+        self, path: str | Path, base_link: str | None = None, tip_link: str | None = None
+    ) -> None:
         if not isinstance(path, (str, Path)):
             raise InvalidParameterError("urdf", path, "must be a URDF file path (str or Path)")
         for name, link in (("base_link", base_link), ("tip_link", tip_link)):
-            if not isinstance(link, str):
-                raise InvalidParameterError(name, link, "must be a link name (str)")
+            if link is not None and not isinstance(link, str):
+                raise InvalidParameterError(name, link, "must be a link name (str) or None")
         self.path = Path(path).resolve()
-        self.base_link, self.tip_link = base_link, tip_link
         self._urdf = _load(self.path)
-        self.joint_names = _chain_joints(self._urdf.robot, base_link, tip_link)
-        self.links = _link_meshes(self._urdf, _below(self._urdf.robot, base_link))
+        robot = self._urdf.robot
+        self.base_link, self.tip_link = _chain_ends(robot, base_link, tip_link)
+        self.joint_names = _chain_joints(robot, self.base_link, self.tip_link)
+        self.links = _link_meshes(self._urdf, _below(robot, self.base_link), self.path)
 
     def __repr__(self) -> str:
         return f"UrdfGeometry({str(self.path)!r}, {self.base_link!r}, {self.tip_link!r})"
