@@ -150,6 +150,23 @@ def test_a_tool_stays_a_capsule_beyond_the_flange(geometry, arm, run, server) ->
     assert np.abs(direction - to_tcp / np.linalg.norm(to_tcp)).max() < 1e-9
 
 
+def test_the_live_viewer_draws_the_meshes_and_moves_them(geometry, arm, run) -> None:
+    from srsik.viewer import LiveViewer
+
+    viewer = LiveViewer(Timeline.from_run(run, arm), port=0, urdf=geometry)
+    try:
+        assert set(viewer.stage.meshes) == set(LINKS)
+        viewer.playing.value = True
+        viewer.tick(0.5)
+        assert viewer.stage.index > 0
+        q = viewer.timeline.q[viewer.stage.index]
+        expected = geometry.link_poses(q)[TIP]
+        assert np.abs(_placed(viewer.stage)[TIP] - expected).max() < 1e-9
+        assert np.abs(expected - arm.flange_pose(q)).max() < 1e-9
+    finally:
+        viewer.close()
+
+
 def test_a_huge_mesh_is_decimated_below_the_cap(tmp_path) -> None:
     sphere = trimesh.creation.icosphere(subdivisions=6, radius=0.1)  # 81,920 triangles
     assert sphere.faces.shape[0] > MAX_TRIANGLES
@@ -162,6 +179,8 @@ def test_a_huge_mesh_is_decimated_below_the_cap(tmp_path) -> None:
     )
     outward = np.einsum("ij,ij->i", normals, vertices[faces].mean(axis=1))
     assert np.mean(outward > 0) > 0.99  # the winding kept
+    with pytest.raises(InvalidParameterError, match="max_faces=0"):
+        decimate(sphere.vertices, sphere.faces, 0)
     # Through a URDF: the link's mesh comes out under the cap.
     sphere.export(tmp_path / "ball.stl")
     text = URDF.read_text().replace("meshes/link_5.obj", str(tmp_path / "ball.stl"))
@@ -307,7 +326,7 @@ def _shots(browser, paths: list[Path]) -> tuple[list[np.ndarray], list[str]]:
 def _blue(image: np.ndarray) -> np.ndarray:
     """The iiwa's light blue links (<material name="Blue"> 0.5 0.7 1.0) under the lights."""
     r, g, b = image[..., 0], image[..., 1], image[..., 2]
-    return (b > 150) & (b - r > 50) & (g - r > 20) & (b >= g)
+    return (r > 70) & (b > 150) & (b - r > 50) & (g - r > 20) & (b >= g)  # not the path's blue
 
 
 def test_the_exported_html_shows_the_mesh_arm(tmp_path, geometry, arm, run) -> None:

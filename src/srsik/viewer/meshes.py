@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from srsik._validation import as_vector
+from srsik._validation import as_vector, check_integer
 from srsik.exceptions import InvalidParameterError, RobotDescriptionError
 from srsik.model.arm import SRSArm, check_arm
 
@@ -56,6 +56,7 @@ def decimate(
     """At most ``max_faces`` triangles of the mesh (``vertices`` (V, 3), ``faces`` (F, 3)):
     vertices merged on a grid (their mean kept) whose cell grows by 1.5 until few enough
     triangles are left, triangles with merged corners dropped. A small mesh is returned as is."""
+    max_faces = check_integer(max_faces, "max_faces", 1, 10**9)
     vertices = np.asarray(vertices, dtype=np.float64)
     faces = np.asarray(faces, dtype=np.int64)
     if faces.shape[0] <= max_faces:
@@ -73,7 +74,8 @@ def decimate(
         kept = kept[
             (kept[:, 0] != kept[:, 1]) & (kept[:, 1] != kept[:, 2]) & (kept[:, 0] != kept[:, 2])
         ]
-        kept = np.unique(np.sort(kept, axis=1), axis=0) if kept.shape[0] > max_faces else kept
+        _, first = np.unique(np.sort(kept, axis=1), axis=0, return_index=True)
+        kept = kept[np.sort(first)]  # each triangle once, its winding kept
         if kept.shape[0] <= max_faces:
             return merged.astype(np.float32), kept.astype(np.uint32)
         cell *= 1.5
