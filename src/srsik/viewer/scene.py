@@ -1,7 +1,8 @@
 """The arm as capsules: link segments between the joint origins, world frame, metres.
 
 An :class:`srsik.SRSArm` keeps the kinematics of an import (lengths, signs, offsets, limits,
-base and tip frames), not the meshes of a URDF, so the viewer draws every arm the same way:
+base and tip frames), not the meshes of a URDF, so without a
+:class:`~srsik.viewer.meshes.UrdfGeometry` the viewer draws every arm the same way:
 one capsule per link between consecutive origins of :func:`arm_points` (base, shoulder,
 elbow, wrist centre, flange, TCP) and a sphere at each of the three spherical or revolute
 joint groups (shoulder, elbow, wrist). Pure numpy: no viewer library is needed here.
