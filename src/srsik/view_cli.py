@@ -30,7 +30,8 @@ def register(sub: Any) -> None:
         "run",
         nargs="?",
         type=Path,
-        help="a run file written by save_run, or a trajectory file of srsik reproduce (with --arm)",
+        help="a run file written by save_run, a trajectory file of srsik reproduce (with --arm),"
+        " or a workspace map's store (MAP.zarr, srsik.maps)",
     )
     view.add_argument("--export", type=Path, metavar="FILE.html", help="write one HTML file")
     view.add_argument("--drive", action="store_true", help="drive the model arm with the mouse")
@@ -59,17 +60,25 @@ def register(sub: Any) -> None:
     )
     view.add_argument("--port", type=int, default=8080, help="port (the next free one is used)")
     view.add_argument("--fps", type=float, default=20.0, help="frames per second of an export")
+    view.add_argument(
+        "--value",
+        choices=("reachability", "width", "sigma_min"),
+        default="reachability",
+        help="a map's colour: share of orientations reached, widest arm-angle width, sigma_min",
+    )
     view.set_defaults(func=run)
 
 
 def check_paths(args: argparse.Namespace) -> None:
-    """Refuse, by name, a run file that is not a readable file and an export path that is a
-    directory or lies in a missing one."""
+    """Refuse, by name, a run that does not exist (a directory is a map's store, which
+    ``srsik.maps.open`` checks) and an export path that is a directory or lies in a missing
+    one."""
     from srsik.exceptions import InvalidParameterError
 
-    if args.run is not None and not args.run.is_file():
-        reason = "is a directory" if args.run.is_dir() else "does not exist"
-        raise InvalidParameterError("run", str(args.run), f"{reason}: give a RUN.npz file")
+    if args.run is not None and not (args.run.is_file() or args.run.is_dir()):
+        raise InvalidParameterError(
+            "run", str(args.run), "does not exist: give a RUN.npz file or a MAP.zarr store"
+        )
     if args.export is not None:
         if args.export.is_dir():
             raise InvalidParameterError(
@@ -119,6 +128,8 @@ def run(args: argparse.Namespace) -> int:
     if args.run is None and not args.drive:
         raise InvalidParameterError("run", None, "is needed (a RUN.npz file) unless --drive")
     check_paths(args)
+    if args.run is not None and args.run.is_dir():
+        return show_map(args)
     timeline = timeline_of(args)
     if args.export is not None:
         path = export_html(timeline, args.export, fps=args.fps)
@@ -135,3 +146,30 @@ def run(args: argparse.Namespace) -> int:
         print("drive: tick 'drive the arm with the gizmo', then drag the gizmo (model only)")
     viewer.run()
     return 0
+
+
+def show_map(args: argparse.Namespace) -> int:
+    """``srsik view MAP.zarr``: the workspace map as a coloured point cloud, exported with
+    ``--export`` or served (127.0.0.1 unless ``--host``, which warns) until Ctrl-C."""
+    import time
+
+    import srsik.maps
+    from srsik.viewer import export_map_html, map_scene
+    from srsik.viewer.export import start_server
+    from srsik.viewer.live import check_host
+
+    posemap = srsik.maps.open(args.run)
+    if args.export is not None:
+        path = export_map_html(posemap, args.export, value=args.value)
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+        return 0
+    host = check_host("127.0.0.1" if args.host is None else args.host, args.host is not None)
+    server = start_server(host, args.port)
+    map_scene(server, posemap, value=args.value)
+    shown = f"[{host}]" if ":" in host else host
+    print(f"srsik view: http://{shown}:{server.get_port()} (Ctrl-C to stop)")
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        return 0

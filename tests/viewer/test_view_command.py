@@ -114,7 +114,7 @@ def test_view_refuses_missing_files_and_directories_with_a_message(
     assert main(["view", str(tmp_path / "nope.npz")]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert main(["view", str(tmp_path)]) == 2
-    assert "is a directory" in capsys.readouterr().err
+    assert "is not a map store" in capsys.readouterr().err  # a directory is read as a map
     assert main(["view", str(run_file), "--export", str(tmp_path)]) == 2
     assert "--export" in capsys.readouterr().err
     assert main(["view", str(run_file), "--export", str(tmp_path / "no" / "x.html")]) == 2
@@ -157,3 +157,19 @@ def test_view_drive_runs_the_real_servo_at_1_ms(monkeypatch, capsys) -> None:
     # The paper's arm has no rate limits for the servo to scale against: the solver's step.
     assert isinstance(seen[1].step, SolverStep) and seen[1].dt == 0.01
     assert "http://127.0.0.1:" in capsys.readouterr().out
+
+
+def test_view_exports_a_workspace_map_store_as_one_page(tmp_path, capsys):
+    """`srsik view MAP.zarr --export` writes the map's page (srsik.viewer.export_map_html)."""
+    pytest.importorskip("zarr")
+    pytest.importorskip("viser")
+    import srsik.maps
+    from srsik.model.arm import SRSArm
+
+    grid = srsik.maps.pose_grid([-1, -1, -0.4], [1, 1, 1.4], shape=(4, 4, 4), orientations=2)
+    srsik.maps.compute(SRSArm.kuka_iiwa14(), grid, store=tmp_path / "map.zarr", progress=False)
+    page = tmp_path / "map.html"
+    arguments = ["view", str(tmp_path / "map.zarr"), "--export", str(page), "--value", "width"]
+    assert main(arguments) == 0
+    assert "wrote" in capsys.readouterr().out
+    assert page.stat().st_size > 100_000 and "<script" in page.read_text()
