@@ -154,7 +154,7 @@ def show_map(args: argparse.Namespace) -> int:
     import time
 
     import srsik.maps
-    from srsik.viewer import export_map_html, map_scene
+    from srsik.viewer.map_view import export_map_html, map_scene
     from srsik.viewer.export import start_server
     from srsik.viewer.live import check_host
 
