@@ -154,9 +154,9 @@ def show_map(args: argparse.Namespace) -> int:
     import time
 
     import srsik.maps
-    from srsik.viewer.map_view import export_map_html, map_scene
     from srsik.viewer.export import start_server
     from srsik.viewer.live import check_host
+    from srsik.viewer.map_view import export_map_html, map_scene
 
     posemap = srsik.maps.open(args.run)
     if args.export is not None:

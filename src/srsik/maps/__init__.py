@@ -1,8 +1,9 @@
 """Workspace maps of S-R-S arms: reachability and capability over many poses, on the exact
 feasible arm-angle sets of the position IK (``docs/maps.md``).
 
-:func:`compute` runs :func:`srsik.maps.records.pose_records` chunk by chunk over (N, 4, 4)
-poses or a :func:`pose_grid`, in memory or into a Zarr store it can resume from, on this
+:func:`compute` runs the compiled per-pose records (``srsik.maps.compiled.record_fields``;
+:func:`pose_records` is their numpy reference) chunk by chunk over (N, 4, 4) poses or a
+:func:`pose_grid`, in memory or into a Zarr store it can resume from, on this
 machine's cores or a ``dask.distributed.Client``; the result is a :class:`PoseMap`
 (:func:`open` reads one back from its store). Dask and Zarr are imported only when a store or
 a client is used. :func:`place` chooses a base pose (x, y, yaw) for a task on a table of
