@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import shutil
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -87,3 +89,51 @@ def run_snippets(snippets: list[str], label: str, namespace: dict) -> None:
         kinds = {type(w.message).__name__ for w in caught}
         expected = {"ReversalWarning"} if "ReversalWarning" in snippet else set()
         assert kinds == expected, (name, [str(w.message) for w in caught])
+
+
+# The headless Chromium of the viewer's browser tests: Debian's chromium driven through the
+# playwright package (never a downloaded browser). A test that takes ``browser`` is skipped,
+# with the reason, where the package or Chromium cannot be found (.ci/run installs Debian's
+# chromium where apt is available).
+
+#: Chromium's path, or None: Debian's package first, then whatever is on PATH.
+CHROMIUM = next(
+    (p for p in ("/usr/bin/chromium", shutil.which("chromium") or "") if p and Path(p).exists()),
+    None,
+)
+#: Headless, and quiet on a closed network (no background connections).
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+
+
+def open_page(browser, url: str, settle_ms: int = 2_000):
+    """(page, console and page errors, requested URLs) of ``url`` in an 800 x 600 page, once
+    its canvas exists and ``settle_ms`` have passed."""
+    page = browser.new_page(viewport={"width": 800, "height": 600})
+    problems: list[str] = []
+    page.on("console", lambda m: problems.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda error: problems.append(str(error)))
+    requests: list[str] = []
+    page.on("request", lambda request: requests.append(request.url))
+    page.goto(url)
+    page.wait_for_selector("canvas", timeout=30_000)
+    page.wait_for_timeout(settle_ms)
+    return page, problems, requests
+
+
+@pytest.fixture(scope="session")
+def browser():
+    playwright = pytest.importorskip("playwright.sync_api", reason="playwright is missing")
+    if CHROMIUM is None:
+        pytest.skip("no Chromium at /usr/bin/chromium or on PATH (apt-get install chromium)")
+    with playwright.sync_playwright() as p:
+        launched = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield launched
+        launched.close()

@@ -8,34 +8,15 @@ installs Debian's chromium where apt is available)."""
 from __future__ import annotations
 
 import io
-import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import srsik
+from conftest import open_page
 from srsik.viewer import LiveViewer, Timeline, export_html
 
-playwright = pytest.importorskip("playwright.sync_api", reason="the playwright package is missing")
 pytest.importorskip("viser", reason="viser (srsik[view]) is missing")
-CHROMIUM = next(
-    (p for p in ("/usr/bin/chromium", shutil.which("chromium") or "") if p and Path(p).exists()),
-    None,
-)
-pytestmark = pytest.mark.skipif(
-    CHROMIUM is None,
-    reason="no Chromium at /usr/bin/chromium or on PATH (apt-get install chromium)",
-)
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 
 
 def _arm_pixels(png: bytes) -> np.ndarray:
@@ -62,31 +43,10 @@ def crossing(tmp_path_factory):
     return timeline, path
 
 
-@pytest.fixture(scope="module")
-def browser():
-    with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield browser
-        browser.close()
-
-
-def _open(browser, url: str):
-    page = browser.new_page(viewport={"width": 800, "height": 600})
-    problems: list[str] = []
-    page.on("console", lambda m: problems.append(m.text) if m.type == "error" else None)
-    page.on("pageerror", lambda error: problems.append(str(error)))
-    requests: list[str] = []
-    page.on("request", lambda request: requests.append(request.url))
-    page.goto(url)
-    page.wait_for_selector("canvas", timeout=30_000)
-    page.wait_for_timeout(2_000)
-    return page, problems, requests
-
-
 def test_the_exported_file_plays_offline_and_scrubbing_moves_the_arm(browser, crossing) -> None:
     timeline, path = crossing
     assert 0.5e6 < path.stat().st_size < 5e6
-    page, problems, requests = _open(browser, path.resolve().as_uri())
+    page, problems, requests = open_page(browser, path.resolve().as_uri())
     page.keyboard.press("Space")  # pause the playback
     bar = page.locator(".mantine-Slider-root").first.bounding_box()
     assert bar is not None
@@ -109,7 +69,7 @@ def test_the_live_viewer_serves_on_loopback_and_draws_the_arm(browser, crossing)
     viewer = LiveViewer(timeline, port=0)
     try:
         assert viewer.server.get_host() == "127.0.0.1"
-        page, problems, _ = _open(browser, f"http://127.0.0.1:{viewer.port}/")
+        page, problems, _ = open_page(browser, f"http://127.0.0.1:{viewer.port}/")
         viewer.tick(0.0)
         page.wait_for_timeout(1_000)
         assert _arm_pixels(page.screenshot()).sum() > 800

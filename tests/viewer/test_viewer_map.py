@@ -11,7 +11,6 @@ import io
 import itertools
 import math
 import re
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +18,7 @@ import pytest
 
 import srsik
 import srsik.maps
+from conftest import open_page
 from srsik.exceptions import InvalidParameterError, SrsikError
 
 pytest.importorskip("viser", reason="viser (srsik[view]) is missing")
@@ -27,10 +27,6 @@ from srsik.viewer.export import start_server, stop_server  # noqa: E402
 from srsik.viewer.map_view import UNREACHABLE_COLOR, map_points  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-CHROMIUM = next(
-    (p for p in ("/usr/bin/chromium", shutil.which("chromium") or "") if p and Path(p).exists()),
-    None,
-)
 
 
 @pytest.fixture(scope="module")
@@ -162,28 +158,14 @@ def test_bad_input_is_named(posemap, server, tmp_path):
         export_map_html(posemap, tmp_path / "missing" / "x.html")
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="no Chromium at /usr/bin/chromium or on PATH")
-def test_the_exported_map_draws_offline_in_chromium(posemap, tmp_path):
-    playwright = pytest.importorskip("playwright.sync_api", reason="playwright is missing")
+def test_the_exported_map_draws_offline_in_chromium(posemap, tmp_path, browser):
     from PIL import Image
 
     path = export_map_html(posemap, tmp_path / "map.html", value="width")
     assert 0.5e6 < path.stat().st_size < 2e6
-    with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(
-            executable_path=CHROMIUM, args=["--headless", "--no-sandbox", "--disable-gpu"]
-        )
-        page = browser.new_page(viewport={"width": 800, "height": 600})
-        problems: list[str] = []
-        page.on("console", lambda m: problems.append(m.text) if m.type == "error" else None)
-        page.on("pageerror", lambda error: problems.append(str(error)))
-        requests: list[str] = []
-        page.on("request", lambda request: requests.append(request.url))
-        page.goto(path.resolve().as_uri())
-        page.wait_for_selector("canvas", timeout=30_000)
-        page.wait_for_timeout(2_500)
-        shot = page.screenshot()
-        browser.close()
+    page, problems, requests = open_page(browser, path.resolve().as_uri(), settle_ms=2_500)
+    shot = page.screenshot()
+    page.close()
     image = np.asarray(Image.open(io.BytesIO(shot)).convert("RGB")).astype(int)[:-60, 40:]
     r, g, b = image[..., 0], image[..., 1], image[..., 2]
     # viridis's greens and teals (the reached positions): green above red, blue well present.

@@ -9,7 +9,6 @@ from __future__ import annotations
 import dataclasses
 import io
 import math
-import os
 import shutil
 import warnings
 from pathlib import Path
@@ -18,6 +17,7 @@ import numpy as np
 import pytest
 
 import srsik
+from conftest import open_page
 from srsik.cli import main
 from srsik.exceptions import InvalidParameterError, RobotDescriptionError
 from srsik.viewer import (
@@ -311,14 +311,10 @@ def _shots(browser, paths: list[Path]) -> tuple[list[np.ndarray], list[str]]:
 
     images, problems = [], []
     for path in paths:
-        page = browser.new_page(viewport={"width": 800, "height": 600})
-        page.on("console", lambda m: problems.append(m.text) if m.type == "error" else None)
-        page.on("pageerror", lambda error: problems.append(str(error)))
-        page.goto(path.resolve().as_uri())
-        page.wait_for_selector("canvas", timeout=30_000)
-        page.wait_for_timeout(2_500)
+        page, seen, _ = open_page(browser, path.resolve().as_uri(), settle_ms=2_500)
         png = page.screenshot()
         images.append(np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)[:-60])
+        problems += seen
         page.close()
     return images, problems
 
@@ -329,29 +325,11 @@ def _blue(image: np.ndarray) -> np.ndarray:
     return (r > 70) & (b > 150) & (b - r > 50) & (g - r > 20) & (b >= g)  # not the path's blue
 
 
-def test_the_exported_html_shows_the_mesh_arm(tmp_path, geometry, arm, run) -> None:
-    playwright = pytest.importorskip("playwright.sync_api")
-    chromium = next(
-        (
-            p
-            for p in ("/usr/bin/chromium", shutil.which("chromium") or "")
-            if p and os.path.exists(p)
-        ),
-        None,
-    )
-    if chromium is None:
-        pytest.skip("no Chromium at /usr/bin/chromium or on PATH (apt-get install chromium)")
+def test_the_exported_html_shows_the_mesh_arm(tmp_path, geometry, arm, run, browser) -> None:
     meshes = export_html(run, tmp_path / "meshes.html", arm, fps=10, urdf=geometry)
     capsules = export_html(run, tmp_path / "capsules.html", arm, fps=10)
     assert meshes.stat().st_size < capsules.stat().st_size + 1.5e6  # the meshes once
-    with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(
-            executable_path=chromium, args=["--headless", "--no-sandbox", "--disable-gpu"]
-        )
-        try:
-            (mesh_image, capsule_image), problems = _shots(browser, [meshes, capsules])
-        finally:
-            browser.close()
+    (mesh_image, capsule_image), problems = _shots(browser, [meshes, capsules])
     assert problems == []
     assert _blue(mesh_image).sum() > 1500 and _blue(capsule_image).sum() < 50
     changed = np.abs(mesh_image - capsule_image).sum(axis=2) > 60
