@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -79,12 +80,7 @@ def export_html(
     hundred frames).
     """
     timeline = as_timeline(run, arm, commanded, urdf)
-    if not isinstance(path, (str, Path)):
-        raise InvalidParameterError("path", path, "must be a str or pathlib.Path")
-    if Path(path).is_dir():
-        raise InvalidParameterError("path", str(path), "is a directory, not a file to write")
-    if not Path(path).parent.is_dir():
-        raise InvalidParameterError("path", str(path), "lies in a missing directory")
+    path = page_path(path)
     if not isinstance(ghosts, bool):
         raise InvalidParameterError("ghosts", ghosts, "must be a bool")
     fps = check_real(fps, "fps", minimum=0.0, maximum=1000.0, unit=" 1/s")
@@ -93,17 +89,38 @@ def export_html(
     frames = timeline.frames(max(2, min(max_frames, int(duration * fps) + 1)))
     from srsik.viewer.stage import RunStage
 
-    server = start_server()
-    try:
+    def record(server: Any) -> Any:
         stage = RunStage(server, timeline, ghosts=ghosts)
         stage.show(int(frames[0]))
         serializer = server.get_scene_serializer()
         for previous, index in zip(frames[:-1], frames[1:], strict=True):
             serializer.insert_sleep(float(timeline.time[index] - timeline.time[previous]))
             stage.show(int(index))
-        html = serializer.as_html()
+        return serializer
+
+    return write_page(path, record)
+
+
+def page_path(path: object) -> Path:
+    """``path`` as the :class:`Path` of an HTML page to write, refused by name when it is not a
+    str or Path, is a directory, or lies in a missing one."""
+    if not isinstance(path, (str, Path)):
+        raise InvalidParameterError("path", path, "must be a str or pathlib.Path")
+    if Path(path).is_dir():
+        raise InvalidParameterError("path", str(path), "is a directory, not a file to write")
+    if not Path(path).parent.is_dir():
+        raise InvalidParameterError("path", str(path), "lies in a missing directory")
+    return Path(path)
+
+
+def write_page(path: Path, record: Callable[[Any], Any]) -> Path:
+    """Write one self-contained page at ``path``: ``record(server)`` draws into a loopback
+    server of :func:`start_server` and returns its scene serializer, whose ``as_html()`` (viser's
+    client with the recording inlined) is written; the server is stopped in any case."""
+    server = start_server()
+    try:
+        html = record(server).as_html()
     finally:
         stop_server(server)
-    path = Path(path)
     path.write_text(html, encoding="utf-8")
     return path

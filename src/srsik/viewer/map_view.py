@@ -32,10 +32,10 @@ from srsik._validation import as_vector, check_integer
 from srsik.exceptions import InvalidParameterError
 from srsik.maps.posemap import PoseMap
 from srsik.model.arm import SRSArm
-from srsik.viewer.export import start_server, stop_server
+from srsik.viewer.export import page_path, write_page
 from srsik.viewer.map_figures import position_values
 from srsik.viewer.scene import JOINTS, arm_capsules, arm_points, capsule_mesh, segment_pose
-from srsik.viewer.stage import ARM_COLOR, CAMERA_OFFSET, JOINT_COLOR
+from srsik.viewer.stage import ARM_COLOR, CAMERA_OFFSET, JOINT_COLOR, add_workspace_spheres
 
 #: The values :func:`map_scene` colours by.
 VALUES = ("reachability", "width", "sigma_min")
@@ -205,7 +205,7 @@ def map_scene(
         point_shading="flat",
     )
     _add_arm(scene, arm, joints)
-    _add_spheres(scene, arm)
+    add_workspace_spheres(scene, arm, "/srsik_map/workspace")
     _add_legend(scene, posemap, value, high, stride, len(points))
     server = server_or_scene if hasattr(server_or_scene, "initial_camera") else None
     if server is not None:
@@ -240,24 +240,6 @@ def _add_arm(scene: Any, arm: SRSArm, q: np.ndarray) -> None:
         scene.add_icosphere(
             f"/srsik_map/arm/{name}_joint", radius, color=JOINT_COLOR, position=points[name]
         )
-
-
-def _add_spheres(scene: Any, arm: SRSArm) -> None:
-    """The wrist centre's outer and inner reach about the shoulder (as the run viewer)."""
-    for name, radius, color in (
-        ("outer", arm.outer_reach, (120, 160, 220)),
-        ("inner", arm.inner_reach, (220, 140, 120)),
-    ):
-        if radius > 1e-6:
-            scene.add_icosphere(
-                f"/srsik_map/workspace/{name}",
-                radius,
-                color=color,
-                subdivisions=3,
-                wireframe=True,
-                opacity=0.12,
-                position=arm.shoulder,
-            )
 
 
 def legend_text(value: str, high: float, stride: int, count: int, orientations: int) -> str:
@@ -324,14 +306,9 @@ def export_map_html(
         InvalidParameterError: a bad ``path`` (a directory, or in a missing one) or any
             argument :func:`map_scene` refuses.
     """
-    if not isinstance(path, (str, Path)):
-        raise InvalidParameterError("path", path, "must be a str or pathlib.Path")
-    if Path(path).is_dir():
-        raise InvalidParameterError("path", str(path), "is a directory, not a file to write")
-    if not Path(path).parent.is_dir():
-        raise InvalidParameterError("path", str(path), "lies in a missing directory")
-    server = start_server()
-    try:
+    path = page_path(path)
+
+    def record(server: Any) -> Any:
         map_scene(
             server,
             posemap,
@@ -341,9 +318,6 @@ def export_map_html(
             cutaway=cutaway,
             max_points=max_points,
         )
-        html = server.get_scene_serializer().as_html()
-    finally:
-        stop_server(server)
-    path = Path(path)
-    path.write_text(html, encoding="utf-8")
-    return path
+        return server.get_scene_serializer()
+
+    return write_page(path, record)

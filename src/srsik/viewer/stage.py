@@ -99,6 +99,25 @@ def readout(timeline: Timeline, index: int) -> str:
     )
 
 
+def add_workspace_spheres(scene: Any, arm: SRSArm, prefix: str) -> None:
+    """The wrist centre's outer and inner reach about the shoulder (radii d_se + d_ew and
+    |d_se - d_ew|, m) as faint wireframe spheres ``{prefix}/outer`` and ``{prefix}/inner``."""
+    for name, radius, color in (
+        ("outer", arm.outer_reach, (120, 160, 220)),
+        ("inner", arm.inner_reach, (220, 140, 120)),
+    ):
+        if radius > 1e-6:
+            scene.add_icosphere(
+                f"{prefix}/{name}",
+                radius,
+                color=color,
+                subdivisions=3,
+                wireframe=True,
+                opacity=0.12,
+                position=arm.shoulder,
+            )
+
+
 class RunStage:
     """The scene nodes of ``timeline`` in the viser ``server`` (scene names under ``/srsik``)."""
 
@@ -178,17 +197,7 @@ class RunStage:
                 thickness=2.0,
                 thickness_units="screen",
             )
-        for name, radius in (("outer", arm.outer_reach), ("inner", arm.inner_reach)):
-            if radius > 1e-6:
-                scene.add_icosphere(
-                    f"/srsik/workspace/{name}",
-                    radius,
-                    color=(120, 160, 220) if name == "outer" else (220, 140, 120),
-                    subdivisions=3,
-                    wireframe=True,
-                    opacity=0.12,
-                    position=arm.shoulder,
-                )
+        add_workspace_spheres(scene, arm, "/srsik/workspace")
 
     def _label_position(self) -> np.ndarray:
         """Left of the arm and below the shoulder as the initial camera sees it (the live
