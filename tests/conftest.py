@@ -137,3 +137,15 @@ def browser():
         launched = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         yield launched
         launched.close()
+
+
+def cache_stamps(module) -> dict[str, object]:
+    """The on-disk cache stamps of the numba functions defined in ``module``."""
+    found = {}
+    for name, dispatcher in vars(module).items():
+        if getattr(getattr(dispatcher, "py_func", None), "__module__", None) != module.__name__:
+            continue
+        cache = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+        if cache is not None:
+            found[name] = cache._source_stamp
+    return found

@@ -155,17 +155,12 @@ def test_the_map_kernels_caches_are_stamped_with_the_position_ik_stages():
     import hashlib
     from pathlib import Path
 
+    from conftest import cache_stamps
     from srsik._kernels import ik_kernels, load_map_kernels
 
     module = load_map_kernels()
     both = b"".join(Path(name).read_bytes() for name in (module.__file__, ik_kernels.__file__))
-    stamps = {}
-    for name, dispatcher in vars(module).items():
-        if getattr(getattr(dispatcher, "py_func", None), "__module__", None) != module.__name__:
-            continue
-        cache = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
-        if cache is not None:
-            stamps[name] = cache._source_stamp
+    stamps = cache_stamps(module)
     assert {"map_rows", "map_rows_serial"} <= set(stamps)
     assert set(stamps.values()) == {hashlib.sha256(both).digest()}
     own = ik_kernels.candidate_ends._cache._cache_file._source_stamp

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import srsik
+from conftest import cache_stamps
 from srsik._kernels import load_follow
 from srsik.exceptions import SrsikError
 from srsik.model import rotations
@@ -296,18 +297,6 @@ def test_other_paths_speed_profiles_and_the_numpy_backend_keep_the_python_path()
     _assert_same_runs(*runs, bound=1e-12)
 
 
-def _stamps(module) -> dict[str, object]:
-    """The on-disk cache stamps of the numba functions defined in ``module``."""
-    found = {}
-    for name, dispatcher in vars(module).items():
-        if getattr(getattr(dispatcher, "py_func", None), "__module__", None) != module.__name__:
-            continue
-        cache = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
-        if cache is not None:
-            found[name] = cache._source_stamp
-    return found
-
-
 def test_the_follower_kernels_caches_are_stamped_with_the_solve():
     """numba checks a cache against its own file only: the follower's kernels, which call
     kernels.solve_step, are stamped with kernels.py too, so an edit of it recompiles them;
@@ -315,11 +304,11 @@ def test_the_follower_kernels_caches_are_stamped_with_the_solve():
     kernels = load_follow()
     files = (kernels.__file__, kernels.kernels.__file__)
     both = b"".join(Path(name).read_bytes() for name in files)
-    own = _stamps(kernels)
+    own = cache_stamps(kernels)
     assert {"follow_rates", "follow_rk4", "pose_errors", "path_point"} <= set(own)
     assert set(own.values()) == {hashlib.sha256(both).digest()}
     solve = hashlib.sha256(Path(kernels.kernels.__file__).read_bytes()).digest()
-    assert set(_stamps(kernels.kernels).values()) == {solve}
+    assert set(cache_stamps(kernels.kernels).values()) == {solve}
 
 
 def test_a_gain_changed_between_runs_is_read_by_both_paths():
